@@ -1,0 +1,1 @@
+"""Real-robot bridge (mocap in, RC/PWM serial out, failsafes) and the MCAP recorder node."""

@@ -1,0 +1,110 @@
+"""The interface contract of DESIGN.md as code: topic names, QoS profiles, frame ids, joint names.
+
+Every node and tool imports names from here instead of spelling strings. Messages are standard
+ROS 2 Jazzy interfaces only, so ros2 bag, Foxglove and PlotJuggler read them with no custom type.
+
+QoS: pose and IMU are sensor data (best effort, keep last); commands and setpoints are reliable.
+The QoS helpers import rclpy lazily so that this module stays importable without ROS.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# ---------------------------------------------------------------- frames (REP-103)
+FRAME_WORLD = 'world'          # ENU, z up
+FRAME_BODY = 'base_link'       # FLU: X ventral, Y left, Z cephalad (up)
+FRAME_IMU = 'imu_link'         # coincides with the body frame
+
+
+# ---------------------------------------------------------------- actuator joint names
+JOINT_WING_BIAS_LEFT = 'wing_bias_left'    # rad, positive = dorsal
+JOINT_WING_BIAS_RIGHT = 'wing_bias_right'  # rad, positive = dorsal
+JOINT_RUDDER = 'rudder'                    # rad
+JOINT_FLAP_FREQUENCY = 'flap_frequency'    # Hz
+ACTUATOR_JOINTS = (JOINT_WING_BIAS_LEFT, JOINT_WING_BIAS_RIGHT, JOINT_RUDDER, JOINT_FLAP_FREQUENCY)
+ACTUATOR_UNITS = {JOINT_WING_BIAS_LEFT: 'rad', JOINT_WING_BIAS_RIGHT: 'rad',
+                  JOINT_RUDDER: 'rad', JOINT_FLAP_FREQUENCY: 'Hz'}
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A topic of the contract: name, standard message type, QoS class ('sensor' or 'reliable')."""
+
+    name: str
+    type: str          # 'pkg/msg/Type'
+    qos: str           # 'sensor' | 'reliable' | 'clock'
+    doc: str = ''
+
+
+# ---------------------------------------------------------------- topics
+CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', 'clock', 'simulation time, published by sim_node')
+POSE = Topic('/flap/pose', 'geometry_msgs/msg/PoseStamped', 'sensor', 'body pose in world (mocap-like)')
+IMU = Topic('/flap/imu', 'sensor_msgs/msg/Imu', 'sensor', 'gyro rad/s, accel m/s^2, orientation; body frame')
+IMU_FILTERED = Topic('/flap/imu/filtered', 'sensor_msgs/msg/Imu', 'sensor', 'low-pass filtered angular rate')
+JOINT_STATES = Topic('/flap/joint_states', 'sensor_msgs/msg/JointState', 'sensor', 'stroke, wing pitch, rudder angles')
+ODOM = Topic('/flap/odom', 'nav_msgs/msg/Odometry', 'reliable', 'ESO position and velocity estimate')
+ESO_DISTURBANCE = Topic('/flap/eso/disturbance', 'geometry_msgs/msg/Vector3Stamped', 'reliable',
+                        'ESO lumped disturbance z (N) in world')
+SETPOINT_POSITION = Topic('/flap/setpoint/position', 'trajectory_msgs/msg/MultiDOFJointTrajectory', 'reliable',
+                          'desired position, velocity, acceleration (world)')
+SETPOINT_ATTITUDE = Topic('/flap/setpoint/attitude', 'trajectory_msgs/msg/MultiDOFJointTrajectory', 'reliable',
+                          'desired attitude R_d, Omega_d (body), Omega_d_dot')
+TORQUE_COMMAND = Topic('/flap/control/torque', 'geometry_msgs/msg/Vector3Stamped', 'reliable',
+                       'attitude controller torque tau (body), for analysis')
+THRUST_COMMAND = Topic('/flap/control/thrust', 'geometry_msgs/msg/Vector3Stamped', 'reliable',
+                       'trajectory controller virtual input u_t (world, m/s^2)')
+ACTUATOR_COMMAND = Topic('/flap/actuators/command', 'sensor_msgs/msg/JointState', 'reliable',
+                         'actuator commands merged by joint name')
+AERO_WRENCH = Topic('/flap/aero/wrench', 'geometry_msgs/msg/WrenchStamped', 'sensor',
+                    'total aerodynamic wrench (body); per surface on /flap/aero/wrench/<surface>')
+AERO_ELEMENTS = Topic('/flap/aero/elements', 'sensor_msgs/msg/PointCloud2', 'sensor', 'per-strip forces')
+AERO_MARKERS = Topic('/flap/aero/markers', 'visualization_msgs/msg/MarkerArray', 'sensor', 'force arrows')
+INDUCED_VELOCITY = Topic('/flap/induced_velocity', 'geometry_msgs/msg/Vector3Stamped', 'sensor',
+                         'actuator-disk induced velocity (world, m/s)')
+SIM_STATUS = Topic('/flap/sim/status', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable', 'simulator status')
+GROUND_TRUTH = Topic('/flap/ground_truth/odom', 'nav_msgs/msg/Odometry', 'reliable',
+                     'true state, for analysis only: no controller may subscribe')
+BRIDGE_STATUS = Topic('/flap/bridge/status', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable', 'bridge status')
+BRIDGE_ARM = Topic('/flap/bridge/arm', 'std_msgs/msg/Bool', 'reliable', 'arm (true) / disarm (false)')
+
+ALL_TOPICS = (CLOCK, POSE, IMU, IMU_FILTERED, JOINT_STATES, ODOM, ESO_DISTURBANCE, SETPOINT_POSITION,
+              SETPOINT_ATTITUDE, TORQUE_COMMAND, THRUST_COMMAND, ACTUATOR_COMMAND, AERO_WRENCH,
+              AERO_ELEMENTS, AERO_MARKERS, INDUCED_VELOCITY, SIM_STATUS, GROUND_TRUTH, BRIDGE_STATUS,
+              BRIDGE_ARM)
+TOPICS_BY_NAME = {t.name: t for t in ALL_TOPICS}
+
+# Topics only the simulator produces; flap_control must never subscribe to them.
+SIM_ONLY_TOPICS = (GROUND_TRUTH.name, AERO_WRENCH.name, AERO_ELEMENTS.name, AERO_MARKERS.name,
+                   INDUCED_VELOCITY.name, SIM_STATUS.name, JOINT_STATES.name)
+
+
+def aero_wrench_topic(surface: str) -> str:
+    """Per-surface wrench topic name, e.g. /flap/aero/wrench/wing_LU."""
+    return f'{AERO_WRENCH.name}/{surface}'
+
+
+# ---------------------------------------------------------------- QoS
+SENSOR_QOS_DEPTH = 10
+RELIABLE_QOS_DEPTH = 10
+
+
+def qos_profile(kind: str):
+    """rclpy QoSProfile for a contract QoS class ('sensor', 'reliable', 'clock')."""
+    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+    if kind == 'sensor':
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SENSOR_QOS_DEPTH,
+                          reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+    if kind == 'reliable':
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RELIABLE_QOS_DEPTH,
+                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+    if kind == 'clock':
+        # Same as rclpy's clock subscription default: reliable, keep last 1... but the time source
+        # subscribes with depth 1 best effort in Jazzy; a reliable publisher serves both.
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+    raise ValueError(f'unknown QoS class {kind!r}: expected sensor, reliable or clock')
+
+
+def topic_qos(topic: Topic):
+    """rclpy QoSProfile of a contract topic."""
+    return qos_profile(topic.qos)
