@@ -1,0 +1,13 @@
+# The recorder node (flap_bridge recorder_node): records every topic into a ROS 2 bag folder
+# (<output_dir>/<bag_name>.mcap + metadata.yaml). `flap launch --record DIR` sets output_dir.
+recorder:
+  ros__parameters:
+    output_dir: ''              # bag folder; '' -> runs/record_<UTC date-time> under the working folder
+    bag_name: ''                # file stem; '' -> the folder's name
+    discovery_period_s: 0.2     # s, how often the graph is searched for new topics
+    include_regex: ''           # record only topics matching this regex ('' = every topic)
+    exclude_regex: '^/parameter_events$'   # never record topics matching this regex ('' = none)
+    queue_depth: 1000           # messages kept per subscription between executor turns
+    chunk_period_s: 0.5         # s (wall), longest a chunk stays open: bounds the loss on SIGKILL
+    chunk_size_bytes: 1048576   # bytes (uncompressed), a chunk closes at this size
+    drain_s: 0.3                # s (wall) spent receiving in-flight messages after SIGINT/SIGTERM

@@ -1,0 +1,179 @@
+"""recorder_node: records every topic of the graph into a ROS 2 bag folder (MCAP + metadata.yaml).
+
+    ros2 run flap_bridge recorder_node --ros-args -p output_dir:=runs/hover
+    flap launch GRAPH.yaml --record runs/hover        # the launcher adds this node by default
+
+Every `discovery_period_s` it lists the graph's topics and subscribes to each new one (matching
+include_regex, not exclude_regex) as raw CDR bytes, with a QoS every publisher can serve: best effort
+if any publisher offers best effort (else reliable), durability volatile, keep last `queue_depth`.
+Messages go through `flap_msgs_py.bag.BagWriter` unchanged, with the publishers' offered QoS
+profiles in the channel metadata.
+
+Time: the log time of a message is the node clock at receipt (`ros2 bag record` does the same;
+with use_sim_time it is simulation time from /clock, so ROS-graph bags and the embedded runner's
+bags share one time base; messages received before the first /clock are logged at 0). The receive
+time works for every type, headerless ones too, and is what replays in order. The publisher's source
+timestamp (wall clock) is kept as the MCAP publish time.
+
+SIGINT / SIGTERM: the node keeps receiving for `drain_s` (messages already in flight), then closes
+the bag (summary, statistics, metadata.yaml) and exits 0. SIGKILL loses at most the open chunk
+(`chunk_period_s` of data). Parameters and their units: config/recorder.yaml.
+"""
+from __future__ import annotations
+
+import re
+import signal
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from flap_msgs_py.config import ConfigError, Field, config_path, ros_parameters, validate
+from flap_msgs_py.env import ensure_local_dds
+
+NODE_NAME = 'recorder'
+CONFIG_FILE = 'recorder.yaml'
+
+SCHEMA = {
+    'output_dir': Field(str, doc="bag folder; '' -> runs/record_<UTC date-time>"),
+    'bag_name': Field(str, doc="file stem; '' -> the folder's name"),
+    'discovery_period_s': Field(float, unit='s', range=(0.01, 60.0)),
+    'include_regex': Field(str),
+    'exclude_regex': Field(str),
+    'queue_depth': Field(int, range=(1, 100000)),
+    'chunk_period_s': Field(float, unit='s', range=(0.01, 60.0)),
+    'chunk_size_bytes': Field(int, range=(1024, 1 << 30)),
+    'drain_s': Field(float, unit='s', range=(0.0, 10.0)),
+}
+
+
+def default_parameters() -> dict:
+    """The recorder's parameters from config/recorder.yaml, checked against SCHEMA."""
+    path = config_path(CONFIG_FILE)
+    return validate(ros_parameters(path, NODE_NAME), SCHEMA, source=str(path))
+
+
+def _compile(pattern: str, key: str):
+    try:
+        return re.compile(pattern) if pattern else None
+    except re.error as exc:
+        raise ConfigError(f'recorder parameter {key!r}: invalid regular expression {pattern!r} ({exc}). '
+                          f'Fix: give a Python regex, or "" for none') from None
+
+
+def run(args: list[str] | None = None) -> int:
+    """Spin the recorder until SIGINT/SIGTERM; returns the exit code."""
+    ensure_local_dds()
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
+
+    from flap_msgs_py.bag import BagError, BagWriter, message_class
+
+    defaults = default_parameters()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = {'signal': None}
+
+    def _on_signal(signum, _frame):
+        stop['signal'] = signum
+
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
+
+    class Recorder(Node):
+        def __init__(self):
+            super().__init__(NODE_NAME)
+            for key, value in defaults.items():
+                self.declare_parameter(key, value)
+            raw = {k: self.get_parameter(k).value for k in defaults}
+            p = validate(raw, SCHEMA, source=f'node {self.get_name()} parameters')
+            self._include = _compile(p['include_regex'], 'include_regex')
+            self._exclude = _compile(p['exclude_regex'], 'exclude_regex')
+            self._depth = p['queue_depth']
+            folder = p['output_dir'] or str(Path('runs') / datetime.now(timezone.utc).strftime('record_%Y_%m_%d-%H_%M_%S'))
+            self.writer = BagWriter(folder, p['bag_name'] or None, chunk_size_bytes=p['chunk_size_bytes'],
+                                    chunk_period_s=p['chunk_period_s'],
+                                    custom_data={'recorder_node': self.get_fully_qualified_name()})
+            self.get_logger().info(f'recording to {self.writer.path}')
+            self._subs: dict[str, object] = {}
+            self._skipped: set[str] = set()
+            self.drain_s = p['drain_s']
+            self.create_timer(p['discovery_period_s'], self.discover)
+            self.create_timer(min(p['chunk_period_s'], 0.5) / 2.0, self.writer.flush_if_due)
+            self.discover()
+
+        def _wanted(self, topic: str) -> bool:
+            if self._include is not None and not self._include.search(topic):
+                return False
+            return not (self._exclude is not None and self._exclude.search(topic))
+
+        def discover(self) -> None:
+            for topic, types in self.get_topic_names_and_types():
+                if topic in self._subs or topic in self._skipped or not self._wanted(topic):
+                    continue
+                pubs = self.get_publishers_info_by_topic(topic)
+                if not pubs:
+                    continue  # known only from subscribers: wait for a publisher
+                type_name = types[0]
+                if len(types) > 1:
+                    self.get_logger().warning(f'{topic} carries several types {types}; recording {type_name}')
+                try:
+                    cls = message_class(type_name)
+                except BagError as exc:
+                    self.get_logger().error(f'not recording {topic}: {exc}')
+                    self._skipped.add(topic)
+                    continue
+                offered = [i.qos_profile for i in pubs]
+                best_effort = any(q.reliability == ReliabilityPolicy.BEST_EFFORT for q in offered)
+                qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self._depth,
+                                 reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.VOLATILE)
+                self._subs[topic] = self.create_subscription(
+                    cls, topic, self._callback(topic, type_name, offered), qos, raw=True)
+                self.get_logger().info(f'recording {topic} [{type_name}] '
+                                       f'({"best effort" if best_effort else "reliable"})')
+
+        def _callback(self, topic: str, type_name: str, offered: list):
+            write = self.writer.write_serialized
+            clock = self.get_clock()
+
+            def on_message(data: bytes, info) -> None:
+                source = info.get('source_timestamp') if isinstance(info, dict) else None
+                write(topic, type_name, data, clock.now().nanoseconds, offered_qos=offered,
+                      publish_time_ns=source)
+            return on_message
+
+    node = None
+    code = 0
+    try:
+        node = Recorder()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while stop['signal'] is None and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        deadline = time.monotonic() + node.drain_s
+        while time.monotonic() < deadline and rclpy.ok():
+            executor.spin_once(timeout_sec=0.02)
+    except (ConfigError, BagError) as exc:
+        print(f'recorder_node: {exc}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.writer.close()
+            counts = node.writer.topic_counts()
+            print(f'recorder_node: wrote {node.writer.message_count} messages on {len(counts)} topics to '
+                  f'{node.writer.path}', file=sys.stderr, flush=True)
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(sys.argv if args is None else args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
