@@ -1,0 +1,92 @@
+# flap_bridge: the real-robot bridge (mocap in, RC channels out over serial, failsafes).
+# Read by flap_bridge.config (schema-checked). Units as declared there; "<number> <unit>" works too.
+bridge:
+  serial:
+    port: /dev/ttyUSB0            # the DIY Multiprotocol TX module (USB serial adapter)
+    protocol: multiprotocol       # multiprotocol | sbus | crsf
+    tx_rate_hz: 50.0              # frames per second (the module drops the link after 70 ms without one)
+    max_gap_s: 0.070              # the module's own signal-loss limit; the TX loop warns on a longer gap
+    reconnect_period_s: 0.5       # retry opening the port this often after an error or an unplug
+    write_timeout_s: 0.02         # a write blocked this long counts as a write error
+    multiprotocol:
+      protocol: 3                 # FrSky D (the authors' receiver)
+      sub_protocol: 0
+      rx_num: 0
+      option: 0
+      low_power: false
+      frame_len: 27
+    crsf_address: 200             # 0xC8, flight controller
+
+  # Channel map: joint name -> RC channel (0-based). us = neutral_us + s * us_per_unit * value with
+  # s = -1 when inverted, +1 otherwise; clamped to [min_us, max_us]; value first limited to
+  # [value_min, value_max] (joint units). failsafe_us: what the channel sends when not armed.
+  # The authors' map (MODEL.md section 6): 0 rudder, 1 left wing bias, 2 flapping motor (inverted:
+  # 900 us = full, 2100 us = stop), 3 right wing bias; PWM limits [900, 2100] us.
+  channels:
+    count: 16
+    unused_us: 1500.0             # channels no joint uses
+    joints:
+      rudder:
+        channel: 0
+        neutral_us: 1500.0
+        us_per_unit: 763.9437     # us/rad: +-pi/4 spans the PWM limits 900..2100 us
+        inverted: false
+        min_us: 900.0
+        max_us: 2100.0
+        value_min: -0.7853982     # rad (MODEL.md 1: rudder range +-pi/4)
+        value_max: 0.7853982
+      wing_bias_left:
+        channel: 1
+        neutral_us: 1500.0
+        us_per_unit: 763.9437     # us/rad
+        inverted: false
+        min_us: 900.0
+        max_us: 2100.0
+        value_min: -0.7853982     # rad (bias range +-pi/4)
+        value_max: 0.7853982
+      flap_frequency:
+        # Frequency -> throttle: linear from 0 Hz = stop (2100 us) to full throttle (900 us) at
+        # f_full_hz = 1200 us / us_per_unit. Default: f_full_hz = 24 Hz (us_per_unit 50 us/Hz), the top of the
+        # band below; a real robot replaces it with its measured frequency-vs-throttle calibration.
+        # Commanded frequencies are limited to the robot's controller band [value_min, value_max];
+        # the stop (0 Hz) is only sent as failsafe / disarmed.
+        channel: 2
+        neutral_us: 2100.0
+        us_per_unit: 50.0         # us/Hz
+        inverted: true
+        min_us: 900.0
+        max_us: 2100.0
+        value_min: 5.0            # Hz, band (robot config: f_hover - 2 .. f_hover + 4); see README
+        value_max: 24.0
+        failsafe_us: 2100.0       # motor stop
+      wing_bias_right:
+        channel: 3
+        neutral_us: 1500.0
+        us_per_unit: 763.9437     # us/rad
+        inverted: false
+        min_us: 900.0
+        max_us: 2100.0
+        value_min: -0.7853982
+        value_max: 0.7853982
+
+  safety:
+    command_timeout_s: 0.2        # no /flap/actuators/command for this long -> failsafe
+    pose_timeout_s: 0.1           # no mocap pose for this long -> failsafe (10 frames at 100 Hz)
+    geofence_min_m: [-3.0, -3.0, 0.0]    # world ENU box the robot must stay in
+    geofence_max_m: [3.0, 3.0, 3.5]
+
+  mocap:
+    source: ros                   # ros (PoseStamped topic) | qualisys (qtm-rt client)
+    topic: /mocap/flapper/pose    # vrpn_mocap style: /vrpn_mocap/<body>/pose
+    dropout_s: 0.05               # a gap longer than this between frames counts as a dropout
+    rate_filter_w_n: 188.4956     # rad/s (2 pi 30 Hz): light low-pass on the finite-difference rate
+    rate_filter_zeta: 0.8
+    qualisys:
+      host: 127.0.0.1
+      port: 22223                 # QTM RT little-endian port
+      body: flapper               # 6DOF body name in QTM
+      version: '1.25'             # RT protocol version
+      frames: allframes           # allframes | frequency:N | frequencydivisor:N
+      reconnect_period_s: 1.0
+
+  status_rate_hz: 2.0             # /flap/bridge/status

@@ -1,0 +1,77 @@
+"""Schema of config/bridge.yaml (checked with flap_msgs_py.config) and its loader.
+
+    cfg = load_bridge_config()            # config/bridge.yaml, section 'bridge'
+    cfg['serial']['tx_rate_hz']
+"""
+from __future__ import annotations
+
+import os
+
+from flap_msgs_py.config import Field, config_path, load_config
+
+BRIDGE_CONFIG = 'bridge.yaml'
+
+CHANNEL = {
+    'channel': Field(int, range=(0, 15), doc='RC channel, 0-based'),
+    'neutral_us': Field(float, unit='us', range=(500, 2500), doc='pulse width at joint value 0'),
+    'us_per_unit': Field(float, range=(1e-6, None), doc='us per joint unit (us/rad or us/Hz)'),
+    'inverted': Field(bool, default=False, doc='true: larger values give shorter pulses'),
+    'min_us': Field(float, unit='us', range=(500, 2500)),
+    'max_us': Field(float, unit='us', range=(500, 2500)),
+    'value_min': Field(float, doc='lower joint limit, joint units (rad or Hz)'),
+    'value_max': Field(float, doc='upper joint limit, joint units (rad or Hz)'),
+    'failsafe_us': Field(float, unit='us', range=(500, 2500), default=None,
+                         doc='pulse sent when not armed; default neutral_us'),
+}
+
+SCHEMA = {
+    'serial': {
+        'port': Field(str, doc='serial device path'),
+        'protocol': Field(str, choices=('multiprotocol', 'sbus', 'crsf')),
+        'tx_rate_hz': Field(float, unit='Hz', range=(1.0, 500.0)),
+        'max_gap_s': Field(float, unit='s', range=(0.001, 1.0)),
+        'reconnect_period_s': Field(float, unit='s', range=(0.01, 60.0)),
+        'write_timeout_s': Field(float, unit='s', range=(0.001, 1.0)),
+        'multiprotocol': {
+            'protocol': Field(int, range=(0, 255)),
+            'sub_protocol': Field(int, range=(0, 7)),
+            'rx_num': Field(int, range=(0, 63)),
+            'option': Field(int, range=(-128, 127)),
+            'low_power': Field(bool, default=False),
+            'frame_len': Field(int, choices=(26, 27), default=27),
+        },
+        'crsf_address': Field(int, range=(0, 255), default=0xC8),
+    },
+    'channels': {
+        'count': Field(int, range=(1, 16), default=16),
+        'unused_us': Field(float, unit='us', range=(500, 2500)),
+        'joints': Field(dict, item=CHANNEL, doc='joint name -> channel spec'),
+    },
+    'safety': {
+        'command_timeout_s': Field(float, unit='s', range=(0.001, 10.0)),
+        'pose_timeout_s': Field(float, unit='s', range=(0.001, 10.0)),
+        'geofence_min_m': Field(list, item=Field(float, unit='m'), length=3),
+        'geofence_max_m': Field(list, item=Field(float, unit='m'), length=3),
+    },
+    'mocap': {
+        'source': Field(str, choices=('ros', 'qualisys')),
+        'topic': Field(str),
+        'dropout_s': Field(float, unit='s', range=(0.001, 10.0)),
+        'rate_filter_w_n': Field(float, unit='rad/s', range=(1e-3, None)),
+        'rate_filter_zeta': Field(float, range=(1e-3, 10.0)),
+        'qualisys': {
+            'host': Field(str),
+            'port': Field(int, range=(1, 65535)),
+            'body': Field(str),
+            'version': Field(str),
+            'frames': Field(str),
+            'reconnect_period_s': Field(float, unit='s', range=(0.01, 60.0)),
+        },
+    },
+    'status_rate_hz': Field(float, unit='Hz', range=(0.1, 100.0)),
+}
+
+
+def load_bridge_config(path: str | os.PathLike | None = None) -> dict:
+    """Validated `bridge:` section of config/bridge.yaml (or of path)."""
+    return load_config(config_path(path or BRIDGE_CONFIG), SCHEMA, section='bridge')

@@ -1,0 +1,113 @@
+"""Channel map, safety state machine and mocap processing: pure logic, no ROS, no serial."""
+from __future__ import annotations
+
+import math
+
+import pytest
+import yaml
+
+from flap_msgs_py.config import ConfigError
+from flap_msgs_py.contract import ACTUATOR_JOINTS
+from flap_bridge.channel_map import ChannelMap
+from flap_bridge.config import load_bridge_config
+from flap_bridge.safety import Safety, SafetyConfig, State
+
+
+@pytest.fixture
+def cmap():
+    return ChannelMap.from_config()
+
+
+def test_default_map_is_the_authors(cmap):
+    s = cmap.specs
+    assert (s['rudder'].channel, s['wing_bias_left'].channel, s['flap_frequency'].channel,
+            s['wing_bias_right'].channel) == (0, 1, 2, 3)
+    assert set(cmap.joints) == set(ACTUATOR_JOINTS)
+    fs = cmap.failsafe_us()
+    assert fs[2] == 2100.0                      # motor stop
+    assert fs[0] == fs[1] == fs[3] == 1500.0    # servos neutral
+    # inverted motor: more frequency -> shorter pulse; full throttle is 900 us
+    assert cmap.to_us({'flap_frequency': 20.0})[2] < cmap.to_us({'flap_frequency': 10.0})[2]
+    assert cmap.to_us({'flap_frequency': 1e3})[2] >= 900.0
+
+
+def test_limits_and_round_trip(cmap):
+    vals = {'rudder': 0.3, 'wing_bias_left': -0.5, 'wing_bias_right': 0.2, 'flap_frequency': 15.0}
+    back = cmap.from_us(cmap.to_us(vals))
+    for k, v in vals.items():
+        assert back[k] == pytest.approx(v, abs=1e-9)
+    us = cmap.to_us({'rudder': 10.0, 'wing_bias_left': -10.0})
+    assert 900.0 <= min(us) and max(us) <= 2100.0
+    assert cmap.from_us(us)['rudder'] == pytest.approx(math.pi / 4, abs=1e-6)   # limited to the joint range
+
+
+def test_missing_or_nan_joint_falls_back(cmap):
+    us = cmap.to_us({'rudder': float('nan')})
+    assert us[0] == 1500.0 and us[2] == 2100.0
+    us = cmap.to_us({}, fallback={'rudder': 0.1})
+    assert us[0] == pytest.approx(1500 + 76.39437)
+
+
+def test_bad_channel_map_names_key_and_fix(tmp_path, repo_root):
+    data = yaml.safe_load((repo_root / 'config' / 'bridge.yaml').read_text())
+    data['bridge']['channels']['joints']['rudder']['channel'] = 1
+    p = tmp_path / 'bridge.yaml'
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match='both use channel 1'):
+        ChannelMap.from_config(p)
+    data['bridge']['channels']['joints']['rudder']['channel'] = 'zero'
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"channels.joints.rudder.channel.*Fix"):
+        load_bridge_config(p)
+
+
+def _safety():
+    return Safety(SafetyConfig(0.2, 0.1, (-1.0, -1.0, 0.0), (1.0, 1.0, 2.0)))
+
+
+def test_safety_starts_disarmed_and_arms_only_when_fresh():
+    s = _safety()
+    assert s.state == State.DISARMED and not s.output(0.0)
+    ok, why = s.arm(0.0)
+    assert not ok and 'command' in why
+    s.on_command(1.0)
+    s.on_pose(1.0, (0, 0, 1))
+    assert s.arm(1.05)[0] and s.output(1.05)
+
+
+@pytest.mark.parametrize('scenario', ['command_stale', 'pose_stale', 'nan_pose', 'geofence', 'fault', 'disarm'])
+def test_safety_failsafe_scenarios_latch(scenario):
+    s = _safety()
+    s.on_command(0.0)
+    s.on_pose(0.0, (0, 0, 1))
+    assert s.arm(0.0)[0]
+    t = 0.05
+    if scenario == 'command_stale':
+        s.on_pose(0.25, (0, 0, 1))
+        t = 0.25
+    elif scenario == 'pose_stale':
+        s.on_command(0.15)
+        t = 0.15
+    elif scenario == 'nan_pose':
+        s.on_pose(0.05, (float('nan'), 0, 1), finite=False)
+    elif scenario == 'geofence':
+        s.on_pose(0.05, (0, 1.2, 1))
+    elif scenario == 'fault':
+        s.on_fault(0.05, 'serial write error')
+    else:
+        s.disarm(0.05)
+    assert not s.output(t)
+    assert s.state == (State.DISARMED if scenario == 'disarm' else State.FAILSAFE)
+    # inputs coming back do not clear the latch
+    s.on_command(t + 0.01)
+    s.on_pose(t + 0.01, (0, 0, 1))
+    assert not s.output(t + 0.01)
+    assert s.arm(t + 0.01)[0] and s.output(t + 0.01)
+
+
+def test_rearm_refused_outside_geofence():
+    s = _safety()
+    s.on_command(0.0)
+    s.on_pose(0.0, (0, 0, 2.5))
+    ok, why = s.arm(0.0)
+    assert not ok and 'geofence' in why
