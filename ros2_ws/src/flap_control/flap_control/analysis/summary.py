@@ -1,0 +1,166 @@
+"""From a RunData to the metrics dict of `analyze_bag` (numpy only)."""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from flap_msgs_py import contract as C
+
+from . import metrics as M
+from .runlog import RunData, hold
+
+WRENCH_CHANNELS = ('force_x', 'force_y', 'force_z', 'torque_x', 'torque_y', 'torque_z')
+
+
+def state_series(run: RunData):
+    """(name, Series) of the body state used for scoring: ground truth when the bag has it (simulator),
+    else the measured pose (real flights, ROS graph without ground truth)."""
+    if run.has('ground_truth'):
+        return 'ground_truth', run.series['ground_truth']
+    if run.has('pose'):
+        return 'pose', run.series['pose']
+    return None, None
+
+
+def scored_span(run: RunData) -> tuple[list[float], str]:
+    """([a, b] s, why): the longest airborne segment of an imported flight, else the whole log."""
+    rep = run.import_report or {}
+    segs = rep.get('airborne_segments_s') or []
+    if segs:
+        a, b = max(segs, key=lambda s: s[1] - s[0])
+        return [float(a), float(b)], 'longest airborne segment (flap import: altitude and motor channel)'
+    return [0.0, float(run.duration_s)], 'whole log'
+
+
+def errors(run: RunData) -> dict:
+    """Error signals at the state's sample times: {'t_s', 'psi', 'e_p', 'state'} (None where absent)."""
+    name, st = state_series(run)
+    out = {'state': name, 't_s': None, 'psi': None, 'e_p': None, 'R_d': None, 'p_d': None}
+    if st is None:
+        return out
+    t = st.t_s
+    out['t_s'] = t
+    if run.has('att_sp'):
+        sp = run.series['att_sp']
+        R_d, ok = hold(sp.t_s, sp['R_d'], t)
+        ps = np.full(t.size, np.nan)
+        ps[ok] = M.psi(st['R'][ok], R_d[ok])
+        out['psi'], out['R_d'] = ps, np.where(ok[:, None, None], R_d, np.nan)
+    if run.has('pos_sp'):
+        sp = run.series['pos_sp']
+        p_d, ok = hold(sp.t_s, sp['p_d'], t)
+        ep = np.full(t.size, np.nan)
+        ep[ok] = M.position_error(st['p'][ok], p_d[ok])
+        out['e_p'], out['p_d'] = ep, np.where(ok[:, None], p_d, np.nan)
+    return out
+
+
+def task_kind(run: RunData) -> str | None:
+    """'attitude' (attitude setpoints only, or an imported attitude-hold flight), 'position', or None."""
+    rep = run.import_report or {}
+    if rep.get('task') == 'attitude_hold' and run.has('att_sp'):
+        return 'attitude'
+    if run.has('pos_sp'):
+        return 'position'
+    if run.has('att_sp'):
+        return 'attitude'
+    return None
+
+
+def choose_window(run: RunData, err: dict, window: Sequence[float] | None, settings=None) -> M.Window:
+    """The steady-state window: the one given (s from the first message), else the automatic one."""
+    span, span_why = scored_span(run)
+    if window is not None:
+        t0, t1 = float(window[0]), float(window[1])
+        if not t1 > t0:
+            raise ValueError(f'window [{t0}, {t1}] s: the end must be after the start (--window T0,T1)')
+        return M.Window(t0, t1, 'given by the user', None)
+    kind = task_kind(run)
+    e = err['psi'] if kind == 'attitude' else err['e_p']
+    if e is None or err['t_s'] is None or not np.any(np.isfinite(e)):
+        return M.Window(span[0], span[1], f'no error signal: {span_why}', None)
+    ok = np.isfinite(e)
+    w = M.steady_state_window(err['t_s'][ok], e[ok], span=span, settings=settings)
+    what = 'Psi' if kind == 'attitude' else '|e_p|'
+    return M.Window(w.start_s, w.end_s, f'{w.rule}; error = {what}; span = {span_why}', w.settle_s)
+
+
+def command_limits(run: RunData) -> dict:
+    """{joint: (low, high)} of the actuator commands: from the import report (channel map) for real
+    flights, else from the robot description (flap_sim) when available; {} when unknown."""
+    rep = run.import_report or {}
+    if rep.get('command_limits'):
+        return {k: tuple(v) for k, v in rep['command_limits'].items()}
+    try:
+        from flap_sim.robot import actuator_limits   # sim engineer's robot description
+    except ImportError:
+        return {}
+    try:
+        return dict(actuator_limits())
+    except Exception:   # noqa: BLE001 - limits are optional for the report
+        return {}
+
+
+def _clean(x):
+    """JSON-ready: numpy scalars/arrays -> floats/lists, NaN -> None."""
+    if isinstance(x, dict):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _clean(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    return x
+
+
+def summarize(run: RunData, window: Sequence[float] | None = None, config=None) -> dict:
+    """The metrics dict of `analyze_bag` (see there)."""
+    from .settings import analysis_config, steady_state_settings
+    cfg = analysis_config(config)
+    err = errors(run)
+    win = choose_window(run, err, window, steady_state_settings(config))
+    span, span_why = scored_span(run)
+    out = {'source': str(run.path), 'duration_s': run.duration_s, 'task': task_kind(run),
+           'state_source': err['state'], 'span_s': span, 'span_rule': span_why,
+           'window_s': win.as_list(), 'window_rule': win.rule,
+           'psi_max': None, 'psi_rms': None, 'pos_err_max': None, 'pos_err_rms': None}
+    if err['psi'] is not None:
+        out['psi_max'], out['psi_rms'] = M.max_rms(err['psi'], err['t_s'], win.as_list())
+    if err['e_p'] is not None:
+        out['pos_err_max'], out['pos_err_rms'] = M.max_rms(err['e_p'], err['t_s'], win.as_list())
+    rep = run.import_report or {}
+    if rep:
+        out['airborne_segments_s'] = rep.get('airborne_segments_s')
+        out['import'] = {k: rep[k] for k in ('source_file', 'samples', 'invalid_rotations', 'controller')
+                         if k in rep}
+    out['rates'] = {topic: M.rate_stats(t, cfg['rates']['drop_factor'])
+                    for topic, t in sorted(run.times_ns.items())}
+    lim = command_limits(run)
+    vals = {}
+    for j, s in run.commands.items():
+        m = (s.t_s >= win.start_s) & (s.t_s <= win.end_s)
+        vals[j] = s['value'][m]
+    out['saturation'] = M.saturation_fractions(vals, lim, cfg['saturation']['tolerance_fraction'])
+    out['command_limits'] = {k: list(v) for k, v in lim.items()}
+    out['upsilon'] = None
+    out['cycle_average'] = None
+    if run.has('wrench'):
+        w = run.series['wrench']
+        m = (w.t_s >= win.start_s) & (w.t_s <= win.end_s)
+        sig = np.hstack([w['force'], w['torque']])
+        if m.sum() >= 2:
+            out['upsilon'] = {ch: M.upsilon(sig[m, i], t_s=w.t_s[m]) for i, ch in enumerate(WRENCH_CHANNELS)}
+        f = run.commands.get(C.JOINT_FLAP_FREQUENCY)
+        if f is not None and len(f) and m.sum() >= 2:
+            ph = M.stroke_phase(w.t_s, f.t_s, f['value'])
+            ca = M.cycle_average(w.t_s, sig, ph, win.as_list())
+            if ca is not None:
+                out['cycle_average'] = {'cycles': ca['cycles'],
+                                        'mean': dict(zip(WRENCH_CHANNELS, ca['mean'])),
+                                        'std_of_cycle_means': dict(zip(WRENCH_CHANNELS, ca['std_of_cycle_means']))}
+    return _clean(out)
