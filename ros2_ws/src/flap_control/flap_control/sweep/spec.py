@@ -1,0 +1,398 @@
+"""Sweep specification: what to vary, how often, and what to measure.
+
+A spec is a YAML file with one top-level `sweep:` mapping, checked against `SPEC_SCHEMA` with
+flap_msgs_py.config (a bad spec names the file, the key and the fix):
+
+    sweep:
+      name: gain_attitude_a
+      seed: 7                        # sweep seed; every run's seed derives from it and its index
+      base:
+        scenario: attitude_a         # config/scenarios/attitude_a.yaml (name or path)
+        override:                    # dotted paths into the scenario, applied to every run
+          duration_s: 4.0
+      design: grid                   # grid: Cartesian product of the `values` parameters; zip: aligned lists
+      draws: 1                       # random draws per design point (distributions are drawn per run)
+      parameters:                    # dotted path into the scenario -> how it varies
+        control.attitude.k_R: {values: [1.0, 2.0, 3.0]}
+        control.attitude.k_Omega: {linspace: {start: 0.1, stop: 0.3, num: 3}}
+        wind.speed_m_s: {distribution: uniform, low: 0.0, high: 1.0}
+        robot.mass_scale: {distribution: normal, mean: 1.0, std: 0.05, low: 0.8, high: 1.2}
+        attitude_controller: {distribution: choice, values: [tau1, tau3]}
+      metrics: [psi_max, psi_rms]    # keys of flap_control.analysis.metrics.analyze_bag
+      objective: {metric: psi_rms, goal: min}
+
+Runs are numbered 0..n_runs-1: index = design_point * draws + draw. Run i's random draws and its
+simulation seed come from numpy's SeedSequence(seed, spawn_key=(i,)), so they depend on the sweep
+seed and i alone: not on the executor, the order in which runs finish, or which runs were done
+before (`flap sweep SPEC --only i` reproduces run i by itself).
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from flap_msgs_py.config import ConfigError, Field, config_path, read_yaml, validate
+
+DESIGNS = ('grid', 'zip')
+DISTRIBUTIONS = ('uniform', 'normal', 'loguniform', 'choice')
+GOALS = ('min', 'max')
+# Columns every results row has; parameter and metric names must not collide with them.
+RESERVED_COLUMNS = ('index', 'seed', 'status', 'reason', 'wall_s', 'sim_time_s', 'end_reason', 'bag')
+
+_PARAM_SCHEMA = {
+    'values': Field(list, default=None, doc='discrete values (grid/zip axis, or the pool for choice)'),
+    'linspace': {
+        'start': Field(float), 'stop': Field(float), 'num': Field(int, range=(1, 100000)),
+    },
+    'distribution': Field(str, default=None, choices=DISTRIBUTIONS),
+    'low': Field(float, default=None, doc='uniform/loguniform lower bound; clip bound for normal'),
+    'high': Field(float, default=None, doc='uniform/loguniform upper bound; clip bound for normal'),
+    'mean': Field(float, default=None),
+    'std': Field(float, default=None, range=(0.0, None)),
+    'p': Field(list, default=None, item=Field(float, range=(0.0, 1.0)), doc='choice probabilities'),
+}
+
+SPEC_SCHEMA = {
+    'name': Field(str, default=None, doc='sweep name (default: the spec file stem)'),
+    'seed': Field(int, range=(0, 2**63 - 1), doc='sweep seed'),
+    'base': {
+        'scenario': Field(str, doc='scenario name in config/scenarios/ or a path to a scenario YAML'),
+        'override': Field(dict, default=None, doc='dotted path -> value, applied to every run'),
+    },
+    'design': Field(str, default='grid', choices=DESIGNS),
+    'draws': Field(int, default=1, range=(1, 10_000_000)),
+    'parameters': Field(dict, doc='dotted path -> {values|linspace|distribution ...}'),
+    'metrics': Field(list, item=Field(str)),
+    'objective': {
+        'metric': Field(str, default=None, doc='metric ranked for best/worst (default: first metric)'),
+        'goal': Field(str, default='min', choices=GOALS),
+    },
+}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One swept scenario key.
+
+    path: dotted path into the scenario (e.g. wind.speed_m_s). kind: 'values' (a design axis) or
+    'distribution' (drawn per run). values: the axis values or the choice pool. dist: distribution
+    name; args: its numbers (low/high/mean/std, in the unit of the scenario key).
+    """
+
+    path: str
+    kind: str
+    values: tuple = ()
+    dist: str | None = None
+    args: Mapping[str, float] = field(default_factory=dict)
+    p: tuple | None = None
+
+    @property
+    def numeric(self) -> bool:
+        """True when every value this parameter can take is a number (plots use a numeric axis)."""
+        if self.kind == 'distribution' and self.dist != 'choice':
+            return True
+        return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in self.values)
+
+    def draw(self, rng: np.random.Generator) -> Any:
+        """One random value (distribution parameters only)."""
+        a = self.args
+        if self.dist == 'uniform':
+            return float(rng.uniform(a['low'], a['high']))
+        if self.dist == 'loguniform':
+            return float(math.exp(rng.uniform(math.log(a['low']), math.log(a['high']))))
+        if self.dist == 'normal':
+            x = float(rng.normal(a['mean'], a['std']))
+            lo, hi = a.get('low'), a.get('high')
+            return float(min(max(x, lo if lo is not None else -math.inf), hi if hi is not None else math.inf))
+        if self.dist == 'choice':
+            k = int(rng.choice(len(self.values), p=self.p))
+            return _plain(self.values[k])
+        raise AssertionError(self.dist)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything one run needs, picklable: its index, seed, parameter values and the full scenario."""
+
+    index: int
+    seed: int
+    params: Mapping[str, Any]
+    scenario: Mapping[str, Any]
+    metrics: tuple
+    keep_bag_dir: str | None = None
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep spec (see the module docstring)."""
+
+    name: str
+    seed: int
+    scenario_name: str
+    base_scenario: Mapping[str, Any]
+    override: Mapping[str, Any]
+    design: str
+    draws: int
+    parameters: tuple
+    metrics: tuple
+    objective_metric: str
+    objective_goal: str
+    source: str
+    raw: Mapping[str, Any]
+
+    @property
+    def axes(self) -> tuple:
+        """Parameters with discrete values (design axes), in spec order."""
+        return tuple(p for p in self.parameters if p.kind == 'values')
+
+    @property
+    def random(self) -> tuple:
+        """Parameters drawn at random per run, in spec order."""
+        return tuple(p for p in self.parameters if p.kind == 'distribution')
+
+    @property
+    def n_points(self) -> int:
+        """Number of design points (grid product or zip length; 1 without axes)."""
+        axes = self.axes
+        if not axes:
+            return 1
+        if self.design == 'zip':
+            return len(axes[0].values)
+        return int(np.prod([len(p.values) for p in axes]))
+
+    @property
+    def n_runs(self) -> int:
+        return self.n_points * self.draws
+
+    @property
+    def digest(self) -> str:
+        """Hash of what determines the runs (spec content and base scenario); resume checks it."""
+        blob = json.dumps({'spec': self.raw, 'scenario': self.base_scenario}, sort_keys=True, default=str)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    def point(self, point_index: int) -> dict:
+        """Axis values of one design point."""
+        axes = self.axes
+        if not axes:
+            return {}
+        if self.design == 'zip':
+            return {p.path: _plain(p.values[point_index]) for p in axes}
+        # Row-major over axes in spec order (the last axis varies fastest), like itertools.product.
+        sizes = [len(p.values) for p in axes]
+        idx = np.unravel_index(point_index, sizes)
+        return {p.path: _plain(p.values[int(k)]) for p, k in zip(axes, idx)}
+
+    def run(self, index: int, keep_bag_dir: str | None = None) -> RunSpec:
+        """The RunSpec of run `index`: a pure function of (spec, index)."""
+        if not 0 <= index < self.n_runs:
+            raise ConfigError(f'{self.source}: run index {index} is out of range: this sweep has runs '
+                              f'0..{self.n_runs - 1}. Fix: pass an index in that range')
+        params_ss, sim_ss = np.random.SeedSequence(self.seed, spawn_key=(index,)).spawn(2)
+        rng = np.random.default_rng(params_ss)
+        params = self.point(index // self.draws)
+        for p in self.random:
+            params[p.path] = p.draw(rng)
+        seed = int(sim_ss.generate_state(1, dtype=np.uint32)[0])
+        scenario = apply_overrides(self.base_scenario, self.override, self.source, 'base.override')
+        scenario = apply_overrides(scenario, params, self.source, 'parameters')
+        scenario['seed'] = seed
+        return RunSpec(index=index, seed=seed, params=params, scenario=scenario, metrics=self.metrics,
+                       keep_bag_dir=keep_bag_dir)
+
+    def runs(self, indices=None, keep_bag_dir: str | None = None) -> list:
+        """RunSpecs for the given indices (default: all)."""
+        idx = range(self.n_runs) if indices is None else indices
+        return [self.run(int(i), keep_bag_dir) for i in idx]
+
+
+def _plain(v: Any) -> Any:
+    """numpy scalars -> Python scalars (picklable, YAML/Parquet friendly)."""
+    return v.item() if isinstance(v, np.generic) else v
+
+
+def set_path(tree: dict, path: str, value: Any, source: str = '<spec>', where: str = 'parameters') -> None:
+    """Set tree[a][b][c] = value for path 'a.b.c' (in place).
+
+    Intermediate mappings are created when missing (a scenario may leave a section to its defaults);
+    walking into a value that is not a mapping is an error naming the path.
+    """
+    keys = path.split('.')
+    if not all(keys):
+        raise ConfigError(f'{source}: key {where}.{path!r}: empty part in dotted path. '
+                          f'Fix: write it as section.key (e.g. wind.speed_m_s)')
+    node = tree
+    for depth, k in enumerate(keys[:-1]):
+        nxt = node.get(k)
+        if nxt is None:
+            nxt = node[k] = {}
+        elif not isinstance(nxt, dict):
+            done = '.'.join(keys[:depth + 1])
+            raise ConfigError(f'{source}: key {where}.{path!r}: {done!r} is a {type(nxt).__name__} '
+                              f'({nxt!r}) in the scenario, not a section. Fix: address a key inside a '
+                              f'mapping, or vary {done!r} itself')
+        node = nxt
+    node[keys[-1]] = copy.deepcopy(value)
+
+
+def get_path(tree: Mapping, path: str, default: Any = None) -> Any:
+    node: Any = tree
+    for k in path.split('.'):
+        if not isinstance(node, Mapping) or k not in node:
+            return default
+        node = node[k]
+    return node
+
+
+def apply_overrides(scenario: Mapping, overrides: Mapping | None, source: str, where: str) -> dict:
+    """A deep copy of scenario with each dotted path of overrides set."""
+    out = copy.deepcopy(dict(scenario))
+    for path, value in (overrides or {}).items():
+        set_path(out, str(path), value, source, where)
+    return out
+
+
+def _parse_parameter(path: str, raw: Any, source: str, design: str) -> Parameter:
+    where = f'sweep.parameters.{path}'
+    if not isinstance(raw, Mapping):
+        raise ConfigError(f'{source}: key {where!r}: expected a mapping such as {{values: [..]}} or '
+                          f'{{distribution: uniform, low: .., high: ..}}, got {raw!r}. Fix: write one of those')
+    cfg = validate(raw, _PARAM_SCHEMA | {'linspace': Field(dict, default=None)}, source, where)
+    given = [k for k in ('values', 'linspace', 'distribution') if cfg[k] is not None]
+    if cfg['distribution'] == 'choice':
+        given.remove('values') if 'values' in given else None
+    if len(given) != 1:
+        raise ConfigError(f'{source}: key {where!r}: give exactly one of values, linspace or distribution '
+                          f'(got {given or "none"}). Fix: keep one of them')
+    if cfg['linspace'] is not None:
+        ls = validate(cfg['linspace'], _PARAM_SCHEMA['linspace'], source, f'{where}.linspace')
+        vals = tuple(float(v) for v in np.linspace(ls['start'], ls['stop'], ls['num']))
+        return Parameter(path, 'values', vals)
+    if cfg['values'] is not None and cfg['distribution'] is None:
+        vals = tuple(cfg['values'])
+        _check_values(vals, source, f'{where}.values')
+        if design == 'grid' and len(set(map(repr, vals))) != len(vals):
+            raise ConfigError(f'{source}: key {where + ".values"!r}: repeated values {list(vals)}. '
+                              f'Fix: list each value once (use draws: N for repetitions)')
+        return Parameter(path, 'values', vals)
+    dist = cfg['distribution']
+    need = {'uniform': ('low', 'high'), 'loguniform': ('low', 'high'), 'normal': ('mean', 'std'),
+            'choice': ()}[dist]
+    for k in need:
+        if cfg[k] is None:
+            raise ConfigError(f'{source}: key {where}.{k!r}: missing for distribution {dist}. '
+                              f'Fix: add {k}: <number>')
+    args = {k: cfg[k] for k in ('low', 'high', 'mean', 'std') if cfg[k] is not None}
+    if dist in ('uniform', 'loguniform') and not args['low'] < args['high']:
+        raise ConfigError(f'{source}: key {where!r}: low ({args["low"]}) must be below high ({args["high"]}). '
+                          f'Fix: swap or correct them')
+    if dist == 'loguniform' and args['low'] <= 0:
+        raise ConfigError(f'{source}: key {where}.low: loguniform needs low > 0, got {args["low"]}. '
+                          f'Fix: give a positive lower bound')
+    if dist == 'choice':
+        vals = tuple(cfg['values'] or ())
+        if not vals:
+            raise ConfigError(f'{source}: key {where}.values: choice needs a non-empty values list. '
+                              f'Fix: add values: [a, b, ...]')
+        _check_values(vals, source, f'{where}.values')
+        p = cfg['p']
+        if p is not None:
+            if len(p) != len(vals) or not math.isclose(sum(p), 1.0, abs_tol=1e-9):
+                raise ConfigError(f'{source}: key {where}.p: needs {len(vals)} probabilities summing to 1, '
+                                  f'got {p}. Fix: give one probability per value, summing to 1')
+            p = tuple(p)
+        return Parameter(path, 'distribution', vals, 'choice', {}, p)
+    return Parameter(path, 'distribution', (), dist, args)
+
+
+def _check_values(vals: tuple, source: str, where: str) -> None:
+    if not vals:
+        raise ConfigError(f'{source}: key {where!r}: empty list. Fix: give at least one value')
+    nums = [isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals]
+    strs = [isinstance(v, str) for v in vals]
+    bools = [isinstance(v, bool) for v in vals]
+    if not (all(nums) or all(strs) or all(bools)):
+        raise ConfigError(f'{source}: key {where!r}: values mix types ({list(vals)}); a results column '
+                          f'has one type. Fix: use all numbers, all strings or all true/false')
+    if all(nums) and not all(math.isfinite(v) for v in vals):
+        raise ConfigError(f'{source}: key {where!r}: non-finite value in {list(vals)}. Fix: use finite numbers')
+
+
+def scenario_file(name: str) -> Path:
+    """Path of a scenario: a path to a YAML file, or a name in config/scenarios/."""
+    p = Path(name)
+    if p.suffix in ('.yaml', '.yml') and p.exists():
+        return p
+    cand = config_path(os.path.join('scenarios', name if name.endswith(('.yaml', '.yml')) else name + '.yaml'))
+    return cand
+
+
+def load_spec(path: str | os.PathLike) -> SweepSpec:
+    """Read and check a sweep spec; raises ConfigError naming the key and the fix."""
+    p = Path(path)
+    data = read_yaml(p)
+    source = str(p)
+    if not isinstance(data, Mapping) or 'sweep' not in data:
+        raise ConfigError(f'{source}: key \'sweep\': missing required section. Fix: put the spec under a '
+                          f'top-level sweep: mapping')
+    return spec_from_dict(data['sweep'], source, default_name=p.stem)
+
+
+def spec_from_dict(raw: Mapping, source: str = '<spec>', default_name: str = 'sweep',
+                   base_scenario: Mapping | None = None) -> SweepSpec:
+    """Check a `sweep:` mapping (see load_spec). base_scenario: use this dict instead of reading the file."""
+    cfg = validate(raw, SPEC_SCHEMA | {'objective': Field(dict, default=None)}, source, 'sweep')
+    obj = validate(cfg['objective'] or {}, SPEC_SCHEMA['objective'], source, 'sweep.objective')
+    base = validate(cfg['base'], SPEC_SCHEMA['base'], source, 'sweep.base')
+    design = cfg['design']
+    params_raw = cfg['parameters']
+    if not params_raw:
+        raise ConfigError(f'{source}: key \'sweep.parameters\': empty. Fix: name at least one scenario key '
+                          f'to vary, e.g. wind.speed_m_s: {{values: [0.0, 0.5]}}')
+    params = tuple(_parse_parameter(str(k), v, source, design) for k, v in params_raw.items())
+    metrics = tuple(cfg['metrics'])
+    if not metrics:
+        raise ConfigError(f'{source}: key \'sweep.metrics\': empty. Fix: list metrics such as [psi_max, psi_rms]')
+    for name in [p.path for p in params] + list(metrics):
+        if name in RESERVED_COLUMNS:
+            raise ConfigError(f'{source}: key {name!r}: collides with the results column of that name. '
+                              f'Fix: the reserved names are {list(RESERVED_COLUMNS)}')
+    dup = set(p.path for p in params) & set(metrics)
+    if dup:
+        raise ConfigError(f'{source}: key {sorted(dup)[0]!r}: both a parameter and a metric. Fix: rename one')
+    axes = [p for p in params if p.kind == 'values']
+    if design == 'zip' and axes:
+        lens = {p.path: len(p.values) for p in axes}
+        if len(set(lens.values())) != 1:
+            raise ConfigError(f'{source}: key \'sweep.design\': zip needs value lists of one length, got '
+                              f'{lens}. Fix: make them equal or use design: grid')
+    metric = obj['metric'] or metrics[0]
+    if metric not in metrics:
+        raise ConfigError(f'{source}: key \'sweep.objective.metric\': {metric!r} is not among the metrics '
+                          f'{list(metrics)}. Fix: add it to metrics or pick one of them')
+    scenario_name = base['scenario']
+    if base_scenario is None:
+        f = scenario_file(scenario_name)
+        if not f.is_file():
+            avail = sorted(x.stem for x in f.parent.glob('*.yaml')) if f.parent.is_dir() else []
+            raise ConfigError(f'{source}: key \'sweep.base.scenario\': scenario {scenario_name!r} not found '
+                              f'({f}). Fix: use one of {avail} or a path to a scenario YAML')
+        base_scenario = read_yaml(f) or {}
+    if not isinstance(base_scenario, Mapping):
+        raise ConfigError(f'{source}: key \'sweep.base.scenario\': {scenario_name!r} is not a mapping. '
+                          f'Fix: point at a scenario YAML')
+    spec = SweepSpec(name=cfg['name'] or default_name, seed=cfg['seed'], scenario_name=scenario_name,
+                     base_scenario=copy.deepcopy(dict(base_scenario)), override=dict(base['override'] or {}),
+                     design=design, draws=cfg['draws'], parameters=params, metrics=metrics,
+                     objective_metric=metric, objective_goal=obj['goal'], source=source,
+                     raw=copy.deepcopy(dict(raw)))
+    spec.run(0)  # walks every dotted path once: a path into a non-section fails here, not mid-sweep
+    return spec
+
