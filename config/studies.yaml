@@ -1,0 +1,43 @@
+# Aerodynamic studies (`flap study NAME`): which cases, how long to settle, how many cycles to average.
+# Read through flap_sim.studies.params.SCHEMA (types, units, ranges). Angles accept "22.5 deg".
+# Every case runs the robot with its body held fixed (the simulator's fixed-body mode) at the
+# study pose, lets the passive pitch and the wake settle, then averages over whole flapping cycles.
+studies:
+  robot: xwing                     # robot name (config/robots/<name>.yaml) or path
+  strip_velocity: strip_point      # strip_point (default, physically right) | wing_com_plus_offset (authors' convention)
+  settle_cycles: 6                 # 1: whole flapping cycles discarded before averaging
+  settle_min_s: 0.6                # s: and at least this long (the wake delay needs its history)
+  average_cycles: 6                # 1: whole cycles averaged
+  record_cycles: 2                 # 1: last cycles of each case written to the study's MCAP
+  # Frequency sweeps: the paper's band and the robot's own band (f_hover - 2 .. f_hover + 4 Hz).
+  sweep_min_hz: 5.0                # Hz: paper's sweeps start at 5 Hz
+  sweep_max_hz: 19.0               # Hz: paper's sweeps end at 19 Hz; extended to cover the robot's band
+  passive_rotation:
+    # The paper's cases (k = 0.025 N m/rad): 10 Hz, 15 Hz, 15 Hz with 3 m/s wind along world z;
+    # the same are repeated at the robot's hover frequency when `at_hover` is true.
+    spring_stiffness: 0.025        # N m/rad: the paper's k; the study checks the robot carries it
+    cases:
+      - {freq_hz: 10.0, wind_z_mps: 0.0}
+      - {freq_hz: 15.0, wind_z_mps: 0.0}
+      - {freq_hz: 15.0, wind_z_mps: 3.0}
+    at_hover: true
+    cycles_shown: 3                # 1: cycles plotted per case
+  induced_delay:
+    freq_step_hz: 1.0              # Hz
+  averaged_wrench:
+    freq_step_hz: 2.0              # Hz
+    pitch_commands: ["-22.5 deg", 0.0, "22.5 deg"]   # rad: pi/8 steps (MODEL.md 4.7 cases a..i)
+    yaw_commands: ["-22.5 deg", 0.0, "22.5 deg"]     # rad
+  rudder_wrench:
+    freq_step_hz: 2.0              # Hz
+    roll_commands: ["-67.5 deg", "-45 deg", "-22.5 deg", 0.0, "22.5 deg", "45 deg", "67.5 deg"]  # rad
+  free_flow:
+    freq_step_hz: 2.0              # Hz
+    speed: 1.0                     # m/s: free flow (wind) along +-X and +-Y of the body
+    directions: ["+X", "-X", "+Y", "-Y"]
+  trim:
+    freq_min_hz: 5.0               # Hz: thrust-vs-weight report from 5 ...
+    freq_max_hz: 25.0              # Hz: ... to 25 Hz
+    freq_step_hz: 1.0              # Hz
+    band_below_hz: 2.0             # Hz: controller band = f_hover - band_below ...
+    band_above_hz: 4.0             # Hz: ... f_hover + band_above (MODEL.md section 1)

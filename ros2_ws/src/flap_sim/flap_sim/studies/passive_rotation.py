@@ -1,0 +1,124 @@
+"""passive_rotation: stroke and passive pitch angles over cycles.
+
+The paper's cases (k = 0.025 N m/rad): 10 Hz, 15 Hz, and 15 Hz with a 3 m/s wind along world z
+(+z, i.e. the air moving up past the upright robot), plus the same at the robot's hover frequency.
+Per case: the time series of the last `cycles_shown` cycles (CSV), and a summary (pitch amplitude,
+its lag behind the stroke, see signals.pitch_lag) in NAME_summary.csv.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .context import StudyContext
+from .signals import pitch_lag
+
+
+def build(ctx: StudyContext):
+    p = ctx.params['passive_rotation']
+    k = p['spring_stiffness']
+    for wing, kw in ctx.robot.spring_stiffness.items():
+        if kw is not None and not math.isclose(kw, k, rel_tol=1e-6):
+            ctx.notes.append(f'wing {wing} spring {kw} N m/rad differs from the study k = {k} N m/rad '
+                             f'(the robot config sets it)')
+    cases = [(c['freq_hz'], c['wind_z_mps'], 'paper') for c in p['cases']]
+    if p['at_hover']:
+        if ctx.robot.f_hover_hz is None:
+            ctx.notes.append('robot has no f_hover yet: run `flap study trim` first; hover cases skipped')
+        else:
+            winds = list(dict.fromkeys(c['wind_z_mps'] for c in p['cases']))
+            cases += [(ctx.robot.f_hover_hz, wz, 'hover') for wz in winds]
+    specs = []
+    n_shown = p['cycles_shown']
+    for i, (f, wz, kind) in enumerate(cases):
+        label = f'{f:g}Hz' + (f'_wind{wz:+g}mps' if wz else '') + ('_hover' if kind == 'hover' else '')
+        specs.append(ctx.spec(i, label, f, wind_world_mps=(0.0, 0.0, float(wz)),
+                              average_cycles=max(n_shown, ctx.params['average_cycles']),
+                              params={'case': label, 'wind_z_mps': wz, 'kind': kind}))
+    return specs
+
+
+def summarize(res) -> list[dict]:
+    """One row per wing: pitch amplitude and lag against its drive's stroke."""
+    rows = []
+    f = res.spec.freq_hz
+    drives = list(res.stroke_rad)
+    for wi, (wing, dev) in enumerate(res.pitch_dev_rad.items()):
+        stroke = res.stroke_rad[_drive_for(wing, drives, wi)]
+        lag = pitch_lag(stroke, dev, res.t_s, f)
+        rows.append({'case': res.spec.label, 'freq_hz': f, 'wind_z_mps': res.spec.wind_world_mps[2], 'wing': wing,
+                     'pitch_amplitude_rad': lag['amplitude_rad'], 'pitch_amplitude_deg': math.degrees(lag['amplitude_rad']),
+                     'pitch_fundamental_rad': lag['fundamental_rad'],
+                     'stroke_amplitude_rad': lag['stroke_amplitude_rad'],
+                     'pitch_lag_rad': lag['lag_rad'], 'pitch_lag_deg': math.degrees(lag['lag_rad']),
+                     'pitch_lag_s': lag['lag_s'],
+                     'phase_to_stroke_deg': math.degrees(lag['phase_to_stroke_rad'])})
+    return rows
+
+
+def _drive_for(wing: str, drives: list[str], index: int) -> str:
+    """The stroke drive a wing follows: a drive named in the wing's name, else the first drive."""
+    for d in drives:
+        if d in wing or wing in d:
+            return d
+    return drives[0]
+
+
+SUMMARY_COLUMNS = ['case', 'freq_hz', 'wind_z_mps', 'wing', 'pitch_amplitude_rad', 'pitch_amplitude_deg',
+                   'pitch_fundamental_rad', 'stroke_amplitude_rad', 'pitch_lag_rad', 'pitch_lag_deg',
+                   'pitch_lag_s', 'phase_to_stroke_deg']
+
+
+def reduce(ctx: StudyContext, results):
+    n_shown = ctx.params['passive_rotation']['cycles_shown']
+    wings = list(results[0].pitch_dev_rad)
+    drives = list(results[0].stroke_rad)
+    cols = (['case', 'freq_hz', 'wind_z_mps', 't_s', 'cycle'] + [f'stroke_{d}_rad' for d in drives]
+            + [f'pitch_{w}_rad' for w in wings])
+    rows, summary = [], []
+    for res in results:
+        f = res.spec.freq_hz
+        t = res.t_s
+        keep = t > t[-1] - n_shown / f - 1e-9
+        t0 = t[keep][0]
+        for k in np.flatnonzero(keep):
+            row = {'case': res.spec.label, 'freq_hz': f, 'wind_z_mps': res.spec.wind_world_mps[2],
+                   't_s': t[k] - t0, 'cycle': (t[k] - t0) * f}
+            row.update({f'stroke_{d}_rad': res.stroke_rad[d][k] for d in drives})
+            row.update({f'pitch_{w}_rad': res.pitch_dev_rad[w][k] for w in wings})
+            rows.append(row)
+        summary += summarize(res)
+    return cols, rows, summary
+
+
+def plot(ctx: StudyContext, results, summary, path):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    n_shown = ctx.params['passive_rotation']['cycles_shown']
+    n = len(results)
+    fig, axes = plt.subplots(n, 1, figsize=(11, 2.6 * n), squeeze=False)
+    for ax, res in zip(axes[:, 0], results):
+        f = res.spec.freq_hz
+        t = res.t_s
+        keep = t > t[-1] - n_shown / f - 1e-9
+        cyc = (t[keep] - t[keep][0]) * f
+        for d, s in res.stroke_rad.items():
+            ax.plot(cyc, np.degrees(s[keep]), 'k-', lw=1.6, label=f'stroke {d}')
+        for w, p in res.pitch_dev_rad.items():
+            ax.plot(cyc, np.degrees(p[keep]), lw=1.0, label=f'pitch {w} (minus bias)')
+        srows = [r for r in summary if r['case'] == res.spec.label]
+        txt = ', '.join(f"{r['wing']}: {r['pitch_amplitude_deg']:.0f} deg, lag {r['pitch_lag_deg']:.0f} deg"
+                        for r in srows[:2])
+        ax.set_title(f'{res.spec.label}: {txt}', fontsize=9)
+        ax.set_ylabel('angle [deg]')
+        ax.axhline(0, color='k', lw=0.4)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, ncol=3, loc='upper right')
+    axes[-1, 0].set_xlabel('flapping cycles')
+    fig.suptitle(f'passive rotation - robot {ctx.robot.name}, strip velocity {ctx.strip_velocity}', fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

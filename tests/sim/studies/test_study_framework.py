@@ -1,0 +1,93 @@
+"""The study framework without the simulator: parameters, grids, signal statistics, trim maths, CSV."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from flap_msgs_py.config import ConfigError
+from flap_sim.studies import params as P
+from flap_sim.studies.output import read_csv, write_csv
+from flap_sim.studies.signals import dominant_harmonic, fundamental, pitch_lag, upsilon
+from flap_sim.studies.trim import hover_frequency
+
+
+def test_config_loads_and_has_paper_cases():
+    p = P.load_study_params()
+    assert p['strip_velocity'] in P.STRIP_VELOCITY_CHOICES
+    freqs = [c['freq_hz'] for c in p['passive_rotation']['cases']]
+    assert freqs == [10.0, 15.0, 15.0]
+    assert p['passive_rotation']['cases'][2]['wind_z_mps'] == 3.0
+    assert len(p['averaged_wrench']['pitch_commands']) * len(p['averaged_wrench']['yaw_commands']) == 9
+    assert len(p['rudder_wrench']['roll_commands']) == 7
+    assert p['rudder_wrench']['roll_commands'][0] == pytest.approx(-3 * math.pi / 8)
+
+
+def test_bad_config_names_key_and_fix(tmp_path):
+    text = (P.config_path('studies.yaml').read_text().replace('speed: 1.0', 'speed: "1.0 rad"'))
+    bad = tmp_path / 'studies.yaml'
+    bad.write_text(text)
+    with pytest.raises(ConfigError, match=r"free_flow\.speed.*Fix"):
+        P.load_study_params(bad)
+
+
+def test_sweep_covers_paper_band_and_robot_band():
+    p = P.load_study_params()
+    f = P.sweep_frequencies(p, 2.0, f_hover_hz=19.4, band_above_hz=4.0)
+    assert f[0] == 5.0 and np.allclose(np.diff(f), 2.0)
+    assert f[-1] >= 23.4 and f[-2] < 23.4
+    f = P.sweep_frequencies(p, 1.0, f_hover_hz=None, band_above_hz=4.0)
+    assert f[-1] == 19.0 and len(f) == 15
+
+
+def test_case_timing_whole_cycles():
+    p = P.load_study_params()
+    t = P.case_timing(p, 5.0)
+    assert t.settle_s >= p['settle_min_s'] and (t.settle_s * 5.0) == pytest.approx(round(t.settle_s * 5.0))
+    assert t.average_s == pytest.approx(p['average_cycles'] / 5.0)
+
+
+def test_upsilon_of_constant_is_zero_and_of_sine_known():
+    dt = 1e-4
+    assert upsilon(np.full(1000, 3.0), dt) < 1e-6  # round-off only
+    f = 10.0
+    t = np.arange(0, 1.0, dt)
+    # sum of (sin(wt)) dt over half a cycle = 2 / w; upsilon = sqrt(2 / w)
+    assert upsilon(np.sin(2 * math.pi * f * t), dt) == pytest.approx(math.sqrt(2 / (2 * math.pi * f)), rel=1e-3)
+
+
+def test_pitch_lag_detects_delay_and_sign():
+    f = 12.0
+    t = np.arange(0, 3 / f, 1e-4)
+    w = 2 * math.pi * f
+    stroke = 0.4 * np.sin(w * t)
+    for lag_deg, sign in ((20.0, -1.0), (35.0, 1.0), (-10.0, -1.0)):
+        # deviation follows sign * stroke velocity, delayed by lag
+        dev = sign * 0.6 * np.cos(w * t - math.radians(lag_deg))
+        r = pitch_lag(stroke, dev, t, f)
+        assert math.degrees(r['lag_rad']) == pytest.approx(lag_deg, abs=0.1)
+        assert r['sign'] == sign
+        assert r['amplitude_rad'] == pytest.approx(0.6, rel=1e-3)
+
+
+def test_dominant_harmonic_and_fundamental():
+    f = 8.0
+    t = np.arange(0, 4 / f, 1e-4)
+    x = 0.1 * np.sin(2 * math.pi * f * t) + 0.5 * np.sin(2 * 2 * math.pi * f * t + 0.3) + 2.0
+    assert dominant_harmonic(x, t, f) == 2
+    amp, ph = fundamental(x, t, f, 2)
+    assert amp == pytest.approx(0.5, rel=1e-6) and ph == pytest.approx(0.3, abs=1e-6)
+
+
+def test_hover_frequency_interpolates_first_crossing():
+    f = [5, 10, 15, 20, 25]
+    T = [0.01, 0.05, 0.15, 0.35, 0.55]
+    assert hover_frequency(f, T, 0.25) == pytest.approx(17.5)
+    assert hover_frequency(f, T, 1.0) is None
+
+
+def test_csv_roundtrip_has_header_and_units(tmp_path):
+    path = write_csv(tmp_path / 'x.csv', ['freq_hz', 'force_z_N'], [{'freq_hz': 5.0, 'force_z_N': 0.125}])
+    rows = read_csv(path)
+    assert list(rows[0]) == ['freq_hz', 'force_z_N'] and float(rows[0]['force_z_N']) == 0.125
