@@ -164,14 +164,14 @@ def import_flight(mat_path, out_dir, name: str | None = None, config=None) -> di
     tol = cfg['import']['rotation_tolerance']
 
     def fix(Rs):
-        bad = 0
+        bad = []
         out = np.empty_like(Rs)
         for i, R in enumerate(Rs):
             dev = max(abs(np.linalg.det(R) - 1.0), float(np.linalg.norm(R.T @ R - np.eye(3))))
             if not np.all(np.isfinite(R)):
                 raise ImportError_(f'{mat_path}: non-finite rotation matrix at sample {i}')
             if dev > tol:
-                bad += 1
+                bad.append(i)
             out[i] = orthonormalize(R)
         return out, bad
 
@@ -228,8 +228,11 @@ def import_flight(mat_path, out_dir, name: str | None = None, config=None) -> di
                           f"farther than {cfg['airborne']['motor_stop_margin_us']} us from its stop pulse; "
                           f"gaps <= {cfg['airborne']['merge_gap_s']} s bridged, segments < "
                           f"{cfg['airborne']['min_duration_s']} s dropped; times from the first message"),
-        'invalid_rotations': {'record_Flapper_att': int(bad_R), 'record_R_d': int(bad_Rd),
+        'invalid_rotations': {'record_Flapper_att': len(bad_R), 'record_R_d': len(bad_Rd),
                               'tolerance': tol, 'fix': 'projected to the nearest rotation (SVD)'},
+        # stamps (s from the first message) of the samples whose logged R was not a rotation:
+        # `flap analyze` leaves them out of the attitude metrics
+        'invalid_rotation_times_s': sorted(set(float(t_rel[i]) for i in bad_R + bad_Rd)),
         'command_limits': command_limits(cmap),
         'not_imported': ['record_Sensor_data (raw QTM mm/deg, same pose as record_p)',
                          'record_com (normalised channel commands before the PWM scale)'],
@@ -239,17 +242,19 @@ def import_flight(mat_path, out_dir, name: str | None = None, config=None) -> di
 
 
 def motor_running(cmap, pwm_us: np.ndarray, margin_us: float) -> np.ndarray:
-    """True per sample where the motor channel is farther than margin_us from its stop pulse."""
-    ch, stop_us = cmap.motor_stop()
-    return np.abs(np.asarray(pwm_us)[:, ch] - stop_us) > margin_us
+    """True per sample where the motor channel is farther than margin_us from its stop pulse.
+
+    The motor is the flap_frequency channel of the map; its stop pulse is its failsafe pulse.
+    """
+    from flap_msgs_py.contract import JOINT_FLAP_FREQUENCY
+    spec = cmap.specs[JOINT_FLAP_FREQUENCY]
+    return np.abs(np.asarray(pwm_us, dtype=float)[:, spec.channel] - spec.failsafe_us) > margin_us
 
 
 def command_limits(cmap) -> dict:
-    """{joint: [low, high]} of each command: the PWM limits through the inverse channel map."""
-    lo_us, hi_us = cmap.pwm_limits_us()
-    a = dict(cmap.from_us([lo_us] * cmap.channel_count()))
-    b = dict(cmap.from_us([hi_us] * cmap.channel_count()))
-    return {k: sorted([float(a[k]), float(b[k])]) for k in a if k in b}
+    """{joint: [low, high]}: each channel's PWM limits [min_us, max_us] through the inverse map."""
+    return {j: sorted([s.us_to_value(s.min_us) + 0.0, s.us_to_value(s.max_us) + 0.0])
+            for j, s in cmap.specs.items()}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -37,7 +37,8 @@ def scored_span(run: RunData) -> tuple[list[float], str]:
 def errors(run: RunData) -> dict:
     """Error signals at the state's sample times: {'t_s', 'psi', 'e_p', 'state'} (None where absent)."""
     name, st = state_series(run)
-    out = {'state': name, 't_s': None, 'psi': None, 'e_p': None, 'R_d': None, 'p_d': None}
+    out = {'state': name, 't_s': None, 'psi': None, 'e_p': None, 'R_d': None, 'p_d': None,
+           'psi_identity': None}
     if st is None:
         return out
     t = st.t_s
@@ -47,7 +48,11 @@ def errors(run: RunData) -> dict:
         R_d, ok = hold(sp.t_s, sp['R_d'], t)
         ps = np.full(t.size, np.nan)
         ps[ok] = M.psi(st['R'][ok], R_d[ok])
+        bad = (run.import_report or {}).get('invalid_rotation_times_s') or []
+        if bad:   # the log's R was not a rotation there (mocap glitch): leave those samples out
+            ps[np.isin(np.round(t * 1e6), np.round(np.asarray(bad) * 1e6))] = np.nan
         out['psi'], out['R_d'] = ps, np.where(ok[:, None, None], R_d, np.nan)
+        out['psi_identity'] = M.psi(st['R'], np.broadcast_to(np.eye(3), st['R'].shape))
     if run.has('pos_sp'):
         sp = run.series['pos_sp']
         p_d, ok = hold(sp.t_s, sp['p_d'], t)
@@ -85,6 +90,19 @@ def choose_window(run: RunData, err: dict, window: Sequence[float] | None, setti
     w = M.steady_state_window(err['t_s'][ok], e[ok], span=span, settings=settings)
     what = 'Psi' if kind == 'attitude' else '|e_p|'
     return M.Window(w.start_s, w.end_s, f'{w.rule}; error = {what}; span = {span_why}', w.settle_s)
+
+
+def segment_metrics(run: RunData, err: dict, seg) -> dict:
+    """Metrics of one airborne segment [a, b] s with its own automatic window."""
+    from .settings import steady_state_settings
+    kind = task_kind(run)
+    e = err['psi'] if kind == 'attitude' else err['e_p']
+    ok = np.isfinite(e)
+    w = M.steady_state_window(err['t_s'][ok], e[ok], span=seg, settings=steady_state_settings())
+    out = {'span_s': [float(seg[0]), float(seg[1])], 'window_s': w.as_list()}
+    out['psi_max'], out['psi_rms'] = M.max_rms(err['psi'], err['t_s'], w.as_list())
+    out['pos_err_max'], out['pos_err_rms'] = M.max_rms(err['e_p'], err['t_s'], w.as_list())
+    return out
 
 
 def command_limits(run: RunData) -> dict:
@@ -136,6 +154,13 @@ def summarize(run: RunData, window: Sequence[float] | None = None, config=None) 
     rep = run.import_report or {}
     if rep:
         out['airborne_segments_s'] = rep.get('airborne_segments_s')
+        out['invalid_rotation_samples_excluded'] = len(rep.get('invalid_rotation_times_s') or [])
+        if err['psi_identity'] is not None and rep.get('task') == 'attitude_hold':
+            # the flights hold the identity attitude: Psi(R, I) beside Psi(R, R_d of the log)
+            pi = err['psi_identity'].copy()
+            pi[~np.isfinite(err['psi'])] = np.nan
+            out['psi_identity_max'], out['psi_identity_rms'] = M.max_rms(pi, err['t_s'], win.as_list())
+        out['segments'] = [segment_metrics(run, err, s) for s in rep.get('airborne_segments_s') or []]
         out['import'] = {k: rep[k] for k in ('source_file', 'samples', 'invalid_rotations', 'controller')
                          if k in rep}
     out['rates'] = {topic: M.rate_stats(t, cfg['rates']['drop_factor'])
