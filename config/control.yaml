@@ -1,0 +1,90 @@
+# Flight-control gains and limits (MODEL.md section 4; paper values unchanged), in the ROS
+# `node: {ros__parameters: ...}` shape. Read by flap_control.params (schemas with units and ranges)
+# for the nodes and for the embedded ControlStack alike. Robot properties (mass, f_hover, frequency
+# band) are NOT here: they come from the robot's config (trim study).
+filter_node:
+  ros__parameters:
+    w_n: 50.26548245743669          # rad/s, 2 pi 8 (MODEL.md 4.1)
+    zeta: 0.8                       # 1
+    max_gap_s: 0.1                  # s, longer IMU gap restarts the filter
+    publish_period_s: 0.01          # s, publish filtered rates once per control tick (0: every sample)
+    input_timeout_s: 0.1            # s, unused by the filter (kept for the common guard)
+eso_node:
+  ros__parameters:
+    G_p: [20.0, 20.0, 20.0]         # MODEL.md 4.4
+    G_v: [10.0, 10.0, 10.0]
+    G_z: [5.0, 5.0, 5.0]
+    rho_e: 0.5
+    max_gap_s: 0.2                  # s, longer pose gap restarts the observer
+    max_dt_s: 0.02                  # s, largest Euler step
+    publish_period_s: 0.01          # s, publish odom/disturbance once per control tick (0: every sample)
+    input_timeout_s: 0.1            # s, thrust command older than this -> observer uses hover thrust
+reference_node:
+  ros__parameters:
+    task: hover                     # name in config/tasks.yaml
+    control_period_s: 0.01          # s, control tick (MODEL.md 1: controller 10 ms)
+    start_delay_s: 0.0              # s, task clock starts this long after the first pose
+trajectory_node:
+  ros__parameters:
+    controller: u_t1                # u_t1 | u_t2 | u_t3 (MODEL.md 4.5)
+    control_period_s: 0.01
+    input_timeout_s: 0.1            # s, odom older than this at a tick -> hold safe outputs
+    u_t1:
+      K_s: [1.0, 1.0, 1.0]
+      K_p: [0.8, 0.8, 0.8]
+      K_v: [0.5, 0.5, 0.5]
+      K_ep: [10.0, 10.0, 10.0]
+      K_ev: [0.5, 0.5, 0.5]
+      K_eI: [0.01, 0.01, 0.01]
+      K_Ip: [0.8, 0.8, 0.8]
+      K_Iv: [0.5, 0.5, 0.5]
+      c_s: 2.0
+      rho_s: 0.5
+      e_Ib: 2.0
+    u_t2:
+      K_ep2: [10.0, 10.0, 10.0]
+      K_p2: [0.8, 0.8, 0.8]
+      K_ev2: [1.0, 1.0, 1.0]
+      feedforward: true             # add v_d_dot + g e3 (MODEL.md's form has none and cannot hover)
+    u_t3:
+      K_s3: [0.5, 0.5, 0.5]
+      K_v3: [0.5, 0.5, 0.5]
+      K_ep3: [8.0, 8.0, 8.0]
+      K_ev3: [0.5, 0.5, 0.5]
+    desired_attitude:
+      eps_k: 1.0e-9                 # 1, regulariser of the tilt formula (MODEL.md 4.6)
+      u_min_m_s2: 1.0e-3            # m/s^2, below: keep the last tilt
+      v_min_m_s: 1.0e-3             # m/s, below: keep the last heading
+    tracker:
+      K_wf: 8.0                     # 1/s (MODEL.md 4.6)
+      k_Rf: 120.0                   # 1/s^2
+      G_f: [1.0, 1.0, 1.0]
+      dt_s: 0.001                   # s, 1 kHz
+    g_m_s2: 9.81
+attitude_node:
+  ros__parameters:
+    controller: tau3                # tau1 | tau2 | tau3 (MODEL.md 4.3)
+    control_period_s: 0.01
+    input_timeout_s: 0.1            # s, pose/rates older than this at a tick -> neutral actuators
+    use_rate_filter: true           # false: use the raw /flap/imu rates (bench comparison)
+    G: [1.0, 1.0, 1.0]
+    c: 11.0
+    k_R: 2.0
+    k_Omega: 0.2
+    delta_b: 0.2
+    eps: 0.1
+    k_J: 0.1
+    sigma: 20.0
+    J0: 1.0e-4                      # kg m^2, Jbar(0) = J0 I
+    k_v: 0.15
+    rho_v: 0.5
+    allocation:                     # MODEL.md 4.7 (authors' gains and limits)
+      k_pitch: -1.0
+      pitch_limit: 0.7              # rad
+      k_yaw: 0.3
+      yaw_limit: 0.3                # rad
+      k_roll: -0.5
+      roll_limit: 0.8               # rad
+      rudder_limit: 0.7853981633974483   # rad, pi/4 (roll torque monotonic)
+      bias_limit: 0.7853981633974483     # rad, pi/4
+      rudder_sign: 1.0              # +1: roll_cmd > 0 -> positive rudder joint angle

@@ -1,0 +1,138 @@
+"""Attitude controllers of MODEL.md section 4.3, chosen by name: 'tau1', 'tau2', 'tau3'.
+
+All vectors are body-frame (FLU). Inputs: R (body->world), Omega (rad/s, filtered body rate),
+desired R_d, Omega_d (rad/s, body of R_d) and Omega_d_dot (rad/s^2). Output: torque tau (N m, body).
+
+    tau1 (PD):                 -k_R e_R - k_Omega e_Omega
+    tau2 (robust adaptive):    tau1 + v1 + Omega x Jbar Omega + Jbar alpha_d,
+                               v1 = -delta_b^2 e_A / (delta_b |e_A| + eps),
+                               Jbar' = k_J/2 (-alpha_d e_A^T - e_A alpha_d^T + Omega Omega^T hat(e_A)
+                                              - hat(e_A) Omega Omega^T - 2 sigma Jbar),  Jbar(0) = J0 I
+    tau3 (robust sliding mode): tau1 + v2, v2 = -k_v sgn(e_A)|e_A|^rho_v - delta_b^2 e_A / (delta_b |e_A| + eps)
+
+e_R, e_Omega, alpha_d, e_A come from flap_control.so3 (MODEL.md 4.2). tau2's Jbar is integrated
+with the real controller step dt_s (explicit Euler, kept symmetric).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import so3
+
+
+@dataclass(frozen=True)
+class AttitudeGains:
+    """MODEL.md 4.3 gains. G (3,) diagonal of the error weight; c: e_A = e_Omega + c e_R."""
+
+    G: tuple = (1.0, 1.0, 1.0)
+    c: float = 11.0
+    k_R: float = 2.0
+    k_Omega: float = 0.2
+    delta_b: float = 0.2
+    eps: float = 0.1
+    k_J: float = 0.1
+    sigma: float = 20.0
+    J0: float = 1e-4        # kg m^2, Jbar(0) = J0 I
+    k_v: float = 0.15
+    rho_v: float = 0.5
+
+
+class AttitudeErrors:
+    """The errors of MODEL.md 4.2 at one instant (body frame)."""
+
+    __slots__ = ('e_R', 'e_Omega', 'alpha_d', 'e_A', 'psi')
+
+    def __init__(self, R, Omega, R_d, Omega_d, Omega_d_dot, G, c):
+        Q = R.T @ R_d
+        wq = Q @ Omega_d
+        self.e_R = so3.e_R(R, R_d, G)
+        self.e_Omega = Omega - wq
+        self.alpha_d = -np.cross(Omega, wq) + Q @ Omega_d_dot
+        self.e_A = self.e_Omega + c * self.e_R
+        self.psi = so3.psi(R, R_d, G)
+
+
+class Tau1:
+    """PD on SO(3): tau = -k_R e_R - k_Omega e_Omega."""
+
+    name = 'tau1'
+
+    def __init__(self, gains: AttitudeGains):
+        self.gains = gains
+        self._G = np.asarray(gains.G, dtype=float)
+        self.last_errors: AttitudeErrors | None = None
+
+    def reset(self) -> None:
+        self.last_errors = None
+
+    def errors(self, R, Omega, R_d, Omega_d, Omega_d_dot) -> AttitudeErrors:
+        err = AttitudeErrors(R, Omega, R_d, Omega_d, Omega_d_dot, self._G, self.gains.c)
+        self.last_errors = err
+        return err
+
+    def pd(self, err: AttitudeErrors) -> np.ndarray:
+        return -self.gains.k_R * err.e_R - self.gains.k_Omega * err.e_Omega
+
+    def torque(self, R, Omega, R_d, Omega_d, Omega_d_dot, dt_s: float) -> np.ndarray:
+        """Torque (N m, body) for this control step; dt_s (s) is the time since the last step."""
+        return self.pd(self.errors(R, Omega, R_d, Omega_d, Omega_d_dot))
+
+    def robust_term(self, e_A: np.ndarray) -> np.ndarray:
+        """-delta_b^2 e_A / (delta_b |e_A| + eps), shared by tau2 (v1) and tau3 (v2)."""
+        db = self.gains.delta_b
+        return -(db * db) * e_A / (db * math.sqrt(float(e_A @ e_A)) + self.gains.eps)
+
+
+class Tau2(Tau1):
+    """Robust adaptive: tau1 + v1 + Omega x Jbar Omega + Jbar alpha_d with the Jbar adaptation law."""
+
+    name = 'tau2'
+
+    def __init__(self, gains: AttitudeGains):
+        super().__init__(gains)
+        self.Jbar = gains.J0 * np.eye(3)
+
+    def reset(self) -> None:
+        super().reset()
+        self.Jbar = self.gains.J0 * np.eye(3)
+
+    def torque(self, R, Omega, R_d, Omega_d, Omega_d_dot, dt_s: float) -> np.ndarray:
+        err = self.errors(R, Omega, R_d, Omega_d, Omega_d_dot)
+        J = self.Jbar
+        tau = (self.pd(err) + self.robust_term(err.e_A) + np.cross(Omega, J @ Omega) + J @ err.alpha_d)
+        if dt_s > 0.0:
+            g = self.gains
+            eA, ad = err.e_A, err.alpha_d
+            H = so3.hat(eA)
+            OO = np.outer(Omega, Omega)
+            Jdot = 0.5 * g.k_J * (-np.outer(ad, eA) - np.outer(eA, ad) + OO @ H - H @ OO - 2.0 * g.sigma * J)
+            J = J + dt_s * Jdot
+            self.Jbar = 0.5 * (J + J.T)
+        return tau
+
+
+class Tau3(Tau1):
+    """Robust sliding mode (the proposed law): tau1 + v2."""
+
+    name = 'tau3'
+
+    def torque(self, R, Omega, R_d, Omega_d, Omega_d_dot, dt_s: float) -> np.ndarray:
+        err = self.errors(R, Omega, R_d, Omega_d, Omega_d_dot)
+        eA = err.e_A
+        smc = -self.gains.k_v * np.sign(eA) * np.abs(eA) ** self.gains.rho_v
+        return self.pd(err) + smc + self.robust_term(eA)
+
+
+ATTITUDE_CONTROLLERS = {'tau1': Tau1, 'tau2': Tau2, 'tau3': Tau3}
+
+
+def make_attitude_controller(name: str, gains: AttitudeGains) -> Tau1:
+    """The attitude controller called `name` ('tau1', 'tau2' or 'tau3')."""
+    try:
+        cls = ATTITUDE_CONTROLLERS[name]
+    except KeyError:
+        raise ValueError(f'unknown attitude controller {name!r}: choose one of {sorted(ATTITUDE_CONTROLLERS)}') from None
+    return cls(gains)

@@ -1,0 +1,131 @@
+"""Schemas of config/control.yaml (one per node, `node: {ros__parameters: ...}`) and the objects
+built from them. The nodes and the embedded ControlStack both go through these functions, so the
+two compute with the same numbers. Names follow MODEL.md section 4.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from flap_msgs_py.config import Field, config_path, load_config, validate
+
+from .allocation import AllocationGains
+from .attitude import AttitudeGains
+
+VEC3 = Field(list, length=3, item=Field(float))
+POS = (0.0, None)
+
+FILTER = {
+    'w_n': Field(float, unit='rad/s', range=(1e-3, None), doc='natural frequency (2 pi 8)'),
+    'zeta': Field(float, range=(1e-3, 10.0), doc='damping ratio'),
+    'max_gap_s': Field(float, unit='s', range=POS, default=0.1),
+    'publish_period_s': Field(float, unit='s', range=POS, default=0.0),
+    'input_timeout_s': Field(float, unit='s', range=POS, default=0.1),
+}
+ESO = {
+    'G_p': VEC3, 'G_v': VEC3, 'G_z': VEC3,
+    'rho_e': Field(float, range=(1e-3, 1.0)),
+    'max_gap_s': Field(float, unit='s', range=POS, default=0.2),
+    'max_dt_s': Field(float, unit='s', range=(1e-6, None), default=0.02),
+    'publish_period_s': Field(float, unit='s', range=POS, default=0.0),
+    'input_timeout_s': Field(float, unit='s', range=POS, default=0.1),
+}
+REFERENCE = {
+    'task': Field(str),
+    'control_period_s': Field(float, unit='s', range=(1e-4, 1.0)),
+    'start_delay_s': Field(float, unit='s', range=POS, default=0.0),
+}
+TRAJECTORY = {
+    'controller': Field(str, choices=('u_t1', 'u_t2', 'u_t3')),
+    'control_period_s': Field(float, unit='s', range=(1e-4, 1.0)),
+    'input_timeout_s': Field(float, unit='s', range=POS),
+    'u_t1': {'K_s': VEC3, 'K_p': VEC3, 'K_v': VEC3, 'K_ep': VEC3, 'K_ev': VEC3, 'K_eI': VEC3, 'K_Ip': VEC3,
+             'K_Iv': VEC3, 'c_s': Field(float), 'rho_s': Field(float, range=(0.0, 1.0)),
+             'e_Ib': Field(float, range=POS)},
+    'u_t2': {'K_ep2': VEC3, 'K_p2': VEC3, 'K_ev2': VEC3, 'feedforward': Field(bool, default=True)},
+    'u_t3': {'K_s3': VEC3, 'K_v3': VEC3, 'K_ep3': VEC3, 'K_ev3': VEC3},
+    'desired_attitude': {'eps_k': Field(float, range=POS), 'u_min_m_s2': Field(float, unit='m/s^2', range=POS),
+                         'v_min_m_s': Field(float, unit='m/s', range=POS)},
+    'tracker': {'K_wf': Field(float, range=POS), 'k_Rf': Field(float, range=POS), 'G_f': VEC3,
+                'dt_s': Field(float, unit='s', range=(1e-6, 0.1))},
+    'g_m_s2': Field(float, unit='m/s^2', range=(0.0, 100.0)),
+}
+ALLOCATION = {k: Field(float) for k in ('k_pitch', 'k_yaw', 'k_roll', 'rudder_sign')}
+ALLOCATION.update({k: Field(float, unit='rad', range=POS) for k in
+                   ('pitch_limit', 'yaw_limit', 'roll_limit', 'rudder_limit', 'bias_limit')})
+ATTITUDE = {
+    'controller': Field(str, choices=('tau1', 'tau2', 'tau3')),
+    'control_period_s': Field(float, unit='s', range=(1e-4, 1.0)),
+    'input_timeout_s': Field(float, unit='s', range=POS),
+    'use_rate_filter': Field(bool, default=True),
+    'G': VEC3, 'c': Field(float, range=POS),
+    'k_R': Field(float, range=POS), 'k_Omega': Field(float, range=POS),
+    'delta_b': Field(float, range=POS), 'eps': Field(float, range=(1e-12, None)),
+    'k_J': Field(float, range=POS), 'sigma': Field(float, range=POS),
+    'J0': Field(float, unit='kg m^2', range=POS),
+    'k_v': Field(float, range=POS), 'rho_v': Field(float, range=(0.0, 1.0)),
+    'allocation': ALLOCATION,
+}
+SCHEMAS = {'filter_node': FILTER, 'eso_node': ESO, 'reference_node': REFERENCE,
+           'trajectory_node': TRAJECTORY, 'attitude_node': ATTITUDE}
+
+
+def load_node_params(node: str, path=None, overrides: dict | None = None) -> dict:
+    """Validated ros__parameters of `node` from config/control.yaml, with optional nested overrides."""
+    p = config_path(path or 'control.yaml')
+    data = load_config(p, {node: {'ros__parameters': SCHEMAS[node]}}, allow_extra=True)[node]['ros__parameters']
+    if overrides:
+        data = validate(_deep_merge(data, overrides), SCHEMAS[node], f'{p} (+ overrides)', node)
+    return data
+
+
+def load_all(path=None, overrides: dict | None = None) -> dict:
+    """{node: params} for every control node; overrides is {node: {key: value}}."""
+    overrides = overrides or {}
+    return {n: load_node_params(n, path, overrides.get(n)) for n in SCHEMAS}
+
+
+def validate_node_params(node: str, params: dict, source: str = '<ros parameters>') -> dict:
+    """Validate a nested parameter dict (e.g. rebuilt from ROS parameters) against the node's schema."""
+    return validate(params, SCHEMAS[node], source, node)
+
+
+def _deep_merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def flatten(params: dict, prefix: str = '') -> dict[str, Any]:
+    """Nested dict -> {'a.b': value} (ROS parameter names)."""
+    out = {}
+    for k, v in params.items():
+        name = f'{prefix}{k}'
+        if isinstance(v, dict):
+            out.update(flatten(v, name + '.'))
+        else:
+            out[name] = v
+    return out
+
+
+def unflatten(flat: dict[str, Any]) -> dict:
+    """{'a.b': value} -> nested dict."""
+    out: dict = {}
+    for name, v in flat.items():
+        parts = name.split('.')
+        d = out
+        for p in parts[:-1]:
+            d = d.setdefault(p, {})
+        d[parts[-1]] = v
+    return out
+
+
+def attitude_gains(p: dict) -> AttitudeGains:
+    """AttitudeGains from attitude_node parameters."""
+    return AttitudeGains(G=tuple(p['G']), c=p['c'], k_R=p['k_R'], k_Omega=p['k_Omega'], delta_b=p['delta_b'],
+                         eps=p['eps'], k_J=p['k_J'], sigma=p['sigma'], J0=p['J0'], k_v=p['k_v'], rho_v=p['rho_v'])
+
+
+def allocation_gains(p: dict) -> AllocationGains:
+    """AllocationGains from attitude_node parameters."""
+    return AllocationGains(**p['allocation'])
