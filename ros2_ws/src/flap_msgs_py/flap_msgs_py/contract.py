@@ -71,6 +71,10 @@ ALL_TOPICS = (CLOCK, POSE, IMU, IMU_FILTERED, JOINT_STATES, ODOM, ESO_DISTURBANC
               SETPOINT_ATTITUDE, TORQUE_COMMAND, THRUST_COMMAND, ACTUATOR_COMMAND, AERO_WRENCH,
               AERO_ELEMENTS, AERO_MARKERS, INDUCED_VELOCITY, SIM_STATUS, GROUND_TRUTH, BRIDGE_STATUS,
               BRIDGE_ARM)
+# appended by the control engineer (issue 5): health of the control nodes (NaN / stale inputs)
+CONTROL_STATUS = Topic('/flap/control/status', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable',
+                       'control nodes: held outputs on NaN or stale inputs')
+ALL_TOPICS = ALL_TOPICS + (CONTROL_STATUS,)
 TOPICS_BY_NAME = {t.name: t for t in ALL_TOPICS}
 
 # Topics only the simulator produces; flap_control must never subscribe to them.
