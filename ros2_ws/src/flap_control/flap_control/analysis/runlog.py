@@ -57,6 +57,7 @@ class RunData:
     commands: dict                 # {joint: Series with 'value'} from /flap/actuators/command
     joint_states: dict             # {joint: Series with 'position'} from /flap/joint_states
     import_report: dict | None     # flap import's side file, for real flights
+    truncated: bool = False        # the file had no summary (writer killed): read up to its last chunk
 
     def has(self, name: str) -> bool:
         return name in self.series and len(self.series[name]) > 0
@@ -193,7 +194,8 @@ def load_run(path, extra_topics=()) -> RunData:
             raise ValueError(f'{rp}: not valid JSON ({exc}); re-run `flap import` to rewrite it') from None
     return RunData(path=mcap_path, folder=folder, t0_ns=int(t0), duration_s=(t_end - t0) / NS_PER_S,
                    topics=topics, times_ns=times_ns, series=series, commands=commands,
-                   joint_states=joint_states, import_report=report)
+                   joint_states=joint_states, import_report=report,
+                   truncated=bool(getattr(reader, 'truncated', False)))
 
 
 def hold(t_src: np.ndarray, values: np.ndarray, t_query: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

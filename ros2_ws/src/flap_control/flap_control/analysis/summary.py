@@ -143,7 +143,7 @@ def summarize(run: RunData, window: Sequence[float] | None = None, config=None) 
     err = errors(run)
     win = choose_window(run, err, window, steady_state_settings(config))
     span, span_why = scored_span(run)
-    out = {'source': str(run.path), 'duration_s': run.duration_s, 'task': task_kind(run),
+    out = {'source': str(run.path), 'duration_s': run.duration_s, 'truncated': run.truncated, 'task': task_kind(run),
            'state_source': err['state'], 'span_s': span, 'span_rule': span_why,
            'window_s': win.as_list(), 'window_rule': win.rule,
            'psi_max': None, 'psi_rms': None, 'pos_err_max': None, 'pos_err_rms': None}
