@@ -8,8 +8,9 @@ One interface, four back ends:
 
 - `SerialExecutor` ('serial'): in this process, in order (baseline for `flap bench sweep`, `--only`).
 - `LocalPoolExecutor` ('local', the default): a spawn-context process pool with one worker per core.
-  A worker that dies (segfault, OOM kill) breaks the pool: the pool is rebuilt and the runs that were
-  in flight are retried; a run in flight during `max_crashes` pool breaks is reported as failed.
+  A worker that dies (segfault, OOM kill) breaks the pool and loses every run in flight: the pool is
+  rebuilt and those runs are re-run one at a time, so the culprit is found; a run that kills its
+  worker when it runs alone (`max_crashes` times in all) is reported as failed, the others go on.
 - `DaskExecutor` ('dask'): a Dask distributed cluster at `address` (tcp://host:port, or a scheduler
   file). Without an address it starts a LocalCluster bound to 127.0.0.1 (no dashboard) and shuts it
   down on close. Dask itself retries a task whose worker died (distributed.scheduler.allowed-failures)
@@ -113,22 +114,20 @@ class LocalPoolExecutor(Executor):
     def map_unordered(self, fn, items):
         items = list(items)
         pending = list(range(len(items)))  # positions not yet submitted, in order
+        suspects: list[int] = []  # in flight when the pool broke: re-run one at a time
         crashes = [0] * len(items)
         if self._pool is None:
             self._pool = self._new_pool()
         inflight: dict = {}
-        window = max(4 * self.workers, 8)  # bounded queue: a crash re-runs at most this many
-        while pending or inflight:
-            while pending and len(inflight) < window:
+        window = 2 * self.workers  # bounded queue: a crash loses at most this many runs in flight
+        while pending or inflight or suspects:
+            alone = bool(suspects)
+            if alone and not inflight:
+                k = suspects.pop(0)
+                inflight[self._pool.submit(fn, items[k])] = k
+            while not alone and pending and len(inflight) < window:
                 k = pending.pop(0)
-                try:
-                    inflight[self._pool.submit(fn, items[k])] = k
-                except BrokenProcessPool:
-                    pending.insert(0, k)
-                    break
-            if not inflight:  # the pool broke before anything could be submitted
-                self._pool = self._new_pool()
-                continue
+                inflight[self._pool.submit(fn, items[k])] = k
             done, _ = wait(inflight, return_when=FIRST_COMPLETED)
             broken = []
             for fut in done:
@@ -142,21 +141,18 @@ class LocalPoolExecutor(Executor):
                     yield items[k], Outcome(False, reason=_reason(exc))
             if broken:
                 # The pool is unusable: every run still in flight is lost with it.
-                for fut, k in list(inflight.items()):
-                    broken.append(k)
+                broken += list(inflight.values())
                 inflight.clear()
                 self._pool.shutdown(wait=False, cancel_futures=True)
                 self._pool = self._new_pool()
-                retry = []
                 for k in sorted(set(broken)):
                     crashes[k] += 1
-                    if crashes[k] >= self.max_crashes:
+                    if (alone and crashes[k] >= self.max_crashes) or crashes[k] > self.max_crashes:
                         yield items[k], Outcome(False, reason=(
-                            f'worker process died while this run was in flight ({crashes[k]} times: '
-                            f'segfault or out of memory)'))
-                    else:
-                        retry.append(k)
-                pending = retry + pending
+                            f'worker process died while this run was in flight ({crashes[k]} times, '
+                            f'the last time alone: segfault, abort or out of memory)'))
+                    elif k not in suspects:
+                        suspects.append(k)
 
     def close(self):
         if self._pool is not None:

@@ -3,7 +3,7 @@
 Layout of an output folder DIR:
 - DIR/results.parquet (pyarrow) or DIR/results.csv (when pyarrow is missing): one row per run,
   columns index, seed, status ('ok' | 'failed' | 'diverged'), reason, wall_s, sim_time_s, end_reason,
-  bag, then the swept parameters (named by their dotted path) and the metrics. Rewritten atomically
+  window_start_s, window_end_s (the metrics' steady-state window, s from the bag's start), bag, then the swept parameters (named by their dotted path) and the metrics. Rewritten atomically
   (temporary file + rename) every `flush_every` runs or `flush_s` seconds and at the end, so a reader
   never sees a half-written file.
 - DIR/results.jsonl: the journal. Each finished run is appended as one JSON line and fsynced before
@@ -25,7 +25,8 @@ from .spec import SweepSpec
 
 STATUS_OK, STATUS_FAILED, STATUS_DIVERGED = 'ok', 'failed', 'diverged'
 BASE_COLUMNS = (('index', int), ('seed', int), ('status', str), ('reason', str), ('wall_s', float),
-                ('sim_time_s', float), ('end_reason', str), ('bag', str))
+                ('sim_time_s', float), ('end_reason', str), ('window_start_s', float), ('window_end_s', float),
+                ('bag', str))
 JOURNAL, META, PARQUET, CSV = 'results.jsonl', 'sweep.json', 'results.parquet', 'results.csv'
 
 
@@ -59,7 +60,7 @@ def columns_for(spec: SweepSpec) -> list[tuple[str, type]]:
 
 def _coerce(value: Any, t: type) -> Any:
     if value is None:
-        return None
+        return '' if t is str else (math.nan if t is float else None)
     if t is float:
         try:
             return float(value)

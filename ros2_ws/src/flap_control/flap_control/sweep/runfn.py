@@ -16,7 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from .results import STATUS_DIVERGED, STATUS_FAILED, STATUS_OK
-from .spec import RunSpec
+from .spec import RunSpec, get_path
+
+_ABSENT = object()
 
 # The runner's end reasons that mean "ran the whole scenario".
 COMPLETE_REASONS = ('duration', 'completed', 'complete', 'done', 'finished', 'end', 'ok', 'duration_reached')
@@ -38,7 +40,8 @@ def _field(obj: Any, *names: str, default: Any = None) -> Any:
 def base_row(run: RunSpec) -> dict:
     """The columns every row has before the run: index, seed, parameters."""
     row = {'index': run.index, 'seed': run.seed, 'status': STATUS_FAILED, 'reason': '', 'wall_s': math.nan,
-           'sim_time_s': math.nan, 'end_reason': '', 'bag': ''}
+           'sim_time_s': math.nan, 'end_reason': '', 'window_start_s': math.nan, 'window_end_s': math.nan,
+           'bag': ''}
     row.update(run.params)
     for m in run.metrics:
         row[m] = math.nan
@@ -69,18 +72,32 @@ def execute_run(run: RunSpec) -> dict:
         if keep:
             row['bag'] = str(bag)
         metrics = analyze_bag(bag)
-        missing = [m for m in run.metrics if m not in metrics]
-        if missing:
-            raise KeyError(f'analyze_bag gave no {missing} (it gives {sorted(metrics)})')
+        window = metrics.get('window_s')
+        if isinstance(window, (list, tuple)) and len(window) == 2:
+            row['window_start_s'], row['window_end_s'] = (float(w) if w is not None else math.nan for w in window)
+        absent, not_applicable = [], []
         for m in run.metrics:
-            row[m] = float(metrics[m]) if metrics[m] is not None else math.nan
-        bad = [m for m in run.metrics if not math.isfinite(row[m])]
+            v = get_path(metrics, m, default=_ABSENT)
+            if v is _ABSENT:
+                absent.append(m)
+            elif v is None:
+                not_applicable.append(m)  # e.g. pos_err_* of an attitude task
+            elif isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise TypeError(f'metric {m!r} is not a number ({type(v).__name__}); pick a number of '
+                                f'analyze_bag, e.g. psi_max or upsilon.torque_x')
+            else:
+                row[m] = float(v)
+        if absent:
+            raise KeyError(f'analyze_bag gave no {absent} (it gives {sorted(metrics)})')
+        bad = [m for m in run.metrics if m not in not_applicable and not math.isfinite(row[m])]
         if end and end.lower() not in COMPLETE_REASONS:
             row['status'], row['reason'] = STATUS_DIVERGED, f'runner ended early: {end}'
         elif bad:
             row['status'], row['reason'] = STATUS_DIVERGED, f'non-finite metric(s): {", ".join(bad)}'
         else:
             row['status'] = STATUS_OK
+            if not_applicable:
+                row['reason'] = f'not applicable to this run: {", ".join(not_applicable)}'
     except Exception as exc:  # noqa: BLE001 - recorded as the run's reason, the sweep goes on
         tb = traceback.extract_tb(exc.__traceback__)
         where = f' at {os.path.basename(tb[-1].filename)}:{tb[-1].lineno}' if tb else ''

@@ -18,7 +18,7 @@ flap_msgs_py.config (a bad spec names the file, the key and the fix):
         wind.speed_m_s: {distribution: uniform, low: 0.0, high: 1.0}
         robot.mass_scale: {distribution: normal, mean: 1.0, std: 0.05, low: 0.8, high: 1.2}
         attitude_controller: {distribution: choice, values: [tau1, tau3]}
-      metrics: [psi_max, psi_rms]    # keys of flap_control.analysis.metrics.analyze_bag
+      metrics: [psi_max, psi_rms]    # numbers of analyze_bag (dotted: upsilon.torque_x); window_s is always kept
       objective: {metric: psi_rms, goal: min}
 
 Runs are numbered 0..n_runs-1: index = design_point * draws + draw. Run i's random draws and its
@@ -45,7 +45,8 @@ DESIGNS = ('grid', 'zip')
 DISTRIBUTIONS = ('uniform', 'normal', 'loguniform', 'choice')
 GOALS = ('min', 'max')
 # Columns every results row has; parameter and metric names must not collide with them.
-RESERVED_COLUMNS = ('index', 'seed', 'status', 'reason', 'wall_s', 'sim_time_s', 'end_reason', 'bag')
+RESERVED_COLUMNS = ('index', 'seed', 'status', 'reason', 'wall_s', 'sim_time_s', 'end_reason', 'window_start_s',
+                    'window_end_s', 'bag', 'window_s')
 
 _PARAM_SCHEMA = {
     'values': Field(list, default=None, doc='discrete values (grid/zip axis, or the pool for choice)'),
@@ -201,8 +202,8 @@ class SweepSpec:
         for p in self.random:
             params[p.path] = p.draw(rng)
         seed = int(sim_ss.generate_state(1, dtype=np.uint32)[0])
-        scenario = apply_overrides(self.base_scenario, self.override, self.source, 'base.override')
-        scenario = apply_overrides(scenario, params, self.source, 'parameters')
+        scenario = apply_overrides(self.base_scenario, self.override, self.source, 'sweep.base.override')
+        scenario = apply_overrides(scenario, params, self.source, 'sweep.parameters')
         scenario['seed'] = seed
         return RunSpec(index=index, seed=seed, params=params, scenario=scenario, metrics=self.metrics,
                        keep_bag_dir=keep_bag_dir)
@@ -226,7 +227,7 @@ def set_path(tree: dict, path: str, value: Any, source: str = '<spec>', where: s
     """
     keys = path.split('.')
     if not all(keys):
-        raise ConfigError(f'{source}: key {where}.{path!r}: empty part in dotted path. '
+        raise ConfigError(f'{source}: key {where + "." + path!r}: empty part in dotted path. '
                           f'Fix: write it as section.key (e.g. wind.speed_m_s)')
     node = tree
     for depth, k in enumerate(keys[:-1]):
@@ -235,7 +236,7 @@ def set_path(tree: dict, path: str, value: Any, source: str = '<spec>', where: s
             nxt = node[k] = {}
         elif not isinstance(nxt, dict):
             done = '.'.join(keys[:depth + 1])
-            raise ConfigError(f'{source}: key {where}.{path!r}: {done!r} is a {type(nxt).__name__} '
+            raise ConfigError(f'{source}: key {where + "." + path!r}: {done!r} is a {type(nxt).__name__} '
                               f'({nxt!r}) in the scenario, not a section. Fix: address a key inside a '
                               f'mapping, or vary {done!r} itself')
         node = nxt
@@ -259,11 +260,26 @@ def apply_overrides(scenario: Mapping, overrides: Mapping | None, source: str, w
     return out
 
 
+def _unknown_keys(data: Any, schema: Mapping, source: str, where: str) -> None:
+    """Fail on a misspelt key before a 'missing key' error hides it, suggesting the closest known one."""
+    import difflib
+
+    if not isinstance(data, Mapping):
+        return
+    for k in data:
+        if k not in schema:
+            close = difflib.get_close_matches(str(k), list(schema), n=1)
+            hint = f'did you mean {close[0]!r}?' if close else f'known keys: {sorted(schema)}'
+            raise ConfigError(f'{source}: key {where + "." + str(k)!r}: unknown key ({hint}). '
+                              f'Fix: remove it or correct its spelling')
+
+
 def _parse_parameter(path: str, raw: Any, source: str, design: str) -> Parameter:
     where = f'sweep.parameters.{path}'
     if not isinstance(raw, Mapping):
         raise ConfigError(f'{source}: key {where!r}: expected a mapping such as {{values: [..]}} or '
                           f'{{distribution: uniform, low: .., high: ..}}, got {raw!r}. Fix: write one of those')
+    _unknown_keys(raw, _PARAM_SCHEMA, source, where)
     cfg = validate(raw, _PARAM_SCHEMA | {'linspace': Field(dict, default=None)}, source, where)
     given = [k for k in ('values', 'linspace', 'distribution') if cfg[k] is not None]
     if cfg['distribution'] == 'choice':
@@ -287,25 +303,25 @@ def _parse_parameter(path: str, raw: Any, source: str, design: str) -> Parameter
             'choice': ()}[dist]
     for k in need:
         if cfg[k] is None:
-            raise ConfigError(f'{source}: key {where}.{k!r}: missing for distribution {dist}. '
+            raise ConfigError(f'{source}: key {where + "." + k!r}: missing for distribution {dist}. '
                               f'Fix: add {k}: <number>')
     args = {k: cfg[k] for k in ('low', 'high', 'mean', 'std') if cfg[k] is not None}
     if dist in ('uniform', 'loguniform') and not args['low'] < args['high']:
         raise ConfigError(f'{source}: key {where!r}: low ({args["low"]}) must be below high ({args["high"]}). '
                           f'Fix: swap or correct them')
     if dist == 'loguniform' and args['low'] <= 0:
-        raise ConfigError(f'{source}: key {where}.low: loguniform needs low > 0, got {args["low"]}. '
+        raise ConfigError(f'{source}: key {where + ".low"!r}: loguniform needs low > 0, got {args["low"]}. '
                           f'Fix: give a positive lower bound')
     if dist == 'choice':
         vals = tuple(cfg['values'] or ())
         if not vals:
-            raise ConfigError(f'{source}: key {where}.values: choice needs a non-empty values list. '
+            raise ConfigError(f'{source}: key {where + ".values"!r}: choice needs a non-empty values list. '
                               f'Fix: add values: [a, b, ...]')
         _check_values(vals, source, f'{where}.values')
         p = cfg['p']
         if p is not None:
             if len(p) != len(vals) or not math.isclose(sum(p), 1.0, abs_tol=1e-9):
-                raise ConfigError(f'{source}: key {where}.p: needs {len(vals)} probabilities summing to 1, '
+                raise ConfigError(f'{source}: key {where + ".p"!r}: needs {len(vals)} probabilities summing to 1, '
                                   f'got {p}. Fix: give one probability per value, summing to 1')
             p = tuple(p)
         return Parameter(path, 'distribution', vals, 'choice', {}, p)
@@ -348,9 +364,12 @@ def load_spec(path: str | os.PathLike) -> SweepSpec:
 def spec_from_dict(raw: Mapping, source: str = '<spec>', default_name: str = 'sweep',
                    base_scenario: Mapping | None = None) -> SweepSpec:
     """Check a `sweep:` mapping (see load_spec). base_scenario: use this dict instead of reading the file."""
+    _unknown_keys(raw, SPEC_SCHEMA, source, 'sweep')
+    if isinstance(raw, Mapping):
+        _unknown_keys(raw.get('base'), SPEC_SCHEMA['base'], source, 'sweep.base')
     cfg = validate(raw, SPEC_SCHEMA | {'objective': Field(dict, default=None)}, source, 'sweep')
     obj = validate(cfg['objective'] or {}, SPEC_SCHEMA['objective'], source, 'sweep.objective')
-    base = validate(cfg['base'], SPEC_SCHEMA['base'], source, 'sweep.base')
+    base = cfg['base']
     design = cfg['design']
     params_raw = cfg['parameters']
     if not params_raw:
