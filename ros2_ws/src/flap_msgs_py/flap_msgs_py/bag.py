@@ -559,7 +559,7 @@ class BagReader:
     def _records(self):
         from mcap.stream_reader import StreamReader
         with open(self.path, 'rb') as f:
-            reader = StreamReader(f, skip_magic=False)
+            reader = StreamReader(f, skip_magic=False, validate_crcs=True)
             it = reader.records
             while True:
                 try:
@@ -678,41 +678,39 @@ def open_bag(path: str | os.PathLike) -> BagReader:
     return BagReader(path)
 
 
-def recover_metadata(path: str | os.PathLike) -> Path:
-    """Write metadata.yaml for a bag whose writer was killed (reads the readable part of the .mcap).
+def recover_bag(path: str | os.PathLike) -> Path:
+    """Make a bag whose writer was killed complete again; returns the bag folder.
 
-    Returns the metadata.yaml path. Loses nothing: the .mcap is not modified.
+    The readable part of the .mcap (every complete chunk) is rewritten into a complete <name>.mcap
+    (summary, statistics, metadata record) plus metadata.yaml; the original file is kept beside it as
+    <name>.mcap.incomplete, so nothing is lost. A complete bag is left as it is.
     """
+    from mcap.records import Channel, Message, Schema
     reader = open_bag(path)
-    info = reader.topic_info()
-    counts: dict[str, int] = {}
-    start = end = None
-    for topic, _, t_ns, _ in reader.raw_messages():
-        counts[topic] = counts.get(topic, 0) + 1
-        start = t_ns if start is None or t_ns < start else start
-        end = t_ns if end is None or t_ns > end else end
-    n = sum(counts.values())
-    start = start or 0
-    duration = (end - start) if n else 0
-    fname = reader.path.name
-    meta = {
-        'version': METADATA_VERSION, 'storage_identifier': 'mcap',
-        'duration': {'nanoseconds': duration}, 'starting_time': {'nanoseconds_since_epoch': start},
-        'message_count': n,
-        'topics_with_message_count': [
-            {'topic_metadata': {'name': t.name, 'type': t.type, 'serialization_format': MESSAGE_ENCODING,
-                                'offered_qos_profiles': t.offered_qos_profiles,
-                                'type_description_hash': type_hash(t.type) if t.type else ''},
-             'message_count': counts.get(t.name, 0)} for t in info.values()],
-        'compression_format': '', 'compression_mode': '', 'relative_file_paths': [fname],
-        'files': [{'path': fname, 'starting_time': {'nanoseconds_since_epoch': start},
-                   'duration': {'nanoseconds': duration}, 'message_count': n}],
-        'custom_data': {'recovered': 'true' if reader.truncated else 'false'}, 'ros_distro': ROS_DISTRO,
-    }
-    out = reader.path.parent / METADATA_FILE
-    out.write_text(yaml.safe_dump({'rosbag2_bagfile_information': meta}, sort_keys=False), encoding='utf-8')
-    return out
+    if reader.complete and (reader.path.parent / METADATA_FILE).is_file():
+        return reader.path.parent
+    src = reader.path.with_name(reader.path.name + '.incomplete')
+    if src.exists():
+        raise BagError(f'{src} already exists; fix: move it away before recovering {reader.path} again')
+    reader.path.replace(src)
+    reader.path, folder = src, src.parent
+    types: dict[int, str] = {}
+    channels: dict[int, tuple[str, str, list]] = {}
+    with BagWriter(folder, src.name[:-len('.mcap.incomplete')], overwrite=True,
+                   custom_data={'recovered_from': src.name}) as out:
+        for rec in reader._records():
+            if isinstance(rec, Message):
+                topic, type_name, qos = channels[rec.channel_id]
+                out.write_serialized(topic, type_name, rec.data, rec.log_time, offered_qos=qos,
+                                     publish_time_ns=rec.publish_time)
+            elif isinstance(rec, Channel):
+                channels[rec.id] = (rec.topic, types.get(rec.schema_id, ''),
+                                    _parse_qos(rec.metadata.get('offered_qos_profiles', '')))
+            elif isinstance(rec, Schema):
+                types[rec.id] = rec.name
+        out.custom_data['recovered_messages'] = str(out.message_count)
+    return folder
 
 
 __all__ = ['BagError', 'BagReader', 'BagWriter', 'TopicInfo', 'message_class', 'message_definition', 'normalize_type',
-           'open_bag', 'qos_dict', 'recover_metadata', 'type_hash', 'type_name_of']
+           'open_bag', 'qos_dict', 'recover_bag', 'type_hash', 'type_name_of']
