@@ -138,6 +138,15 @@ class Graph:
 
 # ------------------------------------------------------------------ graph files
 
+def _validate(data: Any, schema: dict, source: str, key: str) -> dict:
+    try:
+        return validate(data, schema, source, key)
+    except GraphError:
+        raise
+    except ConfigError as exc:
+        raise GraphError(str(exc)) from None
+
+
 def _substitute(value: Any, args: dict, source: str, key: str) -> Any:
     if isinstance(value, dict):
         return {k: _substitute(v, args, source, f'{key}.{k}' if key else str(k)) for k, v in value.items()}
@@ -201,7 +210,7 @@ def load_graph(graph: str | os.PathLike, args: dict | None = None) -> Graph:
     unknown = set(data) - {'graph', 'nodes'}
     if unknown:
         raise GraphError(f'{source}: key {sorted(unknown)[0]!r}: unknown top-level key. Fix: use graph: and nodes:')
-    header = validate(data.get('graph') or {}, GRAPH_SCHEMA, source, 'graph')
+    header = _validate(data.get('graph') or {}, GRAPH_SCHEMA, source, 'graph')
     gargs = dict(header['args'])
     for k, v in (args or {}).items():
         if k not in gargs:
@@ -216,7 +225,7 @@ def load_graph(graph: str | os.PathLike, args: dict | None = None) -> Graph:
         key = f'nodes[{i}]'
         if not isinstance(raw, dict):
             raise GraphError(f'{source}: key {key!r}: expected a mapping with package and executable')
-        spec = validate(_substitute(raw, gargs, source, key), NODE_SCHEMA, source, key)
+        spec = _validate(_substitute(raw, gargs, source, key), NODE_SCHEMA, source, key)
         name = spec['name'] or spec['executable']
         if not _NAME_RE.match(name):
             raise GraphError(f'{source}: key {key + ".name"!r}: {name!r} is not a valid ROS node name. '
