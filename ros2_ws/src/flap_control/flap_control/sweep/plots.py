@@ -137,8 +137,7 @@ def heatmap(rows: list[dict], spec: SweepSpec, metric: str):
     masked = np.ma.masked_invalid(mean)
     import matplotlib
 
-    cmap = matplotlib.colormaps['viridis'].copy()
-    cmap.set_bad('lightgrey')
+    cmap = matplotlib.colormaps['viridis'].with_extremes(bad='lightgrey')
     im = ax.imshow(masked, origin='lower', aspect='auto', cmap=cmap)
     ax.set_xticks(range(len(v1)), [f'{v:g}' if isinstance(v, float) else str(v) for v in v1])
     ax.set_yticks(range(len(v0)), [f'{v:g}' if isinstance(v, float) else str(v) for v in v0])

@@ -1,0 +1,158 @@
+"""`flap bench sweep`: sweep throughput, local pool versus a serial loop, and the Dask executor's overhead.
+
+Measured in one invocation, on the same runs:
+1. serial: the runs one after another in this process (the baseline);
+2. local pool: the same runs on LocalPoolExecutor with every core (pool start-up included, and
+   reported apart); speed-up = pool runs/min / serial runs/min (ideal: the number of cores);
+3. Dask: a LocalCluster on 127.0.0.1 with as many single-thread workers, warmed up, then the same short
+   runs on it and on a warm local pool: overhead per run = (Dask wall - pool wall) / runs; and the
+   round trip of an empty task on both.
+
+Workloads: `runner` (default): the real embedded runner on a short scenario (the spec
+config/sweeps/bench.yaml unless --spec); `cpu`: a fixed numpy computation of about --cpu-ms, to measure the
+executors alone, e.g. where no simulator is installed.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from dataclasses import replace
+
+from .executors import DaskExecutor, LocalPoolExecutor, SerialExecutor, cpu_count
+from .spec import RunSpec, load_spec
+from flap_msgs_py.config import config_path
+
+
+def noop(item):
+    """An empty task: its round trip is the executor's own cost."""
+    return item
+
+
+def cpu_task(run: RunSpec) -> dict:
+    """A deterministic numpy computation of about scenario['cpu_ms'] ms (executor-only workload)."""
+    import numpy as np
+
+    from .runfn import base_row
+
+    row = base_row(run)
+    t0 = time.perf_counter()
+    n = int(run.scenario.get('cpu_iters', 200))
+    a = np.random.default_rng(run.seed).standard_normal((64, 64))
+    acc = 0.0
+    for _ in range(n):
+        a = np.tanh(a @ a.T / 64.0)
+        acc += float(a[0, 0])
+    row.update(status='ok', wall_s=time.perf_counter() - t0)
+    for m in run.metrics:
+        row[m] = acc
+    return row
+
+
+def _calibrate_cpu(target_ms: float) -> int:
+    probe = RunSpec(0, 1, {}, {'cpu_iters': 200}, ('psi_max',))
+    cpu_task(probe)  # warm
+    t0 = time.perf_counter()
+    cpu_task(probe)
+    per_iter = (time.perf_counter() - t0) / 200
+    return max(1, int(target_ms / 1000.0 / per_iter))
+
+
+def _timed(executor, fn, items) -> tuple[float, int]:
+    t0 = time.perf_counter()
+    bad = 0
+    for _, out in executor.map_unordered(fn, items):
+        if not out.ok or (isinstance(out.value, dict) and out.value.get('status') != 'ok'):
+            bad += 1
+    return time.perf_counter() - t0, bad
+
+
+def _rpm(n: int, wall_s: float) -> float:
+    return 60.0 * n / wall_s if wall_s > 0 else float('nan')
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='flap bench sweep', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--workload', choices=('runner', 'cpu'), default='runner')
+    ap.add_argument('--spec', default=None, help='sweep spec of the runner workload (default: config/sweeps/bench.yaml)')
+    ap.add_argument('--runs', type=int, default=None, help='runs per executor (default: 4 per core)')
+    ap.add_argument('--workers', type=int, default=None, help='pool/cluster workers (default: all cores)')
+    ap.add_argument('--dask-runs', type=int, default=None, help='short runs for the Dask overhead (default: --runs)')
+    ap.add_argument('--noop-tasks', type=int, default=200, help='empty tasks for the round-trip figure')
+    ap.add_argument('--cpu-ms', type=float, default=300.0, help='cpu workload: milliseconds per run')
+    ap.add_argument('--no-dask', action='store_true', help='skip the Dask part')
+    args = ap.parse_args(argv)
+    from flap_msgs_py.env import ensure_local_dds
+
+    ensure_local_dds()
+    cores = cpu_count()
+    workers = args.workers or cores
+    n = args.runs or 4 * workers
+    if args.workload == 'runner':
+        spec = load_spec(args.spec or config_path('sweeps/bench.yaml'))
+        from .runfn import execute_run as fn
+        items = [spec.run(i % spec.n_runs) for i in range(n)]
+        items = [replace(r, index=i) for i, r in enumerate(items)]
+        what = f'embedded runner, spec {spec.source} (scenario {spec.scenario_name}, ' \
+               f'duration_s={items[0].scenario.get("duration_s")})'
+    else:
+        fn = cpu_task
+        iters = _calibrate_cpu(args.cpu_ms)
+        items = [RunSpec(i, 1000 + i, {}, {'cpu_iters': iters}, ('psi_max',)) for i in range(n)]
+        what = f'cpu workload ({iters} numpy iterations, about {args.cpu_ms:.0f} ms)'
+    print(f'flap bench sweep: {n} runs of {what}; {cores} cores, {workers} workers, '
+          f'load average {os.getloadavg()[0]:.2f}')
+
+    # 1. serial baseline (first call warms imports: not timed)
+    SerialExecutor().map_unordered(fn, items[:1]).__next__()
+    t_serial, bad_s = _timed(SerialExecutor(), fn, items)
+    print(f'serial:      runs={n} failed={bad_s} wall_s={t_serial:.3f} runs_per_min={_rpm(n, t_serial):.1f}')
+
+    # 2. local pool, cold (as a user sees it) with its start-up reported apart
+    t0 = time.perf_counter()
+    pool = LocalPoolExecutor(workers)
+    t_pool, bad_p = _timed(pool, fn, items)
+    t_pool_total = time.perf_counter() - t0
+    t_pool_warm, _ = _timed(pool, fn, items)  # the same runs again on the now warm pool
+    ratio = t_serial / t_pool_total
+    ratio_warm = t_serial / t_pool_warm
+    print(f'local pool:  runs={n} failed={bad_p} wall_s={t_pool_total:.3f} runs_per_min={_rpm(n, t_pool_total):.1f} '
+          f'(cold: process start-up and imports included)')
+    print(f'local pool:  runs={n} wall_s={t_pool_warm:.3f} runs_per_min={_rpm(n, t_pool_warm):.1f} (warm: the same runs again)')
+    print(f'speedup_local_vs_serial={ratio:.2f} cold, {ratio_warm:.2f} warm '
+          f'(cores={cores}, workers={workers}, ideal {min(workers, cores)})')
+    if args.no_dask:
+        pool.close()
+        return 0
+
+    # 3. Dask overhead on short runs, both executors warm
+    m = args.dask_runs or n
+    short = items[:m] if m <= n else [replace(items[i % n], index=i) for i in range(m)]
+    t0 = time.perf_counter()
+    dask = DaskExecutor(None, workers)
+    t_dask_start = time.perf_counter() - t0
+    try:
+        _timed(dask, fn, short[:workers])  # warm: imports in each worker
+        _timed(pool, fn, short[:workers])
+        t_dask, bad_d = _timed(dask, fn, short)
+        t_pool2, _ = _timed(pool, fn, short)
+        k = args.noop_tasks
+        t_noop_dask, _ = _timed(dask, noop, list(range(k)))
+        t_noop_pool, _ = _timed(pool, noop, list(range(k)))
+    finally:
+        dask.close()
+        pool.close()
+    over = (t_dask - t_pool2) / m
+    print(f'dask:        LocalCluster at {dask.address} ({workers} workers), start-up {t_dask_start:.2f} s')
+    print(f'dask:        runs={m} failed={bad_d} wall_s={t_dask:.3f} vs local pool wall_s={t_pool2:.3f} '
+          f'-> dask_overhead_per_run_ms={1000 * over:.1f}')
+    print(f'empty task round trip ({k} tasks): dask {1000 * t_noop_dask / k:.2f} ms/task, '
+          f'local pool {1000 * t_noop_pool / k:.2f} ms/task')
+    print(f'bench_sweep: speedup_local_vs_serial={ratio:.2f} speedup_warm={ratio_warm:.2f} dask_overhead_per_run_ms={1000 * over:.1f} '
+          f'serial_runs_per_min={_rpm(n, t_serial):.1f} local_runs_per_min={_rpm(n, t_pool_total):.1f}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
