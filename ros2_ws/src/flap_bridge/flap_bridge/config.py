@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import os
 
-from flap_msgs_py.config import Field, config_path, load_config
+import copy
+
+from flap_msgs_py.config import ConfigError, Field, config_path, load_config, read_yaml, validate
 
 BRIDGE_CONFIG = 'bridge.yaml'
 
@@ -72,6 +74,23 @@ SCHEMA = {
 }
 
 
-def load_bridge_config(path: str | os.PathLike | None = None) -> dict:
-    """Validated `bridge:` section of config/bridge.yaml (or of path)."""
-    return load_config(config_path(path or BRIDGE_CONFIG), SCHEMA, section='bridge')
+def load_bridge_config(path: str | os.PathLike | None = None, overrides: dict | None = None) -> dict:
+    """Validated `bridge:` section of config/bridge.yaml (or of path).
+
+    overrides: {'serial.port': '/dev/ttyACM0', ...} (dotted keys) applied before validation, so an
+    override is checked like the file (a node parameter with a bad value names the key and the fix).
+    """
+    p = config_path(path or BRIDGE_CONFIG)
+    if not overrides:
+        return load_config(p, SCHEMA, section='bridge')
+    data = read_yaml(p)
+    if not isinstance(data, dict) or not isinstance(data.get('bridge'), dict):
+        raise ConfigError(f'{p}: key \'bridge\': missing required section. Fix: add a top-level bridge: mapping')
+    section = copy.deepcopy(data['bridge'])
+    for dotted, value in overrides.items():
+        d = section
+        *parents, leaf = dotted.split('.')
+        for k in parents:
+            d = d.setdefault(k, {})
+        d[leaf] = value
+    return validate(section, SCHEMA, f'{p} (with overrides {sorted(overrides)})', 'bridge')

@@ -1,0 +1,209 @@
+"""bridge_node: the real robot's stand-in for sim_node (thin rclpy wrapper around BridgeCore).
+
+    ros2 run flap_bridge bridge_node --ros-args -p port:=/dev/ttyUSB0 -p mocap_source:=qualisys
+
+In:  /flap/actuators/command (sensor_msgs/JointState, merged by joint name);
+     mocap: geometry_msgs/PoseStamped on `mocap_topic` (sensor-data QoS, vrpn_mocap / Qualisys
+     driver style) or the direct Qualisys RT client (mocap_source: qualisys);
+     arm / disarm: topic /flap/bridge/arm (std_msgs/Bool) or service /flap/bridge/arm (std_srvs/SetBool).
+Out: /flap/pose (PoseStamped, world), /flap/imu (sensor_msgs/Imu: orientation, body angular velocity
+     from successive mocap rotations; linear_acceleration_covariance[0] = -1: not measured),
+     /flap/bridge/status (diagnostic_msgs/DiagnosticArray: state, measured mocap / command / TX rates,
+     last error), and the RC frames on the serial port (TX thread at tx_rate_hz).
+Parameters (empty / 0 = take config/bridge.yaml's value): config, port, protocol, mocap_source,
+mocap_topic, tx_rate_hz; arm_on_ready (default false; only for hardware-in-the-loop simulation:
+arms once a fresh command and pose inside the geofence exist, one time).
+The node starts disarmed; on shutdown it sends failsafe frames for a few periods before closing.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+
+from flap_msgs_py.env import ensure_local_dds
+
+PARAMETERS = {
+    'config': 'bridge.yaml',
+    'port': '',
+    'protocol': '',
+    'mocap_source': '',
+    'mocap_topic': '',
+    'tx_rate_hz': 0.0,
+    'arm_on_ready': False,
+}
+
+
+def _overrides(p: dict) -> dict:
+    """Non-empty node parameters as dotted config keys."""
+    out = {}
+    for param, key in (('port', 'serial.port'), ('protocol', 'serial.protocol'), ('mocap_source', 'mocap.source'),
+                       ('mocap_topic', 'mocap.topic')):
+        if p[param]:
+            out[key] = p[param]
+    if p['tx_rate_hz'] > 0:
+        out['serial.tx_rate_hz'] = float(p['tx_rate_hz'])
+    return out
+
+
+def main(args: list[str] | None = None) -> int:
+    ensure_local_dds()
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
+    from sensor_msgs.msg import Imu, JointState
+    from std_msgs.msg import Bool
+    from std_srvs.srv import SetBool
+
+    from flap_msgs_py.config import ConfigError
+    from flap_msgs_py.contract import (ACTUATOR_COMMAND, BRIDGE_ARM, BRIDGE_STATUS, FRAME_BODY, FRAME_WORLD, IMU,
+                                       POSE, qos_profile, topic_qos)
+    from flap_msgs_py.conversions import (joint_state_to_dict, make_pose_stamped, np_to_vector3, ns_to_stamp,
+                                          pose_msg_to_np, rot_to_quaternion_msg, stamp_to_ns)
+
+    from .config import load_bridge_config
+    from .core import BridgeCore
+    from .qualisys import QualisysClient
+
+    rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    node = Node('bridge_node')
+    log = node.get_logger()
+    p = {k: node.declare_parameter(k, v).value for k, v in PARAMETERS.items()}
+    try:
+        cfg = load_bridge_config(p['config'], _overrides(p))
+    except ConfigError as exc:
+        log.error(str(exc))
+        node.destroy_node()
+        rclpy.shutdown()
+        return 2
+
+    core = BridgeCore(cfg, log=lambda msg: log.info(msg))
+    pose_pub = node.create_publisher(PoseStamped, POSE.name, topic_qos(POSE))
+    imu_pub = node.create_publisher(Imu, IMU.name, topic_qos(IMU))
+    status_pub = node.create_publisher(DiagnosticArray, BRIDGE_STATUS.name, topic_qos(BRIDGE_STATUS))
+
+    def publish_sample(stamp_ns: int, sample) -> None:
+        if not sample.valid:
+            return                                   # untracked: nothing to publish, safety already knows
+        stamp_ns = max(0, stamp_ns)
+        pose_pub.publish(make_pose_stamped(stamp_ns, FRAME_WORLD, sample.position_m, sample.R))
+        if sample.omega_body is None:
+            return
+        imu = Imu()
+        imu.header.stamp = ns_to_stamp(stamp_ns)
+        imu.header.frame_id = FRAME_BODY
+        imu.orientation = rot_to_quaternion_msg(sample.R)
+        imu.angular_velocity = np_to_vector3(sample.omega_body)
+        imu.linear_acceleration_covariance[0] = -1.0      # REP-145: not measured
+        imu_pub.publish(imu)
+
+    def on_pose(msg: PoseStamped) -> None:
+        import numpy as np
+        try:
+            pos, R = pose_msg_to_np(msg.pose)
+        except ValueError:                           # zero / NaN quaternion: untracked
+            pos, R = np.full(3, np.nan), np.full((3, 3), np.nan)
+        t_ns = stamp_to_ns(msg.header.stamp)
+        publish_sample(t_ns, core.on_mocap(t_ns, pos, R))
+
+    def on_command(msg: JointState) -> None:
+        try:
+            values = joint_state_to_dict(msg)
+        except ValueError as exc:
+            log.warning(f'{ACTUATOR_COMMAND.name}: {exc}; message ignored', throttle_duration_sec=1.0)
+            return
+        rejected = core.on_command(values)
+        if rejected:
+            log.warning(f'{ACTUATOR_COMMAND.name}: {rejected}', throttle_duration_sec=1.0)
+
+    def on_arm_topic(msg: Bool) -> None:
+        if msg.data:
+            core.arm()
+        else:
+            core.disarm()
+
+    def on_arm_service(request, response):
+        if request.data:
+            response.success, response.message = core.arm()
+        else:
+            core.disarm()
+            response.success, response.message = True, 'disarmed'
+        return response
+
+    node.create_subscription(JointState, ACTUATOR_COMMAND.name, on_command, topic_qos(ACTUATOR_COMMAND))
+    node.create_subscription(Bool, BRIDGE_ARM.name, on_arm_topic, topic_qos(BRIDGE_ARM))
+    node.create_service(SetBool, BRIDGE_ARM.name, on_arm_service)
+
+    qtm = None
+    m = cfg['mocap']
+    if m['source'] == 'ros':
+        node.create_subscription(PoseStamped, m['topic'], on_pose, qos_profile('sensor'))
+    else:
+        q = m['qualisys']
+
+        def on_qtm(t_src_ns, pos, R, now_s):
+            publish_sample(node.get_clock().now().nanoseconds, core.on_mocap(t_src_ns, pos, R, now_s))
+
+        qtm = QualisysClient(q['host'], q['port'], q['body'], on_qtm, version=q['version'], frames=q['frames'],
+                             reconnect_period_s=q['reconnect_period_s'], log=lambda msg: log.info(msg))
+
+    auto_arm = {'pending': bool(p['arm_on_ready'])}
+
+    def on_status_timer() -> None:
+        if auto_arm['pending']:
+            ok, _ = core.safety.arm(time.monotonic())
+            if ok:
+                auto_arm['pending'] = False
+                log.info('armed (arm_on_ready)')
+        values = core.status()
+        if qtm is not None:
+            values['qualisys_connected'] = str(qtm.connected)
+            values['qualisys_error'] = qtm.last_error
+        st = DiagnosticStatus()
+        st.name = 'flap_bridge'
+        st.hardware_id = values['port']
+        bad = values['state'] == 'failsafe' or values['connected'] != 'True'
+        st.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
+        st.message = f'{values["state"]}: {values["reason"]}'
+        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = node.get_clock().now().to_msg()
+        arr.status = [st]
+        status_pub.publish(arr)
+
+    node.create_timer(1.0 / cfg['status_rate_hz'], on_status_timer)
+    core.start()
+    if qtm is not None:
+        qtm.start()
+    executor = MultiThreadedExecutor(num_threads=2)
+    executor.add_node(node)
+    spin = threading.Thread(target=executor.spin, daemon=True)
+    spin.start()
+    try:
+        stop.wait()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        log.info('shutting down: failsafe frames, then closing the port')
+        core.disarm(reason='node shutting down')
+        time.sleep(3.0 / cfg['serial']['tx_rate_hz'])
+        core.stop()
+        if qtm is not None:
+            qtm.stop()
+        executor.shutdown(timeout_sec=2.0)
+        spin.join(2.0)
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,116 @@
+"""bridge_node as a real process over DDS (loopback): commands in -> bytes on the pty; mocap in ->
+/flap/pose + /flap/imu; arm service; failsafe on mocap loss seen on the wire and in /flap/bridge/status."""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from flap_bridge.channel_map import ChannelMap
+from flap_bridge.protocols import get_protocol
+
+from conftest import PtyPort
+
+pytestmark = pytest.mark.ros
+
+CMD = {'wing_bias_left': 0.1, 'wing_bias_right': -0.2, 'rudder': 0.3, 'flap_frequency': 19.0}
+
+
+def test_bridge_node_end_to_end(tmp_path):
+    import numpy as np
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import Imu, JointState
+    from std_srvs.srv import SetBool
+
+    from flap_msgs_py.contract import ACTUATOR_COMMAND, BRIDGE_ARM, BRIDGE_STATUS, IMU, POSE, qos_profile, topic_qos
+    from flap_msgs_py.conversions import make_joint_state, make_pose_stamped, rot_from_euler_zyx
+
+    link = str(tmp_path / 'ttyFLAP')
+    proto = get_protocol('multiprotocol')
+    cmap = ChannelMap.from_config()
+    port = PtyPort(link, proto)
+    proc = subprocess.Popen([sys.executable, '-m', 'flap_bridge.bridge_node', '--ros-args', '-p', f'port:={link}',
+                             '-p', 'mocap_topic:=/test/mocap/pose'], start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    rclpy.init()
+    node = rclpy.create_node('bridge_test')
+    got = {'pose': [], 'imu': [], 'status': []}
+    node.create_subscription(PoseStamped, POSE.name, lambda m: got['pose'].append(m), topic_qos(POSE))
+    node.create_subscription(Imu, IMU.name, lambda m: got['imu'].append(m), topic_qos(IMU))
+    node.create_subscription(DiagnosticArray, BRIDGE_STATUS.name, lambda m: got['status'].append(m),
+                             topic_qos(BRIDGE_STATUS))
+    cmd_pub = node.create_publisher(JointState, ACTUATOR_COMMAND.name, topic_qos(ACTUATOR_COMMAND))
+    mocap_pub = node.create_publisher(PoseStamped, '/test/mocap/pose', qos_profile('sensor'))
+    arm = node.create_client(SetBool, BRIDGE_ARM.name)
+    want_cmd = [proto.us_to_value(u) for u in cmap.to_us(CMD)]
+    want_fs = [proto.us_to_value(u) for u in cmap.failsafe_us()]
+    state = {'k': 0, 'mocap': True}
+
+    def tick():
+        k = state['k']
+        state['k'] += 1
+        t_ns = 1_000_000_000 + k * 10_000_000
+        cmd_pub.publish(make_joint_state(t_ns, {'wing_bias_left': CMD['wing_bias_left'], 'rudder': CMD['rudder']}))
+        cmd_pub.publish(make_joint_state(t_ns, {'wing_bias_right': CMD['wing_bias_right'],
+                                                'flap_frequency': CMD['flap_frequency']}))   # merged by name
+        if state['mocap']:
+            mocap_pub.publish(make_pose_stamped(t_ns, 'world', [0.1, 0.2, 1.5], rot_from_euler_zyx(0, 0, 1.0 * k * 0.01)))
+
+    node.create_timer(0.01, tick)
+
+    def spin_until(pred, timeout_s, what):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.02)
+            if pred():
+                return
+        out = ''
+        if proc.poll() is not None:
+            out = proc.stdout.read()
+        raise AssertionError(f'timed out waiting for {what}; bridge output: {out}')
+
+    try:
+        spin_until(lambda: len(port.snapshot()) > 5, 20, 'frames on the pty')
+        assert all(v == want_fs for _, v in port.snapshot())            # disarmed: failsafe only
+        assert arm.wait_for_service(timeout_sec=10)
+        spin_until(lambda: len(got['pose']) > 5 and len(got['imu']) > 5, 10, '/flap/pose and /flap/imu')
+        fut = arm.call_async(SetBool.Request(data=True))
+        spin_until(lambda: fut.done(), 5, 'arm service')
+        assert fut.result().success, fut.result().message
+        t_armed = time.monotonic()
+        spin_until(lambda: any(t > t_armed and v == want_cmd for t, v in port.snapshot()), 3, 'commanded frame')
+        imu = got['imu'][-1]
+        assert imu.linear_acceleration_covariance[0] == -1.0
+        assert imu.angular_velocity.z == pytest.approx(1.0, abs=0.05)   # yaw rate 1 rad/s from rotations
+        assert got['pose'][-1].pose.position.z == pytest.approx(1.5)
+        # mocap stops -> failsafe on the wire, latched, reported in the status
+        state['mocap'] = False
+        t_stop = time.monotonic()
+        spin_until(lambda: any(t > t_stop and v == want_fs for t, v in port.snapshot()), 3, 'failsafe frame')
+        t_fs = next(t for t, v in port.snapshot() if t > t_stop and v == want_fs)
+        assert t_fs - t_stop < 0.1 + 0.02 + 0.1                          # pose timeout + TX period + slack
+        n = len(got['status'])
+        spin_until(lambda: len(got['status']) > n + 1, 5, 'status')
+        kv = {v.key: v.value for v in got['status'][-1].status[0].values}
+        assert kv['state'] == 'failsafe' and 'stale pose' in kv['reason']
+        assert 45 < float(kv['tx_rate_hz']) < 55
+        assert 80 < float(kv['command_rate_hz']) < 220                   # two partial messages per tick
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+        try:
+            rc = proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            rc = proc.wait(timeout=5)
+        port.close()
+    assert rc == 0, proc.stdout.read()[-3000:]
