@@ -41,7 +41,10 @@ def test_record_test_graph_parses_with_args():
     assert [n.end_of_run for n in g.nodes] == [False, True]
     assert g.nodes[0].parameters[0]['count'] == 40 and g.nodes[0].parameters[0]['rate_hz'] == 50.0
     g2 = load_graph('record_test', launcher.parse_arg_overrides(['count:=7', 'rate_hz:=5']))
-    assert g2.nodes[1].parameters[0]['count'] == 7 and g2.nodes[1].parameters[0]['rate_hz'] == 5
+    assert g2.nodes[1].parameters[0]['count'] == 7
+    assert isinstance(g2.nodes[1].parameters[0]['rate_hz'], float)          # typed like its default (50.0)
+    with pytest.raises(GraphError, match="'count': expected a number"):
+        load_graph('record_test', {'count': 'many'})
 
 
 def test_node_command_shape(tmp_path):

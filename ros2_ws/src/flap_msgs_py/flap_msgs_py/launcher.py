@@ -164,6 +164,21 @@ def _substitute(value: Any, args: dict, source: str, key: str) -> Any:
     return value
 
 
+def _like(default: Any, value: Any, source: str, name: str) -> Any:
+    """A command-line value in the type of the argument's default (ROS parameters are typed: 50 != 50.0)."""
+    if isinstance(default, bool) or default is None:
+        if default is not None and not isinstance(value, bool):
+            raise GraphError(f'{source}: graph argument {name!r}: expected true or false, got {value!r}')
+        return value
+    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(default, str) and not isinstance(value, str):
+        return str(value)
+    if isinstance(default, (int, float)) and not isinstance(value, (int, float)):
+        raise GraphError(f'{source}: graph argument {name!r}: expected a number like {default!r}, got {value!r}')
+    return value
+
+
 def parse_arg_overrides(items: list[str]) -> dict:
     """['name:=value', ...] -> {name: YAML-typed value}."""
     out = {}
@@ -216,7 +231,7 @@ def load_graph(graph: str | os.PathLike, args: dict | None = None) -> Graph:
         if k not in gargs:
             raise GraphError(f'{source}: graph argument {k!r} is not declared. '
                              f'Fix: use one of {sorted(gargs) or "none"} or declare it under graph.args')
-        gargs[k] = v
+        gargs[k] = _like(gargs[k], v, source, k)
     header = _substitute(header, gargs, source, 'graph')
     if not isinstance(data['nodes'], list) or not data['nodes']:
         raise GraphError(f'{source}: key \'nodes\': expected a non-empty list of nodes. Fix: add node entries')

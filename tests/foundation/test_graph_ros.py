@@ -1,0 +1,248 @@
+"""`flap launch` end to end: real node processes over Fast DDS on loopback, the recorder, real MCAP.
+
+Each bag is decoded by mcap-ros2-support and, independently, by rosbags. Every process started
+here is ended (the launcher's process group and the nodes' pids are killed in `finally`).
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+import yaml
+
+from flap_msgs_py.bag import open_bag, recover_bag
+
+pytestmark = pytest.mark.ros
+
+STARTED = re.compile(r'\[flap launch\] started (\S+) \(pid (\d+)\)')
+
+
+class Launch:
+    """`python -m flap_msgs_py launch ...` in its own session, its output collected line by line."""
+
+    def __init__(self, args, cwd):
+        self.proc = subprocess.Popen([sys.executable, '-m', 'flap_msgs_py', 'launch', *map(str, args)],
+                                     cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     start_new_session=True)
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self):
+        for raw in iter(self.proc.stdout.readline, b''):
+            self.lines.append(raw.decode('utf-8', 'replace').rstrip('\n'))
+
+    @property
+    def output(self) -> str:
+        return '\n'.join(self.lines)
+
+    def pids(self) -> dict[str, int]:
+        return {m.group(1): int(m.group(2)) for line in self.lines for m in [STARTED.search(line)] if m}
+
+    def wait_for(self, pattern: str, timeout_s: float = 30.0) -> None:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if re.search(pattern, self.output):
+                return
+            if self.proc.poll() is not None and not self._reader.is_alive():
+                break
+            time.sleep(0.05)
+        raise AssertionError(f'{pattern!r} not seen in launcher output:\n{self.output}')
+
+    def wait(self, timeout_s: float = 60.0) -> int:
+        code = self.proc.wait(timeout=timeout_s)
+        self._reader.join(timeout=5)
+        return code
+
+    def cleanup(self):
+        for pid in self.pids().values():
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        self.proc.wait(timeout=10)
+
+
+def alive(pid: int) -> bool:
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+def assert_all_gone(pids, timeout_s=10.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and any(alive(p) for p in pids):
+        time.sleep(0.05)
+    assert not [p for p in pids if alive(p)], f'orphans left: {[p for p in pids if alive(p)]}'
+
+
+def graph(tmp_path, nodes_yaml: str, name='g') -> Path:
+    p = tmp_path / f'{name}.yaml'
+    p.write_text(f'graph: {{name: {name}}}\nnodes:\n{nodes_yaml}')
+    return p
+
+
+def decode_both(folder: Path):
+    """{topic: [msg...]} from mcap-ros2-support and from rosbags."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    mcap_file = next(folder.glob('*.mcap'))
+    a: dict = {}
+    with open(mcap_file, 'rb') as f:
+        for _, ch, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            a.setdefault(ch.topic, []).append(msg)
+    b: dict = {}
+    with AnyReader([folder], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for conn, _, raw in reader.messages():
+            b.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
+    return a, b
+
+
+def test_launch_records_talkers_decoded_by_two_decoders(tmp_path):
+    bag = tmp_path / 'rec'
+    run = Launch(['record_test', 'count:=40', 'rate_hz:=50', '--record', bag], cwd=tmp_path)
+    try:
+        code = run.wait(90)
+    finally:
+        run.cleanup()
+    assert code == 0, run.output
+    assert "end of run: node 'pose_talker' finished" in run.output
+    assert re.search(r'^\[chatter\s*\] .*published 40 messages on /chatter', run.output, re.M), run.output
+    assert re.search(r'^\[recorder\s*\] .*recording /flap/pose \[geometry_msgs/msg/PoseStamped\] \(best effort\)',
+                     run.output, re.M)
+    assert_all_gone(run.pids().values())
+    assert sorted(p.name for p in bag.iterdir()) == ['metadata.yaml', 'rec.mcap']
+
+    a, b = decode_both(bag)
+    for decoded in (a, b):
+        assert len(decoded['/chatter']) == 40 and len(decoded['/flap/pose']) == 40
+        assert [m.data for m in decoded['/chatter']] == [f'hello {i}' for i in range(40)]
+        xs = [m.pose.position.x for m in decoded['/flap/pose']]
+        assert xs == pytest.approx([0.01 * i for i in range(40)])
+        assert all(m.header.frame_id == 'world' for m in decoded['/flap/pose'])
+        # yaw of message i is 0.01 i rad: quaternion (0, 0, sin(i*0.005), cos(i*0.005))
+        assert decoded['/flap/pose'][20].pose.orientation.z == pytest.approx(math.sin(0.1))
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    counts = {t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']}
+    assert counts['/chatter'] == 40 and counts['/flap/pose'] == 40
+    assert info['message_count'] == sum(counts.values()) == sum(len(v) for v in a.values()) == sum(len(v) for v in b.values())
+    qos = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles'][0]
+           for t in info['topics_with_message_count']}
+    assert qos['/flap/pose']['reliability'] == 'best_effort' and qos['/chatter']['reliability'] == 'reliable'
+
+
+def test_crash_ends_the_graph_naming_the_node_without_orphans(tmp_path):
+    g = graph(tmp_path, """\
+  - {name: forever, package: flap_msgs_py, executable: talker, parameters: [{count: 0, rate_hz: 20.0}]}
+  - {name: crasher, package: flap_msgs_py, executable: talker,
+     parameters: [{topic: /other, count: 5, rate_hz: 10.0, exit_code: 3}]}
+""")
+    run = Launch([g, '--record', tmp_path / 'bag'], cwd=tmp_path)
+    try:
+        code = run.wait(90)
+    finally:
+        run.cleanup()
+    assert code == 3, run.output
+    assert "node 'crasher' crashed (exit code 3)" in run.output
+    pids = run.pids()
+    assert set(pids) == {'recorder', 'forever', 'crasher'}
+    assert_all_gone(pids.values())
+    assert (tmp_path / 'bag' / 'metadata.yaml').is_file()     # the recorder was stopped cleanly
+    assert open_bag(tmp_path / 'bag').complete
+
+
+def test_sigint_stops_every_node_and_leaves_a_complete_bag(tmp_path):
+    g = graph(tmp_path, """\
+  - {name: forever, package: flap_msgs_py, executable: talker, parameters: [{count: 0, rate_hz: 50.0}]}
+""")
+    run = Launch([g, '--record', tmp_path / 'bag'], cwd=tmp_path)
+    try:
+        run.wait_for(r'recording /chatter')
+        time.sleep(1.0)
+        run.proc.send_signal(signal.SIGINT)
+        code = run.wait(60)
+    finally:
+        run.cleanup()
+    assert code == 0, run.output
+    assert 'SIGINT received: stopping the graph' in run.output
+    assert_all_gone(run.pids().values())
+    reader = open_bag(tmp_path / 'bag')
+    assert reader.complete
+    info = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    n = reader.count()['/chatter']
+    assert n >= 20 and info['message_count'] == sum(reader.count().values())
+    data = [m.data for _, _, m in reader.messages('/chatter')]
+    first = int(data[0].split()[1])
+    assert data == [f'hello {i}' for i in range(first, first + n)]   # no gap
+
+
+def test_kill9_of_the_recorder_loses_about_a_second_at_most(tmp_path):
+    rate_hz = 100.0
+    g = graph(tmp_path, f"""\
+  - {{name: forever, package: flap_msgs_py, executable: talker, parameters: [{{count: 0, rate_hz: {rate_hz}}}]}}
+""")
+    bag = tmp_path / 'bag'
+    run = Launch([g, '--record', bag], cwd=tmp_path)
+    try:
+        run.wait_for(r'recording /chatter')
+        time.sleep(3.0)
+        kill_ns = time.time_ns()
+        os.kill(run.pids()['recorder'], signal.SIGKILL)
+        code = run.wait(60)
+    finally:
+        run.cleanup()
+    assert code == 128 + signal.SIGKILL, run.output
+    assert "node 'recorder' crashed (killed by SIGKILL)" in run.output
+    assert_all_gone(run.pids().values())
+    assert not (bag / 'metadata.yaml').exists()
+    reader = open_bag(bag)
+    assert not reader.complete
+    msgs = [(t, m.data) for _, t, m in reader.messages('/chatter')]
+    assert reader.truncated or not reader.complete
+    n = len(msgs)
+    first = int(msgs[0][1].split()[1])
+    assert [d for _, d in msgs] == [f'hello {i}' for i in range(first, first + n)]   # a clean prefix
+    lost_s = (kill_ns - msgs[-1][0]) / 1e9
+    print(f'kill -9: {n} messages survived; the last one {lost_s:.2f} s before the kill')
+    assert lost_s < 1.2, f'lost {lost_s:.2f} s of data'
+    assert n >= 0.6 * 3.0 * rate_hz
+    # recover_bag makes it a complete bag that rosbags reads
+    recover_bag(bag)
+    a, b = decode_both(bag)
+    assert len(a['/chatter']) == len(b['/chatter']) == n
+
+
+def test_kill9_of_the_launcher_takes_the_nodes_with_it(tmp_path):
+    g = graph(tmp_path, """\
+  - {name: forever, package: flap_msgs_py, executable: talker, parameters: [{count: 0, rate_hz: 20.0}]}
+""")
+    run = Launch([g, '--record', tmp_path / 'bag'], cwd=tmp_path)
+    try:
+        run.wait_for(r'recording /chatter')
+        pids = run.pids()
+        os.kill(run.proc.pid, signal.SIGKILL)
+        run.wait(30)
+        assert_all_gone(pids.values(), timeout_s=20.0)
+    finally:
+        run.cleanup()
+    # PR_SET_PDEATHSIG delivered SIGTERM: the recorder closed its bag
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and not (tmp_path / 'bag' / 'metadata.yaml').exists():
+        time.sleep(0.1)
+    assert open_bag(tmp_path / 'bag').complete
