@@ -147,3 +147,36 @@ def test_shipped_specs_parse(path):
         for k in p.path.split('.'):
             node = node[k]
         assert node == r.params[p.path]
+
+
+def test_variables_and_derived_scenario_keys():
+    s = make(raw(draws=3, parameters={
+        'wind_speed_m_s': {'distribution': 'uniform', 'low': 0.5, 'high': 1.0, 'to_scenario': False},
+        'wind.dir_rad': {'values': [0.0, 1.5707963267948966], 'to_scenario': False},
+        'start.z_m': {'values': [1.0]}},
+        derived={'wind.constant': '[wind_speed_m_s * cos(wind_dir_rad), wind_speed_m_s * sin(wind_dir_rad), 0.0]',
+                 'extra.half_z': 'start_z_m / 2'}))
+    r = s.run(4)  # point 1 (dir pi/2), draw 1
+    v = r.params['wind_speed_m_s']
+    assert r.scenario['wind']['constant'] == pytest.approx([0.0, v, 0.0], abs=1e-12)
+    assert 'wind_speed_m_s' not in r.scenario and 'dir_rad' not in r.scenario['wind']
+    assert r.scenario['extra']['half_z'] == 0.5
+    assert set(r.params) == {'wind_speed_m_s', 'wind.dir_rad', 'start.z_m'}  # variables are columns too
+
+
+def test_list_items_by_index():
+    base = {**BASE, 'wind': {'constant': [0.0, 0.0, 0.0]}}
+    s = make(raw(parameters={'wind.constant[1]': {'values': [0.3, 0.6]}}), base=base)
+    assert s.run(1).scenario['wind']['constant'] == [0.0, 0.6, 0.0]
+    with pytest.raises(ConfigError, match=r"wind.constant\[5\]'.*list of 3.*Fix"):
+        make(raw(parameters={'wind.constant[5]': {'values': [0.3]}}), base=base)
+
+
+@pytest.mark.parametrize('expr, msg', [
+    ('__import__("os")', 'not allowed'), ('a.real', 'not allowed'), ('nope * 2', "unknown name 'nope'"),
+    ('[1, 2', 'not a valid expression'), ('log(-1.0 * x)', 'cannot evaluate'),
+])
+def test_derived_expressions_are_safe_and_checked(expr, msg):
+    with pytest.raises(ConfigError) as e:
+        make(raw(parameters={'x': {'values': [1.0]}}, derived={'wind.constant': expr}))
+    assert msg in str(e.value) and "'sweep.derived.wind.constant'" in str(e.value) and 'Fix:' in str(e.value)

@@ -15,9 +15,12 @@ flap_msgs_py.config (a bad spec names the file, the key and the fix):
       parameters:                    # dotted path into the scenario -> how it varies
         control.attitude.k_R: {values: [1.0, 2.0, 3.0]}
         control.attitude.k_Omega: {linspace: {start: 0.1, stop: 0.3, num: 3}}
-        wind.speed_m_s: {distribution: uniform, low: 0.0, high: 1.0}
+        wind_speed_m_s: {distribution: uniform, low: 0.0, high: 1.0, to_scenario: false}
+        wind_dir_rad: {distribution: uniform, low: 0.0, high: 6.283185307179586, to_scenario: false}
         robot.mass_scale: {distribution: normal, mean: 1.0, std: 0.05, low: 0.8, high: 1.2}
         attitude_controller: {distribution: choice, values: [tau1, tau3]}
+      derived:                       # scenario keys computed from parameters (safe arithmetic)
+        wind.constant: "[wind_speed_m_s * cos(wind_dir_rad), wind_speed_m_s * sin(wind_dir_rad), 0.0]"
       metrics: [psi_max, psi_rms]    # numbers of analyze_bag (dotted: upsilon.torque_x); window_s is always kept
       objective: {metric: psi_rms, goal: min}
 
@@ -28,11 +31,13 @@ before (`flap sweep SPEC --only i` reproduces run i by itself).
 """
 from __future__ import annotations
 
+import ast
 import copy
 import hashlib
 import json
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -59,6 +64,7 @@ _PARAM_SCHEMA = {
     'mean': Field(float, default=None),
     'std': Field(float, default=None, range=(0.0, None)),
     'p': Field(list, default=None, item=Field(float, range=(0.0, 1.0)), doc='choice probabilities'),
+    'to_scenario': Field(bool, default=True, doc='false: only a variable of derived expressions (and a column)'),
 }
 
 SPEC_SCHEMA = {
@@ -71,6 +77,8 @@ SPEC_SCHEMA = {
     'design': Field(str, default='grid', choices=DESIGNS),
     'draws': Field(int, default=1, range=(1, 10_000_000)),
     'parameters': Field(dict, doc='dotted path -> {values|linspace|distribution ...}'),
+    'derived': Field(dict, default=None, item=Field(str),
+                     doc='dotted scenario path -> expression of parameters, set after them'),
     'metrics': Field(list, item=Field(str)),
     'objective': {
         'metric': Field(str, default=None, doc='metric ranked for best/worst (default: first metric)'),
@@ -94,6 +102,12 @@ class Parameter:
     dist: str | None = None
     args: Mapping[str, float] = field(default_factory=dict)
     p: tuple | None = None
+    to_scenario: bool = True
+
+    @property
+    def var(self) -> str:
+        """Its name in derived expressions: the path with '.', '[' and ']' as '_' (wind.speed -> wind_speed)."""
+        return re.sub(r'_+$', '', re.sub(r'[.\[\]]', '_', self.path))
 
     @property
     def numeric(self) -> bool:
@@ -148,6 +162,7 @@ class SweepSpec:
     objective_goal: str
     source: str
     raw: Mapping[str, Any]
+    derived: tuple = ()
 
     @property
     def axes(self) -> tuple:
@@ -203,7 +218,13 @@ class SweepSpec:
             params[p.path] = p.draw(rng)
         seed = int(sim_ss.generate_state(1, dtype=np.uint32)[0])
         scenario = apply_overrides(self.base_scenario, self.override, self.source, 'sweep.base.override')
-        scenario = apply_overrides(scenario, params, self.source, 'sweep.parameters')
+        to_set = {p.path: params[p.path] for p in self.parameters if p.to_scenario}
+        scenario = apply_overrides(scenario, to_set, self.source, 'sweep.parameters')
+        if self.derived:
+            names = {p.var: params[p.path] for p in self.parameters}
+            for path, expr in self.derived:
+                set_path(scenario, path, eval_expression(expr, names, self.source, f'sweep.derived.{path}'),
+                         self.source, 'sweep.derived')
         scenario['seed'] = seed
         return RunSpec(index=index, seed=seed, params=params, scenario=scenario, metrics=self.metrics,
                        keep_bag_dir=keep_bag_dir)
@@ -219,34 +240,118 @@ def _plain(v: Any) -> Any:
     return v.item() if isinstance(v, np.generic) else v
 
 
-def set_path(tree: dict, path: str, value: Any, source: str = '<spec>', where: str = 'parameters') -> None:
-    """Set tree[a][b][c] = value for path 'a.b.c' (in place).
+def split_path(path: str, source: str = '<spec>', where: str = 'sweep.parameters') -> list:
+    """'a.b[2].c' -> ['a', 'b', 2, 'c'] (mapping keys as str, list positions as int)."""
+    out: list = []
+    for part in path.split('.'):
+        m = re.fullmatch(r'([^\[\]]*)((?:\[\d+\])*)', part)
+        if not m or (not m.group(1) and not m.group(2)):
+            raise ConfigError(f'{source}: key {where + "." + path!r}: bad dotted path. Fix: write it as '
+                              f'section.key, with [i] for list items (e.g. wind.constant[0])')
+        if m.group(1):
+            out.append(m.group(1))
+        out += [int(i) for i in re.findall(r'\[(\d+)\]', m.group(2))]
+    return out
+
+
+def set_path(tree: dict, path: str, value: Any, source: str = '<spec>', where: str = 'sweep.parameters') -> None:
+    """Set tree[a][b][c] = value for path 'a.b.c' (in place); 'a.b[1]' sets item 1 of list a.b.
 
     Intermediate mappings are created when missing (a scenario may leave a section to its defaults);
-    walking into a value that is not a mapping is an error naming the path.
+    walking into a value that is not a mapping (or, for [i], not a list long enough) is an error
+    naming the path.
     """
-    keys = path.split('.')
-    if not all(keys):
-        raise ConfigError(f'{source}: key {where + "." + path!r}: empty part in dotted path. '
-                          f'Fix: write it as section.key (e.g. wind.speed_m_s)')
-    node = tree
-    for depth, k in enumerate(keys[:-1]):
-        nxt = node.get(k)
+    keys = split_path(path, source, where)
+    node: Any = tree
+    for depth, k in enumerate(keys):
+        last = depth == len(keys) - 1
+        done = path if last else _render(keys[:depth + 1])
+        if isinstance(k, int):
+            if not isinstance(node, list) or k >= len(node):
+                raise ConfigError(f'{source}: key {where + "." + path!r}: {_render(keys[:depth])!r} is '
+                                  f'{"a list of " + str(len(node)) if isinstance(node, list) else "not a list"} '
+                                  f'in the scenario, so [{k}] does not exist. Fix: give the whole list, '
+                                  f'or an index that exists')
+        elif not isinstance(node, dict):
+            raise ConfigError(f'{source}: key {where + "." + path!r}: {_render(keys[:depth])!r} is a '
+                              f'{type(node).__name__} ({node!r}) in the scenario, not a section. Fix: address '
+                              f'a key inside a mapping, or vary {_render(keys[:depth])!r} itself')
+        if last:
+            node[k] = copy.deepcopy(value)
+            return
+        nxt = node[k] if isinstance(k, int) else node.get(k)
         if nxt is None:
             nxt = node[k] = {}
-        elif not isinstance(nxt, dict):
-            done = '.'.join(keys[:depth + 1])
-            raise ConfigError(f'{source}: key {where + "." + path!r}: {done!r} is a {type(nxt).__name__} '
-                              f'({nxt!r}) in the scenario, not a section. Fix: address a key inside a '
-                              f'mapping, or vary {done!r} itself')
         node = nxt
-    node[keys[-1]] = copy.deepcopy(value)
+        del done
+
+
+def _render(keys: list) -> str:
+    out = ''
+    for k in keys:
+        out += f'[{k}]' if isinstance(k, int) else (('.' if out else '') + k)
+    return out
+
+
+# Safe arithmetic for `derived:` expressions: numbers, parameter names, + - * / ** %, unary -,
+# lists and the functions below. Nothing else (no attributes, no imports, no subscripts).
+_FUNCS = {'sin': math.sin, 'cos': math.cos, 'tan': math.tan, 'sqrt': math.sqrt, 'exp': math.exp,
+          'log': math.log, 'abs': abs, 'min': min, 'max': max, 'radians': math.radians,
+          'degrees': math.degrees, 'atan2': math.atan2}
+_CONSTS = {'pi': math.pi}
+_BINOPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
+           ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a ** b, ast.Mod: lambda a, b: a % b}
+
+
+def eval_expression(expr: str, names: Mapping[str, Any], source: str = '<spec>', where: str = '') -> Any:
+    """Value of a derived expression, e.g. '[s * cos(d), s * sin(d), 0.0]' with names {'s':.., 'd':..}."""
+    def fail(msg, fix):
+        return ConfigError(f'{source}: key {where!r}: {msg} in {expr!r}. Fix: {fix}')
+
+    try:
+        tree = ast.parse(expr, mode='eval')
+    except SyntaxError:
+        raise fail('not a valid expression', 'write arithmetic such as "[s * cos(d), s * sin(d), 0.0]"') from None
+
+    def ev(node):
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+            return node.value
+        if isinstance(node, ast.Name):
+            if node.id in names:
+                return names[node.id]
+            if node.id in _CONSTS:
+                return _CONSTS[node.id]
+            raise fail(f'unknown name {node.id!r}', f'use a parameter name ({sorted(names)}) or pi')
+        if isinstance(node, (ast.List, ast.Tuple)):
+            return [ev(e) for e in node.elts]
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            v = ev(node.operand)
+            return -v if isinstance(node.op, ast.USub) else +v
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+            return _BINOPS[type(node.op)](ev(node.left), ev(node.right))
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCS \
+                and not node.keywords:
+            return _FUNCS[node.func.id](*[ev(a) for a in node.args])
+        raise fail(f'{type(node).__name__} is not allowed',
+                   f'use numbers, parameter names, + - * / ** %, lists and {sorted(_FUNCS)}')
+
+    try:
+        out = ev(tree)
+    except (ArithmeticError, ValueError, TypeError) as exc:
+        raise fail(f'cannot evaluate ({exc})', 'check the expression and the parameter ranges') from None
+    return [float(v) for v in out] if isinstance(out, list) else float(out)
 
 
 def get_path(tree: Mapping, path: str, default: Any = None) -> Any:
+    """tree[a][b][c] for 'a.b.c' ('a[1]' for list items), or default when a step is missing."""
     node: Any = tree
-    for k in path.split('.'):
-        if not isinstance(node, Mapping) or k not in node:
+    for k in split_path(path):
+        if isinstance(k, int):
+            if not isinstance(node, list) or k >= len(node):
+                return default
+        elif not isinstance(node, Mapping) or k not in node:
             return default
         node = node[k]
     return node
@@ -290,14 +395,14 @@ def _parse_parameter(path: str, raw: Any, source: str, design: str) -> Parameter
     if cfg['linspace'] is not None:
         ls = validate(cfg['linspace'], _PARAM_SCHEMA['linspace'], source, f'{where}.linspace')
         vals = tuple(float(v) for v in np.linspace(ls['start'], ls['stop'], ls['num']))
-        return Parameter(path, 'values', vals)
+        return Parameter(path, 'values', vals, to_scenario=cfg['to_scenario'])
     if cfg['values'] is not None and cfg['distribution'] is None:
         vals = tuple(cfg['values'])
         _check_values(vals, source, f'{where}.values')
         if design == 'grid' and len(set(map(repr, vals))) != len(vals):
             raise ConfigError(f'{source}: key {where + ".values"!r}: repeated values {list(vals)}. '
                               f'Fix: list each value once (use draws: N for repetitions)')
-        return Parameter(path, 'values', vals)
+        return Parameter(path, 'values', vals, to_scenario=cfg['to_scenario'])
     dist = cfg['distribution']
     need = {'uniform': ('low', 'high'), 'loguniform': ('low', 'high'), 'normal': ('mean', 'std'),
             'choice': ()}[dist]
@@ -324,8 +429,8 @@ def _parse_parameter(path: str, raw: Any, source: str, design: str) -> Parameter
                 raise ConfigError(f'{source}: key {where + ".p"!r}: needs {len(vals)} probabilities summing to 1, '
                                   f'got {p}. Fix: give one probability per value, summing to 1')
             p = tuple(p)
-        return Parameter(path, 'distribution', vals, 'choice', {}, p)
-    return Parameter(path, 'distribution', (), dist, args)
+        return Parameter(path, 'distribution', vals, 'choice', {}, p, cfg['to_scenario'])
+    return Parameter(path, 'distribution', (), dist, args, None, cfg['to_scenario'])
 
 
 def _check_values(vals: tuple, source: str, where: str) -> None:
@@ -383,6 +488,15 @@ def spec_from_dict(raw: Mapping, source: str = '<spec>', default_name: str = 'sw
         if name in RESERVED_COLUMNS:
             raise ConfigError(f'{source}: key {name!r}: collides with the results column of that name. '
                               f'Fix: the reserved names are {list(RESERVED_COLUMNS)}')
+    derived = tuple((str(k), v) for k, v in (cfg['derived'] or {}).items())
+    for k, _ in derived:
+        if any(p.path == k and p.to_scenario for p in params):
+            raise ConfigError(f'{source}: key {"sweep.derived." + k!r}: also a swept parameter. Fix: set it '
+                              f'in one place (mark the parameter to_scenario: false to use it as a variable)')
+    vars_ = [p.var for p in params]
+    if len(set(vars_)) != len(vars_):
+        raise ConfigError(f'{source}: key \'sweep.parameters\': two parameters share the expression name '
+                          f'in {vars_}. Fix: rename one')
     dup = set(p.path for p in params) & set(metrics)
     if dup:
         raise ConfigError(f'{source}: key {sorted(dup)[0]!r}: both a parameter and a metric. Fix: rename one')
@@ -411,7 +525,7 @@ def spec_from_dict(raw: Mapping, source: str = '<spec>', default_name: str = 'sw
                      base_scenario=copy.deepcopy(dict(base_scenario)), override=dict(base['override'] or {}),
                      design=design, draws=cfg['draws'], parameters=params, metrics=metrics,
                      objective_metric=metric, objective_goal=obj['goal'], source=source,
-                     raw=copy.deepcopy(dict(raw)))
+                     raw=copy.deepcopy(dict(raw)), derived=derived)
     spec.run(0)  # walks every dotted path once: a path into a non-section fails here, not mid-sweep
     return spec
 
