@@ -1,0 +1,126 @@
+"""Encoding of flap_control's data in standard ROS 2 messages (the contract's types).
+
+- Setpoints (/flap/setpoint/position, /flap/setpoint/attitude): trajectory_msgs/MultiDOFJointTrajectory
+  with one joint (the body frame) and one point: transforms[0] = (p_d m, R_d as quaternion),
+  velocities[0] = (linear v_d m/s world, angular Omega_d rad/s body), accelerations[0] =
+  (linear v_d_dot m/s^2 world, angular Omega_d_dot rad/s^2 body). header.stamp = the control tick.
+- Odometry (/flap/odom): nav_msgs/Odometry, pose in world, twist.linear = ESO velocity in WORLD
+  (child_frame_id = world says so), orientation passed through from the pose.
+- Vector3Stamped for disturbance z (N, world), thrust u_t (m/s^2, world) and torque tau (N m, body).
+Message classes are imported once at module level (message packages, no rclpy node needed).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Quaternion, Transform, Twist, Vector3, Vector3Stamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+
+from flap_msgs_py.contract import FRAME_BODY, FRAME_WORLD
+from flap_msgs_py.conversions import NS_PER_S, quat_to_rot, rot_to_quat
+
+
+def stamp(t_ns: int):
+    t_ns = int(t_ns)
+    return Time(sec=t_ns // NS_PER_S, nanosec=t_ns % NS_PER_S)
+
+
+def stamp_ns(header) -> int:
+    return int(header.stamp.sec) * NS_PER_S + int(header.stamp.nanosec)
+
+
+def finite(*values) -> bool:
+    for v in values:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+def setpoint_msg(t_ns: int, p, R, v, w, a, wd):
+    """MultiDOFJointTrajectory setpoint (see module docstring)."""
+    msg = MultiDOFJointTrajectory()
+    msg.header.stamp = stamp(t_ns)
+    msg.header.frame_id = FRAME_WORLD
+    msg.joint_names = [FRAME_BODY]
+    q = rot_to_quat(R)
+    pt = MultiDOFJointTrajectoryPoint()
+    pt.transforms = [Transform(translation=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+                               rotation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))]
+    pt.velocities = [Twist(linear=Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2])),
+                           angular=Vector3(x=float(w[0]), y=float(w[1]), z=float(w[2])))]
+    pt.accelerations = [Twist(linear=Vector3(x=float(a[0]), y=float(a[1]), z=float(a[2])),
+                              angular=Vector3(x=float(wd[0]), y=float(wd[1]), z=float(wd[2])))]
+    msg.points = [pt]
+    return msg
+
+
+def parse_setpoint(msg):
+    """MultiDOFJointTrajectory -> (t_ns, p, R, v, w, a, wd) numpy arrays; ValueError if malformed/NaN."""
+    if not msg.points or not msg.points[0].transforms:
+        raise ValueError('setpoint has no point/transform')
+    pt = msg.points[0]
+    tr = pt.transforms[0]
+    p = np.array([tr.translation.x, tr.translation.y, tr.translation.z])
+    q = (tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w)
+    zero = np.zeros(3)
+    if pt.velocities:
+        t = pt.velocities[0]
+        v, w = np.array([t.linear.x, t.linear.y, t.linear.z]), np.array([t.angular.x, t.angular.y, t.angular.z])
+    else:
+        v, w = zero, zero
+    if pt.accelerations:
+        t = pt.accelerations[0]
+        a, wd = np.array([t.linear.x, t.linear.y, t.linear.z]), np.array([t.angular.x, t.angular.y, t.angular.z])
+    else:
+        a, wd = zero, zero
+    if not (np.all(np.isfinite(p)) and finite(*q) and np.all(np.isfinite(v)) and np.all(np.isfinite(w))
+            and np.all(np.isfinite(a)) and np.all(np.isfinite(wd))):
+        raise ValueError('setpoint holds a non-finite value')
+    return stamp_ns(msg.header), p, quat_to_rot(q), v, w, a, wd
+
+
+def vector3_stamped(t_ns: int, frame_id: str, v):
+    msg = Vector3Stamped()
+    msg.header.stamp = stamp(t_ns)
+    msg.header.frame_id = frame_id
+    msg.vector = Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    return msg
+
+
+def odometry(t_ns: int, p, v, q_xyzw):
+    """nav_msgs/Odometry with ESO position p (m) and velocity v (m/s), both world; orientation passed through."""
+    msg = Odometry()
+    msg.header.stamp = stamp(t_ns)
+    msg.header.frame_id = FRAME_WORLD
+    msg.child_frame_id = FRAME_WORLD        # twist expressed in world
+    pp = msg.pose.pose.position
+    pp.x, pp.y, pp.z = float(p[0]), float(p[1]), float(p[2])
+    o = msg.pose.pose.orientation
+    o.x, o.y, o.z, o.w = (float(x) for x in q_xyzw)
+    tl = msg.twist.twist.linear
+    tl.x, tl.y, tl.z = float(v[0]), float(v[1]), float(v[2])
+    return msg
+
+
+def joint_command(t_ns: int, values: dict):
+    msg = JointState()
+    msg.header.stamp = stamp(t_ns)
+    msg.name = list(values)
+    msg.position = [float(x) for x in values.values()]
+    return msg
+
+
+def status_msg(t_ns: int, node: str, level: int, message: str, values: dict | None = None):
+    """diagnostic_msgs/DiagnosticArray with one status (level 0 OK, 1 WARN, 2 ERROR)."""
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp(t_ns)
+    st = DiagnosticStatus(level=bytes([level]), name=f'flap_control/{node}', message=message, hardware_id='')
+    st.values = [KeyValue(key=str(k), value=str(v)) for k, v in (values or {}).items()]
+    msg.status = [st]
+    return msg

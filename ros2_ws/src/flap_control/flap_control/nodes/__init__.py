@@ -1,0 +1,1 @@
+"""Thin rclpy wrappers: each node wraps one flap_control.units object (see _base.run_unit_node)."""

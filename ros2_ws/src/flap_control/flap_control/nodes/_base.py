@@ -1,0 +1,111 @@
+"""What every control node shares: parameters from config/control.yaml declared as ROS parameters,
+subscriptions/publications from the unit's declared topics with the contract's QoS, a last NaN
+guard on everything published, health changes logged, clean shutdown on SIGINT/SIGTERM.
+
+Parameters: each key of the node's `ros__parameters` block in config/control.yaml is declared with
+that value as default (nested keys as dotted names, e.g. `u_t1.K_p`), so a graph's parameter file or
+`-p` overrides them; the values are then validated with flap_control.params' schema (units, ranges),
+and a bad value stops the node with a message naming the parameter and the fix.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from typing import Callable
+
+from flap_msgs_py import contract as C
+from flap_msgs_py.env import ensure_local_dds
+
+from ..params import flatten, load_node_params, unflatten, validate_node_params
+
+EXTRA = {'robot': 'xwing', 'task': 'hover'}   # node-level parameters outside control.yaml's schemas
+
+
+def _has_nan(msg) -> bool:
+    pos = getattr(msg, 'position', None)
+    if pos is not None and not all(math.isfinite(v) for v in pos):
+        return True
+    vec = getattr(msg, 'vector', None)
+    if vec is not None and not (math.isfinite(vec.x) and math.isfinite(vec.y) and math.isfinite(vec.z)):
+        return True
+    return False
+
+
+def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None, ticker: Callable | None = None) -> int:
+    """Start rclpy, declare parameters, build the unit with build(params, extra_values), wire it, spin.
+
+    ticker(unit, msg) -> list, if given, is called on every /flap/pose message instead of the unit's
+    pose handler (the reference node's data-driven tick).
+    """
+    ensure_local_dds()
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+
+    from flap_msgs_py.config import ConfigError
+
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = Node(node_name)
+    code = 0
+    try:
+        defaults = flatten(load_node_params(node_name))
+        from rcl_interfaces.msg import ParameterDescriptor
+        loose = ParameterDescriptor(dynamic_typing=True)    # types are checked by the schema below
+        for name, value in defaults.items():
+            node.declare_parameter(name, value, loose)
+        for name in extra:
+            node.declare_parameter(name, EXTRA[name], loose)
+        values = {n: node.get_parameter(n).value for n in defaults}
+        try:
+            plain = {k: (list(v) if not isinstance(v, (str, bytes, int, float, bool)) and v is not None else v)
+                     for k, v in values.items()}
+            params = validate_node_params(node_name, unflatten(plain), f'{node_name} ROS parameters')
+        except ConfigError as exc:
+            node.get_logger().fatal(str(exc))
+            return 2
+        extras = {n: node.get_parameter(n).value for n in extra}
+        unit = build(params, extras)
+        bad = sorted(set(unit.inputs()) & set(C.SIM_ONLY_TOPICS))
+        if bad:
+            raise RuntimeError(f'{node_name} would subscribe to sim-only topics {bad}')
+        pubs = {}
+        for topic in unit.outputs():
+            t = C.TOPICS_BY_NAME[topic]
+            pubs[topic] = node.create_publisher(_msg_class(t.type), topic, C.topic_qos(t))
+        log = node.get_logger()
+
+        def publish(items):
+            for topic, msg in items:
+                if _has_nan(msg):
+                    log.error(f'dropped a non-finite message on {topic} (bug: units must guard)')
+                    continue
+                if topic == C.CONTROL_STATUS.name:
+                    st = msg.status[0]
+                    if st.level != b'\x00':
+                        log.warning(f'health: {st.message}')
+                    else:
+                        log.info(f'health: {st.message}')
+                pubs[topic].publish(msg)
+
+        for topic, handler in unit.inputs().items():
+            t = C.TOPICS_BY_NAME[topic]
+            if ticker is not None and topic == C.POSE.name:
+                cb = (lambda m, _u=unit: publish(ticker(_u, m)))
+            else:
+                cb = (lambda m, _h=handler: publish(_h(m)))
+            node.create_subscription(_msg_class(t.type), topic, cb, C.topic_qos(t))
+        log.info(f'{node_name} up: in {sorted(unit.inputs())} out {unit.outputs()}')
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.try_shutdown()
+    return code
+
+
+def _msg_class(type_name: str):
+    import importlib
+    pkg, _, cls = type_name.split('/')
+    return getattr(importlib.import_module(f'{pkg}.msg'), cls)

@@ -1,0 +1,17 @@
+"""attitude_node: /flap/pose + /flap/imu/filtered (or /flap/imu) + /flap/setpoint/attitude ->
+/flap/control/torque and wing_bias_left/right + rudder on /flap/actuators/command (MODEL.md 4.3, 4.7).
+Parameters: control.yaml attitude_node (controller by name, gains, allocation)."""
+from __future__ import annotations
+
+import sys
+
+from ._base import run_unit_node
+
+
+def main(argv=None) -> int:
+    from ..units import AttitudeUnit
+    return run_unit_node('attitude_node', lambda p, e: AttitudeUnit(p), argv=argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,15 @@
+"""filter_node: /flap/imu -> /flap/imu/filtered (MODEL.md 4.1), parameters: control.yaml filter_node."""
+from __future__ import annotations
+
+import sys
+
+from ._base import run_unit_node
+
+
+def main(argv=None) -> int:
+    from ..units import FilterUnit
+    return run_unit_node('filter_node', lambda p, e: FilterUnit(p), argv=argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,31 @@
+"""reference_node: task of config/tasks.yaml -> setpoints, computed on the first /flap/pose of each
+control tick (data-driven). Parameters: control.yaml reference_node (task, control_period_s), `robot`."""
+from __future__ import annotations
+
+import sys
+
+from ._base import run_unit_node
+
+
+def main(argv=None) -> int:
+    from .. import messages as M
+    from ..robot_params import load_robot_params
+    from ..tasks import make_task
+    from ..units import PeriodGate, ReferenceUnit
+
+    gate = {}
+
+    def build(p, e):
+        gate['g'] = PeriodGate(p['control_period_s'])
+        return ReferenceUnit(p, make_task(p['task']), load_robot_params(e['robot']))
+
+    def ticker(unit, msg):
+        unit.observe_pose(msg)
+        t = M.stamp_ns(msg.header)
+        return unit.tick(t) if gate['g'].due(t) else []
+
+    return run_unit_node('reference_node', build, extra=('robot',), argv=argv, ticker=ticker)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,63 @@
+"""The few robot properties the controllers need, read from the robot's config (sim engineer's
+config/robot.yaml layout) through a small schema of our own:
+
+- mass_kg: total mass (sum of robot.multibody.bodies[*].mass), kg
+- g_m_s2: |robot.physics.gravity|, m/s^2
+- f_hover_hz, f_min_hz, f_max_hz: robot.flight.f_hover and robot.flight.frequency_band (Hz), found
+  by the simulator's trim study (MODEL.md section 1: about 19 Hz here, not the paper's 11 Hz).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from flap_msgs_py.config import ConfigError, Field, config_path, load_config
+
+_ANY = Field(object)
+ROBOT_PARAMS_SCHEMA = {
+    'name': Field(str, default='robot'),
+    'physics': {'gravity': Field(list, length=3, item=Field(float, unit='m/s^2')), '*': _ANY},
+    'multibody': {'bodies': Field(list, item={'name': Field(str), 'mass': Field(float, unit='kg', range=(0.0, 10.0)),
+                                              '*': _ANY}), '*': _ANY},
+    'flight': {'f_hover': Field(float, unit='Hz', range=(0.1, 200.0)),
+               'frequency_band': Field(list, length=2, item=Field(float, unit='Hz', range=(0.0, 200.0))),
+               '*': _ANY},
+    '*': _ANY,
+}
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    name: str
+    mass_kg: float
+    g_m_s2: float
+    f_hover_hz: float
+    f_min_hz: float
+    f_max_hz: float
+
+
+def robot_config_path(robot: str | Path | None) -> Path:
+    """config/robot.yaml for None / 'xwing' / 'robot'; config/robots/<name>.yaml for another name; a path as is."""
+    if robot is None or str(robot) in ('xwing', 'robot', 'robot.yaml'):
+        return config_path('robot.yaml')
+    p = Path(str(robot))
+    if p.suffix in ('.yaml', '.yml') or p.exists():
+        return config_path(str(p))
+    return config_path(f'robots/{robot}.yaml')
+
+
+def load_robot_params(robot: str | Path | RobotParams | None = None) -> RobotParams:
+    """RobotParams of a robot config (name or path); a RobotParams passes through."""
+    if isinstance(robot, RobotParams):
+        return robot
+    path = robot_config_path(robot)
+    cfg = load_config(path, ROBOT_PARAMS_SCHEMA, section='robot')
+    lo, hi = cfg['flight']['frequency_band']
+    f0 = cfg['flight']['f_hover']
+    if not lo <= f0 <= hi:
+        raise ConfigError(f'{path}: key robot.flight.f_hover: {f0} Hz is outside frequency_band [{lo}, {hi}]. '
+                          f'Fix: rerun `flap study trim` or widen the band')
+    g = math.sqrt(sum(x * x for x in cfg['physics']['gravity']))
+    mass = sum(b['mass'] for b in cfg['multibody']['bodies'])
+    return RobotParams(cfg['name'], mass, g, f0, lo, hi)

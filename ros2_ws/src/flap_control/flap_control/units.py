@@ -1,0 +1,463 @@
+"""The control nodes' logic as plain objects ("units"): messages in, messages out, no rclpy.
+
+Each ROS node (flap_control/nodes/*) wraps exactly one unit, and the embedded ControlStack
+(flap_control/stack.py) wires the same units together in one process, so the ROS graph, the embedded
+runner and replay compute the same thing. A unit declares its inputs ({topic: handler(msg)}) and
+outputs; a handler returns the [(topic, msg)] it publishes in answer.
+
+Data-driven ticks: a unit that computes once per control tick does so when the message that closes
+the tick has arrived: the reference on the first pose at or after each tick time (ReferenceUnit.tick),
+the trajectory unit once it holds the tick's position setpoint AND odometry/disturbance stamped at or
+after it, the attitude unit once it holds the tick's attitude setpoint AND a pose and rates stamped at
+or after it. Under lockstep, sim time and on the robot this gives the same result regardless of the
+order in which DDS delivers the messages.
+
+Guards: a NaN input is dropped (the last good value stays) and a tick whose inputs are older than
+input_timeout_s (or missing) publishes safe outputs instead (trajectory: the last good attitude
+setpoint and frequency, else upright at hover frequency; attitude: zero torque, neutral biases and
+rudder). Every change of health is published once on /flap/control/status (and logged by the node).
+Nothing here subscribes to a sim-only topic (contract.SIM_ONLY_TOPICS).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from sensor_msgs.msg import Imu
+
+from flap_msgs_py import contract as C
+from flap_msgs_py.conversions import quat_to_rot
+
+from . import messages as M
+from .allocation import Allocation
+from .attitude import make_attitude_controller
+from .desired_attitude import DesiredAttitude
+from .eso import ExtendedStateObserver
+from .params import allocation_gains, attitude_gains
+from .rate_filter import RateFilter
+from .robot_params import RobotParams
+from .tasks import Task
+from .thrust import ThrustToFrequency
+from .tracker import DifferentialTracker
+from .trajectory import make_trajectory_controller
+
+OK, WARN, ERROR = 0, 1, 2
+
+
+class PeriodGate:
+    """True once per period: at the first stamp at or after each multiple of period_ns (0: always)."""
+
+    __slots__ = ('period_ns', 'next_ns')
+
+    def __init__(self, period_s: float):
+        self.period_ns = int(round(period_s * 1e9))
+        self.next_ns = None
+
+    def due(self, t_ns: int) -> bool:
+        if self.period_ns <= 0:
+            return True
+        if self.next_ns is None or t_ns >= self.next_ns:
+            self.next_ns = (t_ns // self.period_ns + 1) * self.period_ns
+            return True
+        return False
+
+
+class Health:
+    """Remembers the last reported state; returns a status message only when it changes."""
+
+    def __init__(self, node: str):
+        self.node = node
+        self.state = (OK, 'ok')
+        self.events = 0
+        self.last_message = ''
+
+    def report(self, t_ns: int, level: int, message: str) -> list:
+        if (level, message) == self.state:
+            return []
+        self.state = (level, message)
+        self.events += 1
+        self.last_message = message
+        return [(C.CONTROL_STATUS.name, M.status_msg(t_ns, self.node, level, message))]
+
+
+class Unit:
+    node_name = ''
+
+    def __init__(self):
+        self.health = Health(self.node_name)
+
+    def inputs(self) -> dict:
+        return {}
+
+    def outputs(self) -> list:
+        return [C.CONTROL_STATUS.name]
+
+
+# ---------------------------------------------------------------- rate filter
+class FilterUnit(Unit):
+    """/flap/imu -> /flap/imu/filtered (MODEL.md 4.1), published once per publish_period_s."""
+
+    node_name = 'filter_node'
+
+    def __init__(self, p: dict):
+        super().__init__()
+        self.filter = RateFilter(p['w_n'], p['zeta'], p['max_gap_s'])
+        self.gate = PeriodGate(p['publish_period_s'])
+
+    def inputs(self):
+        return {C.IMU.name: self.on_imu}
+
+    def outputs(self):
+        return [C.IMU_FILTERED.name, C.CONTROL_STATUS.name]
+
+    def on_imu(self, msg) -> list:
+        t = M.stamp_ns(msg.header)
+        w = msg.angular_velocity
+        x, y, z = w.x, w.y, w.z
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            return self.health.report(t, WARN, 'non-finite angular velocity dropped')
+        out = self.health.report(t, OK, 'ok') if self.health.state[0] else []
+        fx, fy, fz = self.filter.update(t, x, y, z)
+        if self.gate.due(t):
+            f = Imu(header=msg.header, orientation=msg.orientation, orientation_covariance=msg.orientation_covariance,
+                    linear_acceleration=msg.linear_acceleration,
+                    linear_acceleration_covariance=msg.linear_acceleration_covariance,
+                    angular_velocity_covariance=msg.angular_velocity_covariance)
+            av = f.angular_velocity
+            av.x, av.y, av.z = fx, fy, fz
+            out.append((C.IMU_FILTERED.name, f))
+        return out
+
+
+# ---------------------------------------------------------------- ESO
+class EsoUnit(Unit):
+    """/flap/pose (+ /flap/control/thrust) -> /flap/odom, /flap/eso/disturbance (MODEL.md 4.4)."""
+
+    node_name = 'eso_node'
+
+    def __init__(self, p: dict, robot: RobotParams):
+        super().__init__()
+        self.eso = ExtendedStateObserver(p['G_p'], p['G_v'], p['G_z'], p['rho_e'], robot.mass_kg, robot.g_m_s2,
+                                         p['max_gap_s'], p['max_dt_s'])
+        self.gate = PeriodGate(p['publish_period_s'])
+        self.timeout_ns = int(p['input_timeout_s'] * 1e9)
+        self.hover = (0.0, 0.0, robot.g_m_s2)
+        self.thrust_ns = None
+
+    def inputs(self):
+        return {C.POSE.name: self.on_pose, C.THRUST_COMMAND.name: self.on_thrust}
+
+    def outputs(self):
+        return [C.ODOM.name, C.ESO_DISTURBANCE.name, C.CONTROL_STATUS.name]
+
+    def on_thrust(self, msg) -> list:
+        v = msg.vector
+        if math.isfinite(v.x) and math.isfinite(v.y) and math.isfinite(v.z):
+            self.eso.set_input((v.x, v.y, v.z))
+            self.thrust_ns = M.stamp_ns(msg.header)
+        return []
+
+    def on_pose(self, msg) -> list:
+        t = M.stamp_ns(msg.header)
+        pp = msg.pose.position
+        q = msg.pose.orientation
+        if not (math.isfinite(pp.x) and math.isfinite(pp.y) and math.isfinite(pp.z)
+                and math.isfinite(q.x) and math.isfinite(q.y) and math.isfinite(q.z) and math.isfinite(q.w)):
+            return self.health.report(t, WARN, 'non-finite pose dropped')
+        out = self.health.report(t, OK, 'ok') if self.health.state[0] else []
+        if self.thrust_ns is not None and t - self.thrust_ns > self.timeout_ns:
+            self.eso.set_input(self.hover)      # no fresh command: assume hover thrust
+            self.thrust_ns = None
+        po, vo, z = self.eso.update(t, pp.x, pp.y, pp.z)
+        if self.gate.due(t):
+            out.append((C.ODOM.name, M.odometry(t, po, vo, (q.x, q.y, q.z, q.w))))
+            out.append((C.ESO_DISTURBANCE.name, M.vector3_stamped(t, C.FRAME_WORLD, z)))
+        return out
+
+
+# ---------------------------------------------------------------- reference
+class ReferenceUnit(Unit):
+    """Task (config/tasks.yaml) -> setpoints once per control tick, relative to the first pose.
+
+    Attitude tasks: /flap/setpoint/attitude and the constant hover frequency on /flap/actuators/command
+    (MODEL.md 5: attitude tasks fly at f_hover with position uncontrolled). Position tasks:
+    /flap/setpoint/position. tick(t_ns) computes; the node calls it on the first pose of each tick.
+    """
+
+    node_name = 'reference_node'
+
+    def __init__(self, p: dict, task: Task, robot: RobotParams):
+        super().__init__()
+        self.task = task
+        self.start_delay_ns = int(p['start_delay_s'] * 1e9)
+        self.f_hover_hz = robot.f_hover_hz
+        self.t0_ns = None
+        self.pose = None
+
+    def inputs(self):
+        return {C.POSE.name: self.observe_pose}
+
+    def outputs(self):
+        kind = [C.SETPOINT_ATTITUDE.name, C.ACTUATOR_COMMAND.name] if self.task.kind == 'attitude' \
+            else [C.SETPOINT_POSITION.name]
+        return kind + [C.CONTROL_STATUS.name]
+
+    def observe_pose(self, msg) -> list:
+        if self.t0_ns is None:
+            pp, q = msg.pose.position, msg.pose.orientation
+            vals = (pp.x, pp.y, pp.z, q.x, q.y, q.z, q.w)
+            if all(math.isfinite(v) for v in vals):
+                self.t0_ns = M.stamp_ns(msg.header)
+                self.task.p0 = np.array(vals[:3])
+                if self.task.kind == 'attitude':
+                    self.task.R0 = quat_to_rot(vals[3:])
+        return []
+
+    @property
+    def started(self) -> bool:
+        return self.t0_ns is not None
+
+    def tick(self, t_ns: int) -> list:
+        if self.t0_ns is None:
+            return self.health.report(t_ns, WARN, 'no valid pose yet: task not started')
+        out = self.health.report(t_ns, OK, 'ok') if self.health.state[0] else []
+        t_s = max(0.0, (t_ns - self.t0_ns - self.start_delay_ns) * 1e-9)
+        z3 = (0.0, 0.0, 0.0)
+        if self.task.kind == 'attitude':
+            sp = self.task.attitude(t_s)
+            out.append((C.SETPOINT_ATTITUDE.name,
+                        M.setpoint_msg(t_ns, self.task.p0, sp.R_d, z3, sp.Omega_d, z3, sp.Omega_d_dot)))
+            out.append((C.ACTUATOR_COMMAND.name, M.joint_command(t_ns, {C.JOINT_FLAP_FREQUENCY: self.f_hover_hz})))
+        else:
+            sp = self.task.position(t_s)
+            out.append((C.SETPOINT_POSITION.name, M.setpoint_msg(t_ns, sp.p_d, np.eye(3), sp.v_d, z3, sp.v_d_dot, z3)))
+        return out
+
+
+# ---------------------------------------------------------------- trajectory
+class TrajectoryUnit(Unit):
+    """odom + disturbance + position setpoint -> u_t (/flap/control/thrust), the attitude setpoint
+    (R_d, Omega_d, Omega_d_dot from the differential tracker at 1 kHz) and flap_frequency (MODEL.md 4.5-4.6)."""
+
+    node_name = 'trajectory_node'
+
+    def __init__(self, p: dict, robot: RobotParams, d_T):
+        super().__init__()
+        name = p['controller']
+        self.controller = make_trajectory_controller(name, p[name], robot.mass_kg, robot.g_m_s2)
+        da = p['desired_attitude']
+        self.desired = DesiredAttitude(d_T, da['eps_k'], da['u_min_m_s2'], da['v_min_m_s'])
+        tr = p['tracker']
+        self.tracker = DifferentialTracker(tr['K_wf'], tr['k_Rf'], tr['G_f'], tr['dt_s'])
+        self.tracker_dt_ns = int(round(tr['dt_s'] * 1e9))
+        self.thrust = ThrustToFrequency(robot.f_hover_hz, robot.f_min_hz, robot.f_max_hz, robot.g_m_s2)
+        self.period_ns = int(round(p['control_period_s'] * 1e9))
+        self.timeout_ns = int(round(p['input_timeout_s'] * 1e9))
+        self.g = robot.g_m_s2
+        self.odom = None
+        self.odom_ns = -1
+        self.dist = np.zeros(3)
+        self.dist_ns = -1
+        self.pending = None
+        self.last_tick_ns = None
+        self.last_good = None      # (R_f, Omega_f, Omega_f_dot, f_hz)
+        self.hover_hz = robot.f_hover_hz
+
+    def inputs(self):
+        return {C.ODOM.name: self.on_odom, C.ESO_DISTURBANCE.name: self.on_disturbance,
+                C.SETPOINT_POSITION.name: self.on_position_setpoint}
+
+    def outputs(self):
+        return [C.THRUST_COMMAND.name, C.SETPOINT_ATTITUDE.name, C.ACTUATOR_COMMAND.name, C.CONTROL_STATUS.name]
+
+    def on_odom(self, msg) -> list:
+        pp, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
+        vals = (pp.x, pp.y, pp.z, v.x, v.y, v.z, q.x, q.y, q.z, q.w)
+        if all(math.isfinite(x) for x in vals):
+            self.odom = vals
+            self.odom_ns = M.stamp_ns(msg.header)
+        return self._try_fire()
+
+    def on_disturbance(self, msg) -> list:
+        v = msg.vector
+        if math.isfinite(v.x) and math.isfinite(v.y) and math.isfinite(v.z):
+            self.dist = np.array([v.x, v.y, v.z])
+            self.dist_ns = M.stamp_ns(msg.header)
+        return self._try_fire()
+
+    def on_position_setpoint(self, msg) -> list:
+        out = []
+        if self.pending is not None:             # the previous tick never got its inputs
+            out += self._fire(force=True)
+        try:
+            self.pending = M.parse_setpoint(msg)
+        except ValueError as exc:
+            self.pending = None
+            return out + self.health.report(M.stamp_ns(msg.header), WARN, f'setpoint dropped: {exc}')
+        return out + self._try_fire()
+
+    def _try_fire(self) -> list:
+        if self.pending is None:
+            return []
+        t = self.pending[0]
+        if self.odom_ns >= t and self.dist_ns >= t:
+            return self._fire()
+        return []
+
+    def _fire(self, force: bool = False) -> list:
+        t, p_d, _, v_d, _, a_d, _ = self.pending
+        self.pending = None
+        fresh = self.odom is not None and t - self.odom_ns <= self.timeout_ns and t - self.dist_ns <= self.timeout_ns
+        if not fresh:
+            return self._safe(t, 'odometry/disturbance missing or older than input_timeout_s: holding')
+        out = self.health.report(t, OK, 'ok') if self.health.state[0] else []
+        o = self.odom
+        p_o, v_o = np.array(o[0:3]), np.array(o[3:6])
+        R = quat_to_rot(o[6:10])
+        dt_ns = self.period_ns if self.last_tick_ns is None else max(0, t - self.last_tick_ns)
+        u = self.controller.u_t(p_o, v_o, self.dist, p_d, v_d, a_d, R, dt_ns * 1e-9)
+        if not np.all(np.isfinite(u)):
+            return out + self._safe(t, 'controller produced a non-finite u_t: holding')
+        R_raw = self.desired(u, v_d)
+        if self.last_tick_ns is None:
+            self.tracker.reset(R_raw)
+            Rf, wf, wfd = self.tracker.R_f, self.tracker.Omega_f, self.tracker.Omega_f_dot
+        else:
+            n = max(1, int(round(dt_ns / self.tracker_dt_ns)))
+            Rf, wf, wfd = self.tracker.step(R_raw, n)
+        self.last_tick_ns = t
+        f = self.thrust(u)
+        self.last_good = (Rf, wf, wfd, f)
+        out.append((C.THRUST_COMMAND.name, M.vector3_stamped(t, C.FRAME_WORLD, u)))
+        out.append((C.SETPOINT_ATTITUDE.name, M.setpoint_msg(t, p_d, Rf, v_d, wf, a_d, wfd)))
+        out.append((C.ACTUATOR_COMMAND.name, M.joint_command(t, {C.JOINT_FLAP_FREQUENCY: f})))
+        return out
+
+    def _safe(self, t: int, why: str) -> list:
+        out = self.health.report(t, WARN, why)
+        z3 = (0.0, 0.0, 0.0)
+        if self.last_good is not None:
+            Rf, f = self.last_good[0], self.last_good[3]
+        else:
+            Rf, f = np.eye(3), self.hover_hz
+        p = self.odom[0:3] if self.odom is not None else z3
+        out.append((C.SETPOINT_ATTITUDE.name, M.setpoint_msg(t, p, Rf, z3, z3, z3, z3)))
+        out.append((C.ACTUATOR_COMMAND.name, M.joint_command(t, {C.JOINT_FLAP_FREQUENCY: f})))
+        return out
+
+
+# ---------------------------------------------------------------- attitude
+class AttitudeUnit(Unit):
+    """pose (attitude) + (filtered) rates + attitude setpoint -> torque (/flap/control/torque) and
+    wing_bias_left/right + rudder on /flap/actuators/command (MODEL.md 4.3, 4.7)."""
+
+    node_name = 'attitude_node'
+
+    def __init__(self, p: dict):
+        super().__init__()
+        self.controller = make_attitude_controller(p['controller'], attitude_gains(p))
+        self.allocation = Allocation(allocation_gains(p))
+        self.use_rate_filter = p['use_rate_filter']
+        self.period_ns = int(round(p['control_period_s'] * 1e9))
+        self.timeout_ns = int(round(p['input_timeout_s'] * 1e9))
+        self.q = None
+        self.pose_ns = -1
+        self.pose_msg = None
+        self.rates = None
+        self.rates_ns = -1
+        self.rates_msg = None
+        self.pending = None
+        self.last_tick_ns = None
+        self.last_psi = float('nan')
+
+    @property
+    def rates_topic(self) -> str:
+        return C.IMU_FILTERED.name if self.use_rate_filter else C.IMU.name
+
+    def inputs(self):
+        return {C.POSE.name: self.on_pose, self.rates_topic: self.on_rates,
+                C.SETPOINT_ATTITUDE.name: self.on_attitude_setpoint}
+
+    def outputs(self):
+        return [C.TORQUE_COMMAND.name, C.ACTUATOR_COMMAND.name, C.CONTROL_STATUS.name]
+
+    def on_pose(self, msg) -> list:
+        # kept as is and read at the tick (1 kHz input; parsing it every time would cost more than the law)
+        self.pose_msg = msg
+        if self.pending is not None:
+            return self._try_fire()
+        return []
+
+    def on_rates(self, msg) -> list:
+        self.rates_msg = msg
+        if self.pending is not None:
+            return self._try_fire()
+        return []
+
+    def _read_inputs(self) -> None:
+        """Parse the newest pose/rates messages; a non-finite one leaves the last good value."""
+        if self.pose_msg is not None:
+            msg, self.pose_msg = self.pose_msg, None
+            q = msg.pose.orientation
+            v = (q.x, q.y, q.z, q.w)
+            if math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2]) and math.isfinite(v[3]):
+                self.q = v
+                self.pose_ns = M.stamp_ns(msg.header)
+        if self.rates_msg is not None:
+            msg, self.rates_msg = self.rates_msg, None
+            w = msg.angular_velocity
+            v = (w.x, w.y, w.z)
+            if math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2]):
+                self.rates = v
+                self.rates_ns = M.stamp_ns(msg.header)
+
+    def on_attitude_setpoint(self, msg) -> list:
+        out = []
+        if self.pending is not None:
+            out += self._fire()
+        try:
+            self.pending = M.parse_setpoint(msg)
+        except ValueError as exc:
+            self.pending = None
+            return out + self._safe(M.stamp_ns(msg.header), f'attitude setpoint dropped: {exc}')
+        return out + self._try_fire()
+
+    def _try_fire(self) -> list:
+        self._read_inputs()
+        t = self.pending[0]
+        if self.pose_ns >= t and self.rates_ns >= t:
+            return self._fire()
+        return []
+
+    def _fire(self) -> list:
+        self._read_inputs()
+        t, _, R_d, _, w_d, _, wd_d = self.pending
+        self.pending = None
+        if self.q is None or self.rates is None or t - self.pose_ns > self.timeout_ns or t - self.rates_ns > self.timeout_ns:
+            return self._safe(t, 'pose/rates missing or older than input_timeout_s: neutral actuators')
+        out = self.health.report(t, OK, 'ok') if self.health.state[0] else []
+        R = quat_to_rot(self.q)
+        dt_ns = self.period_ns if self.last_tick_ns is None else max(0, t - self.last_tick_ns)
+        self.last_tick_ns = t
+        tau = self.controller.torque(R, np.array(self.rates), R_d, w_d, wd_d, dt_ns * 1e-9)
+        if not np.all(np.isfinite(tau)):
+            self.controller.reset()
+            return out + self._safe(t, 'controller produced a non-finite torque: neutral actuators (controller reset)')
+        self.last_psi = self.controller.last_errors.psi
+        out.append((C.TORQUE_COMMAND.name, M.vector3_stamped(t, C.FRAME_BODY, tau)))
+        out.append((C.ACTUATOR_COMMAND.name, M.joint_command(t, self.allocation(tau))))
+        return out
+
+    def _safe(self, t: int, why: str) -> list:
+        out = self.health.report(t, WARN, why)
+        out.append((C.TORQUE_COMMAND.name, M.vector3_stamped(t, C.FRAME_BODY, (0.0, 0.0, 0.0))))
+        out.append((C.ACTUATOR_COMMAND.name, M.joint_command(
+            t, {C.JOINT_WING_BIAS_LEFT: 0.0, C.JOINT_WING_BIAS_RIGHT: 0.0, C.JOINT_RUDDER: 0.0})))
+        return out
+
+
+def check_no_sim_only(unit: Unit) -> None:
+    """Raise if a unit subscribes to a sim-only topic (contract.SIM_ONLY_TOPICS)."""
+    bad = sorted(set(unit.inputs()) & set(C.SIM_ONLY_TOPICS))
+    if bad:
+        raise RuntimeError(f'{unit.node_name} subscribes to sim-only topics {bad}')
