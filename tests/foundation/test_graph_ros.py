@@ -246,3 +246,39 @@ def test_kill9_of_the_launcher_takes_the_nodes_with_it(tmp_path):
     while time.monotonic() < deadline and not (tmp_path / 'bag' / 'metadata.yaml').exists():
         time.sleep(0.1)
     assert open_bag(tmp_path / 'bag').complete
+
+
+def test_recorder_include_exclude_and_own_recorder_entry(tmp_path):
+    g = graph(tmp_path, """\
+  - {name: rec, package: flap_bridge, executable: recorder_node,
+     parameters: [{exclude_regex: '^/(skip|rosout)$'}]}
+  - {name: keep, package: flap_msgs_py, executable: talker, end_of_run: true,
+     parameters: [{topic: /keep, count: 20, rate_hz: 50.0, wait_for_subscribers: 1}]}
+  - {name: skip, package: flap_msgs_py, executable: talker, parameters: [{topic: /skip, count: 0, rate_hz: 50.0}]}
+""")
+    run = Launch([g, '--record', tmp_path / 'bag'], cwd=tmp_path)
+    try:
+        code = run.wait(90)
+    finally:
+        run.cleanup()
+    assert code == 0, run.output
+    assert set(run.pids()) == {'rec', 'keep', 'skip'}       # the graph's own recorder, no second one
+    reader = open_bag(tmp_path / 'bag')
+    assert reader.topics() == {'/keep': 'std_msgs/msg/String'}
+    assert reader.count() == {'/keep': 20}
+
+
+def test_bad_recorder_parameter_is_named(tmp_path):
+    g = graph(tmp_path, """\
+  - {name: rec, package: flap_bridge, executable: recorder_node, parameters: [{queue_depth: 0}]}
+  - {name: t, package: flap_msgs_py, executable: talker, parameters: [{count: 0}]}
+""")
+    run = Launch([g, '--record', tmp_path / 'bag'], cwd=tmp_path)
+    try:
+        code = run.wait(90)
+    finally:
+        run.cleanup()
+    assert code == 2, run.output
+    assert "key 'queue_depth': value 0 is out of range [1, 100000]" in run.output
+    assert "node 'rec' crashed (exit code 2)" in run.output
+    assert_all_gone(run.pids().values())
