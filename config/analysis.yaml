@@ -33,7 +33,8 @@ analysis:
     # ||R^T R - I||_F) are projected to the nearest rotation (SVD) and counted as invalid in the report.
     rotation_tolerance: 0.05
   plots:
-    # Instants (fractions of the steady-state window) at which the spanwise force distribution is drawn.
+    # Instants at which the spanwise force distribution is drawn: fractions of the stroke cycle of the
+    # stroke-cycle plot (the whole cycle of element messages nearest the window's middle), else of the window.
     span_instants_fraction: [0.25, 0.5, 0.75]
     dpi: 110
   render:

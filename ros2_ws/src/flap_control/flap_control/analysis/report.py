@@ -55,24 +55,48 @@ def build_figures(run: RunData, result: dict) -> dict:
     freq = run.commands.get(C.JOINT_FLAP_FREQUENCY)
     t_el = (run.times_ns[C.AERO_ELEMENTS.name] - run.t0_ns) / 1e9
     mid = 0.5 * (win[0] + win[1])
+    cycle_span = None
     if freq is not None and len(freq):
         ph = M.stroke_phase(t_el, freq.t_s, freq['value'])
-        cyc = M.one_cycle_mask(ph, t_el, mid)
-        if cyc.sum() >= 3:
+        cyc = whole_cycle_near(ph, t_el, mid)
+        if cyc is not None:
             span = (float(t_el[cyc][0]), float(t_el[cyc][-1]))
+            cycle_span = span
             clouds = read_elements(run.path, span_s=span, t0_ns=run.t0_ns)
             tt = np.array([c[0] for c in clouds])
             figs['stroke_forces'] = P.plot_stroke_forces(M.stroke_phase(tt, freq.t_s, freq['value']),
                                                          [c[1] for c in clouds], title=label)
         else:
-            figs['stroke_forces'] = 'fewer than 3 element messages in one stroke cycle'
+            figs['stroke_forces'] = 'no whole stroke cycle covered by element messages'
     else:
         figs['stroke_forces'] = f'no {C.JOINT_FLAP_FREQUENCY} command: stroke phase unknown'
-    instants = [win[0] + f * (win[1] - win[0]) for f in cfg['plots']['span_instants_fraction']]
+    fr = cfg['plots']['span_instants_fraction']
+    if cycle_span is not None:     # instants at fractions of the stroke cycle plotted above
+        instants = [cycle_span[0] + f * (cycle_span[1] - cycle_span[0]) for f in fr]
+    else:                          # else at fractions of the window
+        instants = [win[0] + f * (win[1] - win[0]) for f in fr]
     clouds = read_elements(run.path, times_s=instants, t0_ns=run.t0_ns)
     figs['span_distribution'] = (P.plot_span_distribution(clouds, title=label) if clouds
                                  else 'no element messages near the chosen instants')
     return figs
+
+
+def whole_cycle_near(phase_cycles: np.ndarray, t_s: np.ndarray, at_s: float, min_samples: int = 3):
+    """Mask of the samples of the stroke cycle nearest to at_s (s) that the samples cover whole
+    (first sample in the first tenth of the cycle, last in the last tenth); None if there is none."""
+    c = np.floor(phase_cycles)
+    best, best_d = None, None
+    for k in np.unique(c):
+        m = c == k
+        if m.sum() < min_samples:
+            continue
+        frac = phase_cycles[m] - k
+        if frac.min() > 0.1 or frac.max() < 0.9:
+            continue
+        d = abs(float(np.mean(t_s[m])) - at_s)
+        if best_d is None or d < best_d:
+            best, best_d = m, d
+    return best
 
 
 def _fmt(v, digits=4):

@@ -105,20 +105,33 @@ def segment_metrics(run: RunData, err: dict, seg) -> dict:
     return out
 
 
-def command_limits(run: RunData) -> dict:
-    """{joint: (low, high)} of the actuator commands: from the import report (channel map) for real
-    flights, else from the robot description (flap_sim) when available; {} when unknown."""
+def command_limits(run: RunData, robot=None) -> dict:
+    """{joint: (low, high)} of the actuator commands.
+
+    Real flights: the import report's limits (the PWM limits through the inverse channel map). Otherwise
+    the controllers' own limits: wing biases +-bias_limit and rudder +-rudder_limit (config/control.yaml
+    attitude_node allocation), flap_frequency the robot's band (robot config, flap_control.robot_params).
+    {} where a config cannot be read.
+    """
     rep = run.import_report or {}
     if rep.get('command_limits'):
         return {k: tuple(v) for k, v in rep['command_limits'].items()}
+    out = {}
     try:
-        from flap_sim.robot import actuator_limits   # sim engineer's robot description
-    except ImportError:
-        return {}
+        from flap_control.params import allocation_gains, load_node_params
+        g = allocation_gains(load_node_params('attitude_node'))
+        out[C.JOINT_WING_BIAS_LEFT] = (-g.bias_limit, g.bias_limit)
+        out[C.JOINT_WING_BIAS_RIGHT] = (-g.bias_limit, g.bias_limit)
+        out[C.JOINT_RUDDER] = (-g.rudder_limit, g.rudder_limit)
+    except Exception:   # noqa: BLE001 - limits only feed the saturation statistic
+        pass
     try:
-        return dict(actuator_limits())
-    except Exception:   # noqa: BLE001 - limits are optional for the report
-        return {}
+        from flap_control.robot_params import load_robot_params
+        rp = load_robot_params(robot)
+        out[C.JOINT_FLAP_FREQUENCY] = (rp.f_min_hz, rp.f_max_hz)
+    except Exception:   # noqa: BLE001
+        pass
+    return out
 
 
 def _clean(x):
