@@ -1,0 +1,105 @@
+# A second, clearly different robot: a tailless two-wing flapper in the style of at-scale
+# hummingbird robots (e.g. the ~12 g Purdue hummingbird robot, Tu et al. 2020; AeroVironment's
+# Nano Hummingbird, 19 g): two wings, each on its own stroke joint with its own actuator and phase
+# generator (no shared crank linkage), passive pitch on a torsional spring at each wing root, no
+# tail and no induced-flow receiver. Read by flap_sim.robot.load_robot; units SI, angles radians.
+#
+# THE NUMBERS ARE ILLUSTRATIVE (published-like, not any robot's measured data): 12.0 g total,
+# wing length 70 mm, max chord 25 mm (mean 21.9 mm, area 1.53e-3 m^2 per wing, aspect ratio 3.2),
+# stroke 150 deg peak-to-peak, flapping near 30 Hz. Chosen so that quasi-steady lift
+# 0.5 rho C_L mean(phi_dot^2) sum(c r^2 dr) for two wings is of the order of the weight near 30 Hz.
+# Body frame FLU (X ventral, Y left, Z up): hovering upright, the stroke plane is horizontal.
+robot:
+  name: hummingbird
+  description: "tailless two-wing hummingbird-style robot: each wing on its own direct-drive stroke actuator, passive pitch, no tail"
+  physics:
+    timestep: 1 ms
+    integrator: implicitfast
+    gravity: [0.0, 0.0, -9.81]
+  multibody:
+    source: spec
+    root: torso
+    bodies:
+      - name: torso                 # frame, two motors with gearboxes, battery, electronics
+        parent: world
+        mass: 0.0113 kg
+        com: [0.0, 0.0, -0.005]
+        inertia: [3.2e-06, 2.73e-06, 1.22e-06, 0.0, 0.0, 0.0]   # 20 x 30 x 50 mm box of 11.3 g
+        mesh: robots/hummingbird_body.obj
+        rgba: [0.35, 0.45, 0.35, 1.0]
+        collision: true
+      - name: hub_L                 # left motor output (stroke joint about body Z)
+        parent: torso
+        pos: [0.0, 0.006, 0.02]
+        mass: 0.0001 kg
+        com: [0.0, 0.0, 0.0]
+        inertia: [1.0e-10, 1.0e-10, 1.0e-10, 0.0, 0.0, 0.0]
+        joint: {name: stroke_L, axis: [0.0, 0.0, 1.0]}
+      - name: wing_L                # wing frame: x = body +Y (span), y = body +Z, chord along -y (down)
+        parent: hub_L
+        pos: [0.0, 0.004, 0.0]
+        rotation: [1.0, 1.0, 1.0, 2.0943951024]
+        mass: 0.00025 kg
+        com: [0.028, -0.009, 0.0]
+        inertia: [1.0e-08, 1.02e-07, 1.12e-07, 0.0, 0.0, 0.0]   # thin plate 70 x 22 mm of 0.25 g
+        joint: {name: pitch_L, axis: [0.0, 1.0, 0.0]}       # along the leading edge (parent frame)
+        mesh: robots/hummingbird_wing.obj
+        rgba: [0.85, 0.85, 0.95, 0.6]
+      - name: hub_R
+        parent: torso
+        pos: [0.0, -0.006, 0.02]
+        mass: 0.0001 kg
+        com: [0.0, 0.0, 0.0]
+        inertia: [1.0e-10, 1.0e-10, 1.0e-10, 0.0, 0.0, 0.0]
+        joint: {name: stroke_R, axis: [0.0, 0.0, 1.0]}
+      - name: wing_R                # wing frame: x = body -Y (span), y = body +Z, chord along -y (down)
+        parent: hub_R
+        pos: [0.0, -0.004, 0.0]
+        rotation: [1.0, -1.0, -1.0, 2.0943951024]
+        mass: 0.00025 kg
+        com: [0.028, -0.009, 0.0]
+        inertia: [1.0e-08, 1.02e-07, 1.12e-07, 0.0, 0.0, 0.0]
+        joint: {name: pitch_R, axis: [0.0, -1.0, 0.0]}
+        mesh: robots/hummingbird_wing.obj
+        rgba: [0.85, 0.85, 0.95, 0.6]
+  # Passive pitch: a torsional spring at each wing root about a fixed (unservoed) equilibrium, the
+  # wing plane vertical; stoppers at +-stop.
+  passive_hinges:
+    - {joint: pitch_L, stiffness: 0.0030 N m/rad, stop: 0.7853981634 rad}
+    - {joint: pitch_R, stiffness: 0.0030 N m/rad, stop: 0.7853981634 rad}
+  drives:
+    cranks:
+      # One direct drive per wing (each its own actuator and phase; independently commanded):
+      # phi = amplitude sin(theta) + mean, theta' = 2 pi f, the joint tracks sign phi + offset with a
+      # PD servo. The right wing mirrors the left (sign -1), so both sweep ventrally together.
+      - name: stroke_left
+        command: flap_frequency_left
+        amplitude: 1.3089969390 rad   # 75 deg: 150 deg peak-to-peak
+        mean: 0.0 rad
+        frequency_range: [0.0, 60.0]
+        frequency_slew: 200.0         # Hz/s
+        kp: 2.0 N m/rad
+        kv: 0.01                      # N m s/rad
+        joints:
+          - {joint: stroke_L, sign: -1.0}
+      - name: stroke_right
+        command: flap_frequency_right
+        amplitude: 1.3089969390 rad
+        mean: 0.0 rad
+        frequency_range: [0.0, 60.0]
+        frequency_slew: 200.0
+        kp: 2.0 N m/rad
+        kv: 0.01
+        joints:
+          - {joint: stroke_R, sign: 1.0}
+    servos: []
+  surfaces:
+    - {name: wing_L, body: wing_L, table: [robots/hummingbird_wing.csv], origin: [0.0, 0.0, 0.0],
+       span_axis: [1.0, 0.0, 0.0], chord_axis: [0.0, -1.0, 0.0], induced: none}
+    - {name: wing_R, body: wing_R, table: [robots/hummingbird_wing.csv], origin: [0.0, 0.0, 0.0],
+       span_axis: [1.0, 0.0, 0.0], chord_axis: [0.0, -1.0, 0.0], induced: none}
+  imu_site: {body: torso, pos: [0.0, 0.0, 0.0]}
+  flight:
+    # PLACEHOLDER until `flap study trim --robot hummingbird` writes the value back.
+    f_hover: 30.0 Hz
+    frequency_band: [28.0, 34.0]     # Hz
