@@ -16,8 +16,8 @@ BASE = {'robot': 'xwing', 'duration_s': 2.0, 'wind': {'speed_m_s': 0.0, 'directi
 
 def raw(**over):
     r = {'seed': 11, 'base': {'scenario': 'inline', 'override': {'duration_s': 0.5}},
-         'parameters': {'control.k_R': {'values': [1.0, 2.0, 3.0]},
-                        'control.k_Omega': {'linspace': {'start': 0.1, 'stop': 0.3, 'num': 2}}},
+         'parameters': {'gains.k_R': {'values': [1.0, 2.0, 3.0]},
+                        'gains.k_Omega': {'linspace': {'start': 0.1, 'stop': 0.3, 'num': 2}}},
          'metrics': ['psi_max', 'psi_rms']}
     r.update(over)
     return r
@@ -31,11 +31,11 @@ def test_grid_enumerates_the_product_in_row_major_order():
     s = make(raw())
     assert s.n_points == 6 and s.n_runs == 6
     pts = [s.run(i).params for i in range(6)]
-    assert pts[0] == {'control.k_R': 1.0, 'control.k_Omega': 0.1}
-    assert pts[1] == {'control.k_R': 1.0, 'control.k_Omega': 0.3}
-    assert pts[5] == {'control.k_R': 3.0, 'control.k_Omega': 0.3}
+    assert pts[0] == {'gains.k_R': 1.0, 'gains.k_Omega': 0.1}
+    assert pts[1] == {'gains.k_R': 1.0, 'gains.k_Omega': 0.3}
+    assert pts[5] == {'gains.k_R': 3.0, 'gains.k_Omega': 0.3}
     sc = s.run(3).scenario
-    assert sc['control'] == {'k_R': 2.0, 'k_Omega': 0.3}
+    assert sc['gains'] == {'k_R': 2.0, 'k_Omega': 0.3}
     assert sc['duration_s'] == 0.5  # base override applied to every run
     assert sc['wind'] == BASE['wind'] and sc['seed'] == s.run(3).seed
     assert BASE.get('control') is None  # the base scenario is never modified
@@ -119,12 +119,30 @@ def test_spec_file_errors(tmp_path):
     with pytest.raises(ConfigError, match=r"'sweep'.*Fix"):
         load_spec(p)
     sc = tmp_path / 'mine.yaml'
-    sc.write_text(yaml.safe_dump(BASE))
-    p.write_text(yaml.safe_dump({'sweep': raw(base={'scenario': str(sc)})}))
+    scenario = {'name': 'mine', 'duration': 2.0, 'task': 'a', 'attitude_controller': 'tau1'}
+    sc.write_text(yaml.safe_dump({'scenario': scenario}))
+    good = raw(base={'scenario': str(sc)}, parameters={
+        'start.position[2]': {'values': [1.0, 2.0]}, 'control.attitude_node.k_R': {'values': [1.0, 3.0]}})
+    p.write_text(yaml.safe_dump({'sweep': good}))
     s = load_spec(p)
-    assert s.name == 's' and s.base_scenario == BASE
+    assert s.name == 's' and all(s.base_scenario[k] == v for k, v in scenario.items())  # its scenario: section
+    r = s.run(3)
+    assert r.control == {'attitude_node': {'k_R': 3.0}} and 'control' not in r.scenario
+    assert r.scenario['start']['position'][2] == 2.0
     with pytest.raises(ConfigError, match='out of range.*Fix'):
         s.run(s.n_runs)
+    # Keys the scenario's or the controller's schema does not know fail when the spec is loaded.
+    pytest.importorskip('flap_sim.scenario', reason='flap_sim.scenario checks scenario keys')
+    bad = copy.deepcopy(good)
+    bad['parameters']['wind.speed_m_s'] = {'values': [0.5]}
+    p.write_text(yaml.safe_dump({'sweep': bad}))
+    with pytest.raises(ConfigError, match=r"wind.speed_m_s.*unknown key.*Fix"):
+        load_spec(p)
+    bad = copy.deepcopy(good)
+    bad['parameters']['control.attitude_node.k_RR'] = {'values': [0.5]}
+    p.write_text(yaml.safe_dump({'sweep': bad}))
+    with pytest.raises(ConfigError, match=r"k_RR.*Fix"):
+        load_spec(p)
 
 
 def test_digest_changes_with_the_spec_or_scenario():

@@ -8,21 +8,29 @@ flap_msgs_py.config (a bad spec names the file, the key and the fix):
       seed: 7                        # sweep seed; every run's seed derives from it and its index
       base:
         scenario: attitude_a         # config/scenarios/attitude_a.yaml (name or path)
-        override:                    # dotted paths into the scenario, applied to every run
-          duration_s: 4.0
+        override:                    # dotted paths, applied to every run
+          duration: 4.0
       design: grid                   # grid: Cartesian product of the `values` parameters; zip: aligned lists
       draws: 1                       # random draws per design point (distributions are drawn per run)
-      parameters:                    # dotted path into the scenario -> how it varies
-        control.attitude.k_R: {values: [1.0, 2.0, 3.0]}
-        control.attitude.k_Omega: {linspace: {start: 0.1, stop: 0.3, num: 3}}
+      parameters:                    # dotted path -> how it varies
+        control.attitude_node.k_R: {values: [1.0, 2.0, 3.0]}
+        control.attitude_node.k_Omega: {linspace: {start: 0.1, stop: 0.3, num: 3}}
         wind_speed_m_s: {distribution: uniform, low: 0.0, high: 1.0, to_scenario: false}
         wind_dir_rad: {distribution: uniform, low: 0.0, high: 6.283185307179586, to_scenario: false}
-        robot.mass_scale: {distribution: normal, mean: 1.0, std: 0.05, low: 0.8, high: 1.2}
+        robot_model.mass_scale: {distribution: normal, mean: 1.0, std: 0.05, low: 0.8, high: 1.2}
         attitude_controller: {distribution: choice, values: [tau1, tau3]}
-      derived:                       # scenario keys computed from parameters (safe arithmetic)
+      derived:                       # keys computed from parameters (safe arithmetic)
         wind.constant: "[wind_speed_m_s * cos(wind_dir_rad), wind_speed_m_s * sin(wind_dir_rad), 0.0]"
       metrics: [psi_max, psi_rms]    # numbers of analyze_bag (dotted: upsilon.torque_x); window_s is always kept
       objective: {metric: psi_rms, goal: min}
+
+Dotted paths address the scenario (the `scenario:` section of its file, SCENARIO_SCHEMA of
+flap_sim.scenario), with two namespaces of the sweep's own: `control.<node>.<param>` overrides
+config/control.yaml for the run's ControlStack (as ControlStack.from_config(overrides=...)), and
+`robot_model.mass_scale` / `robot_model.<key>` change the simulated robot only (the controllers keep
+the nominal robot: a model error). `[i]` addresses a list item (wind.constant[0]). A parameter with
+`to_scenario: false` is a variable only: a results column and a name in `derived` expressions,
+where a path is written with '_' for '.', '[' and ']' (wind.speed -> wind_speed).
 
 Runs are numbered 0..n_runs-1: index = design_point * draws + draw. Run i's random draws and its
 simulation seed come from numpy's SeedSequence(seed, spawn_key=(i,)), so they depend on the sweep
@@ -47,6 +55,8 @@ import numpy as np
 from flap_msgs_py.config import ConfigError, Field, config_path, read_yaml, validate
 
 DESIGNS = ('grid', 'zip')
+# Dotted paths starting with these go to the run's controller and robot model, not to the scenario.
+CONTROL_NS, ROBOT_NS = 'control', 'robot_model'
 DISTRIBUTIONS = ('uniform', 'normal', 'loguniform', 'choice')
 GOALS = ('min', 'max')
 # Columns every results row has; parameter and metric names must not collide with them.
@@ -135,7 +145,14 @@ class Parameter:
 
 @dataclass(frozen=True)
 class RunSpec:
-    """Everything one run needs, picklable: its index, seed, parameter values and the full scenario."""
+    """Everything one run needs, picklable.
+
+    index, seed: the run's number and simulation seed. params: {parameter path: value}.
+    scenario: the scenario mapping (the `scenario:` section of a scenario file). control:
+    {node: {param: value}} overrides of config/control.yaml for this run's ControlStack.
+    robot_model: overrides of the simulated robot's description (`mass_scale`, or dotted keys of its
+    `robot:` section); the controllers keep the nominal robot, so this is a model error.
+    """
 
     index: int
     seed: int
@@ -143,6 +160,8 @@ class RunSpec:
     scenario: Mapping[str, Any]
     metrics: tuple
     keep_bag_dir: str | None = None
+    control: Mapping[str, Any] = field(default_factory=dict)
+    robot_model: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -226,8 +245,10 @@ class SweepSpec:
                 set_path(scenario, path, eval_expression(expr, names, self.source, f'sweep.derived.{path}'),
                          self.source, 'sweep.derived')
         scenario['seed'] = seed
+        control = scenario.pop(CONTROL_NS, None) or {}
+        robot_model = scenario.pop(ROBOT_NS, None) or {}
         return RunSpec(index=index, seed=seed, params=params, scenario=scenario, metrics=self.metrics,
-                       keep_bag_dir=keep_bag_dir)
+                       keep_bag_dir=keep_bag_dir, control=control, robot_model=robot_model)
 
     def runs(self, indices=None, keep_bag_dir: str | None = None) -> list:
         """RunSpecs for the given indices (default: all)."""
@@ -467,8 +488,14 @@ def load_spec(path: str | os.PathLike) -> SweepSpec:
 
 
 def spec_from_dict(raw: Mapping, source: str = '<spec>', default_name: str = 'sweep',
-                   base_scenario: Mapping | None = None) -> SweepSpec:
-    """Check a `sweep:` mapping (see load_spec). base_scenario: use this dict instead of reading the file."""
+                   base_scenario: Mapping | None = None, check: bool | None = None) -> SweepSpec:
+    """Check a `sweep:` mapping (see load_spec).
+
+    base_scenario: use this mapping instead of reading the file. check: validate run 0's scenario and
+    control overrides with flap_sim / flap_control (default: only when the scenario comes from a file).
+    """
+    if check is None:
+        check = base_scenario is None
     _unknown_keys(raw, SPEC_SCHEMA, source, 'sweep')
     if isinstance(raw, Mapping):
         _unknown_keys(raw.get('base'), SPEC_SCHEMA['base'], source, 'sweep.base')
@@ -518,14 +545,54 @@ def spec_from_dict(raw: Mapping, source: str = '<spec>', default_name: str = 'sw
             raise ConfigError(f'{source}: key \'sweep.base.scenario\': scenario {scenario_name!r} not found '
                               f'({f}). Fix: use one of {avail} or a path to a scenario YAML')
         base_scenario = read_yaml(f) or {}
+        if isinstance(base_scenario, Mapping) and 'scenario' in base_scenario:
+            base_scenario = base_scenario['scenario']  # scenario files keep it under scenario:
     if not isinstance(base_scenario, Mapping):
         raise ConfigError(f'{source}: key \'sweep.base.scenario\': {scenario_name!r} is not a mapping. '
                           f'Fix: point at a scenario YAML')
+    if check:
+        base_scenario = normalised_scenario(base_scenario, f'{source} (base scenario {scenario_name})')
     spec = SweepSpec(name=cfg['name'] or default_name, seed=cfg['seed'], scenario_name=scenario_name,
                      base_scenario=copy.deepcopy(dict(base_scenario)), override=dict(base['override'] or {}),
                      design=design, draws=cfg['draws'], parameters=params, metrics=metrics,
                      objective_metric=metric, objective_goal=obj['goal'], source=source,
                      raw=copy.deepcopy(dict(raw)), derived=derived)
-    spec.run(0)  # walks every dotted path once: a path into a non-section fails here, not mid-sweep
+    first = spec.run(0)  # walks every dotted path once: a bad path fails here, not mid-sweep
+    if check:
+        check_run(first, source)
     return spec
+
+
+def normalised_scenario(scenario: Mapping, source: str) -> dict:
+    """The scenario with the simulator's defaults filled in (so paths reach default lists), if installed."""
+    try:
+        from flap_sim.scenario import scenario_from_dict
+    except ImportError:
+        return dict(scenario)
+    return copy.deepcopy(scenario_from_dict(copy.deepcopy(dict(scenario)), source=source).raw)
+
+
+def check_run(run: RunSpec, source: str) -> None:
+    """Check a run's scenario and controller overrides with their owners' schemas, where installed.
+
+    A misspelt scenario key or control gain then fails when the spec is loaded, naming the key.
+    """
+    try:
+        from flap_sim.scenario import scenario_from_dict
+    except ImportError:
+        scenario_from_dict = None
+    if scenario_from_dict is not None:
+        try:
+            scenario_from_dict(copy.deepcopy(dict(run.scenario)), source=f'{source} (scenario of run 0)')
+        except ConfigError as exc:
+            raise ConfigError(f'{exc} [the swept path or base.override that sets it is in {source}]') from None
+    if run.control:
+        try:
+            from flap_control.params import load_all
+        except ImportError:
+            return
+        try:
+            load_all(None, copy.deepcopy(dict(run.control)))
+        except ConfigError as exc:
+            raise ConfigError(f'{exc} [set through control.* paths in {source}]') from None
 
