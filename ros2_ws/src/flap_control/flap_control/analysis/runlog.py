@@ -87,8 +87,9 @@ def _v3(v):
 def load_run(path, extra_topics=()) -> RunData:
     """Read a bag (folder or .mcap) into a RunData. Raises flap_msgs_py.bag.BagError on a bad file."""
     from flap_msgs_py.bag import open_bag
-    mcap_path, folder = bag_paths(path)
-    reader = open_bag(mcap_path)
+    reader = open_bag(path)            # a folder through its metadata.yaml, or an .mcap file
+    mcap_path = Path(reader.path)
+    folder = mcap_path.parent
     topics = dict(reader.topics())
     acc: dict = {k: ([], []) for k in ('pose', 'imu', 'imu_filtered', 'att_sp', 'pos_sp', 'torque',
                                        'thrust', 'wrench', 'odom', 'eso', 'ground_truth', 'induced')}
