@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from flap_msgs_py.config import ConfigError, Field, config_path, load_config
+from flap_msgs_py.config import ConfigError, Field, config_dir, config_path, load_config, read_yaml
 
 _ANY = Field(object)
 ROBOT_PARAMS_SCHEMA = {
@@ -38,26 +38,42 @@ class RobotParams:
 
 
 def robot_config_path(robot: str | Path | None) -> Path:
-    """config/robot.yaml for None / 'xwing' / 'robot'; config/robots/<name>.yaml for another name; a path as is."""
-    if robot is None or str(robot) in ('xwing', 'robot', 'robot.yaml'):
+    """Same lookup as the simulator's: None/''/'default' -> config/robot.yaml; a YAML path;
+    config/robots/<name>.yaml; else config/robot.yaml when its robot.name is `robot`."""
+    if robot is None or str(robot) in ('', 'default'):
         return config_path('robot.yaml')
     p = Path(str(robot))
     if p.suffix in ('.yaml', '.yml') or p.exists():
         return config_path(str(p))
-    return config_path(f'robots/{robot}.yaml')
+    named = config_dir() / 'robots' / f'{robot}.yaml'
+    if named.is_file():
+        return named
+    default = config_path('robot.yaml')
+    data = read_yaml(default) or {}
+    if isinstance(data, dict) and (data.get('robot') or {}).get('name') == str(robot):
+        return default
+    raise ConfigError(f'robot {robot!r}: no such robot. Fix: give a YAML path, the default robot\'s name '
+                      f'or one of {sorted(f.stem for f in (config_dir() / "robots").glob("*.yaml"))}')
 
 
 def load_robot_params(robot: str | Path | RobotParams | None = None) -> RobotParams:
     """RobotParams of a robot config (name or path); a RobotParams passes through."""
     if isinstance(robot, RobotParams):
         return robot
+    mass_override = None
+    if hasattr(robot, 'source') and hasattr(robot, 'total_mass_kg'):     # flap_sim RobotDescription
+        mass_override = float(robot.total_mass_kg() if callable(robot.total_mass_kg) else robot.total_mass_kg)
+        robot = robot.source
     path = robot_config_path(robot)
-    cfg = load_config(path, ROBOT_PARAMS_SCHEMA, section='robot')
+    schema = dict(ROBOT_PARAMS_SCHEMA)
+    if mass_override is not None:
+        schema['multibody'] = _ANY
+    cfg = load_config(path, schema, section='robot')
     lo, hi = cfg['flight']['frequency_band']
     f0 = cfg['flight']['f_hover']
     if not lo <= f0 <= hi:
         raise ConfigError(f'{path}: key robot.flight.f_hover: {f0} Hz is outside frequency_band [{lo}, {hi}]. '
                           f'Fix: rerun `flap study trim` or widen the band')
     g = math.sqrt(sum(x * x for x in cfg['physics']['gravity']))
-    mass = sum(b['mass'] for b in cfg['multibody']['bodies'])
+    mass = mass_override if mass_override is not None else sum(b['mass'] for b in cfg['multibody']['bodies'])
     return RobotParams(cfg['name'], mass, g, f0, lo, hi)
