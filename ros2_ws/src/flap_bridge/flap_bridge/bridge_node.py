@@ -24,6 +24,7 @@ import time
 
 from flap_msgs_py.env import ensure_local_dds
 
+GIL_SWITCH_INTERVAL_S = 0.001
 PARAMETERS = {
     'config': 'bridge.yaml',
     'port': '',
@@ -69,6 +70,8 @@ def main(args: list[str] | None = None) -> int:
     from .core import BridgeCore
     from .qualisys import QualisysClient
 
+    # The TX thread must get the GIL within a few ms even while DDS callbacks run (default 5 ms slices).
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
