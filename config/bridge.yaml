@@ -25,6 +25,7 @@ bridge:
   channels:
     count: 16
     unused_us: 1500.0             # channels no joint uses
+    band_from_robot: default      # flap_frequency limited to this robot's flight.frequency_band ('' = value_min/max)
     joints:
       rudder:
         channel: 0
@@ -46,18 +47,19 @@ bridge:
         value_max: 0.7853982
       flap_frequency:
         # Frequency -> throttle: linear from 0 Hz = stop (2100 us) to full throttle (900 us) at
-        # f_full_hz = 1200 us / us_per_unit. Default: f_full_hz = 24 Hz (us_per_unit 50 us/Hz), the top of the
-        # band below; a real robot replaces it with its measured frequency-vs-throttle calibration.
-        # Commanded frequencies are limited to the robot's controller band [value_min, value_max];
-        # the stop (0 Hz) is only sent as failsafe / disarmed.
+        # f_full_hz = 1200 us / us_per_unit. Default 50 us/Hz: f_full_hz = 24 Hz, just above the
+        # robot's band (17..23 Hz); a real robot replaces it with its measured frequency-vs-throttle
+        # calibration. Commanded frequencies are limited to the robot's controller band
+        # (band_from_robot; value_min/value_max when that is ''); the stop (0 Hz) is only sent as
+        # failsafe / disarmed.
         channel: 2
         neutral_us: 2100.0
         us_per_unit: 50.0         # us/Hz
         inverted: true
         min_us: 900.0
         max_us: 2100.0
-        value_min: 5.0            # Hz, band (robot config: f_hover - 2 .. f_hover + 4); see README
-        value_max: 24.0
+        value_min: 17.0           # Hz, used only when band_from_robot is ''
+        value_max: 23.0
         failsafe_us: 2100.0       # motor stop
       wing_bias_right:
         channel: 3

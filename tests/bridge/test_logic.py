@@ -32,13 +32,29 @@ def test_default_map_is_the_authors(cmap):
 
 
 def test_limits_and_round_trip(cmap):
-    vals = {'rudder': 0.3, 'wing_bias_left': -0.5, 'wing_bias_right': 0.2, 'flap_frequency': 15.0}
+    vals = {'rudder': 0.3, 'wing_bias_left': -0.5, 'wing_bias_right': 0.2, 'flap_frequency': 19.5}
     back = cmap.from_us(cmap.to_us(vals))
     for k, v in vals.items():
         assert back[k] == pytest.approx(v, abs=1e-9)
     us = cmap.to_us({'rudder': 10.0, 'wing_bias_left': -10.0})
     assert 900.0 <= min(us) and max(us) <= 2100.0
     assert cmap.from_us(us)['rudder'] == pytest.approx(math.pi / 4, abs=1e-6)   # limited to the joint range
+
+
+def test_frequency_band_comes_from_the_robot(cmap, repo_root):
+    from flap_control.robot_params import load_robot_params
+    rp = load_robot_params('default')
+    s = cmap.specs['flap_frequency']
+    assert (s.value_min, s.value_max) == (rp.f_min_hz, rp.f_max_hz)
+    # a command below the band does not stop the motor while armed: it is held at the band's bottom
+    assert cmap.to_us({'flap_frequency': 0.0})[2] == pytest.approx(2100 - 50 * rp.f_min_hz)
+    data = yaml.safe_load((repo_root / 'config' / 'bridge.yaml').read_text())['bridge']['channels']
+    data['band_from_robot'] = ''
+    data['joints']['flap_frequency']['value_min'] = 5.0
+    from flap_bridge.config import SCHEMA
+    from flap_msgs_py.config import validate
+    own = ChannelMap.from_dict(validate(data, SCHEMA['channels'], 'test', 'channels'))
+    assert own.specs['flap_frequency'].value_min == 5.0
 
 
 def test_missing_or_nan_joint_falls_back(cmap):

@@ -8,8 +8,9 @@ For each joint (config/bridge.yaml `channels.joints`):
 with s = -1 for an inverted channel, +1 otherwise. Joint values are in the contract's units
 (rad for wing biases and rudder, Hz for flap_frequency). The flapping motor channel maps frequency
 linearly to throttle: 0 Hz = stop (neutral_us, 2100 us), full throttle (900 us) at
-1200 us / us_per_unit; commanded frequencies are first limited to the robot's band [value_min,
-value_max], so armed flight never stops the motor by a low command. Not armed -> failsafe_us
+1200 us / us_per_unit; commanded frequencies are first limited to the robot's controller band
+(`band_from_robot`: the robot config's flight.frequency_band, else value_min..value_max), so armed
+flight never stops the motor by a low command. Not armed -> failsafe_us
 (motor stop, servos neutral). Channels no joint uses carry unused_us.
 
     cmap = ChannelMap.from_config()
@@ -24,6 +25,7 @@ from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 from flap_msgs_py.config import ConfigError
+from flap_msgs_py.contract import JOINT_FLAP_FREQUENCY
 
 from .config import load_bridge_config
 
@@ -85,9 +87,18 @@ class ChannelMap:
 
     @classmethod
     def from_dict(cls, channels: Mapping) -> 'ChannelMap':
-        """From the validated `channels` section of bridge.yaml."""
+        """From the validated `channels` section of bridge.yaml. With band_from_robot set, the
+        flap_frequency limits are the robot's controller band (robot config flight.frequency_band)."""
+        band = None
+        if channels.get('band_from_robot'):
+            from flap_control.robot_params import load_robot_params
+            rp = load_robot_params(channels['band_from_robot'])
+            band = (rp.f_min_hz, rp.f_max_hz)
         specs = []
         for joint, c in channels['joints'].items():
+            c = dict(c)
+            if band is not None and joint == JOINT_FLAP_FREQUENCY:
+                c['value_min'], c['value_max'] = band
             fs = c.get('failsafe_us')
             specs.append(ChannelSpec(joint=joint, channel=c['channel'], neutral_us=c['neutral_us'],
                                      us_per_unit=c['us_per_unit'], inverted=c['inverted'], min_us=c['min_us'],

@@ -47,6 +47,8 @@ SCHEMA = {
     'channels': {
         'count': Field(int, range=(1, 16), default=16),
         'unused_us': Field(float, unit='us', range=(500, 2500)),
+        'band_from_robot': Field(str, default='', doc="robot name/path whose flight.frequency_band limits "
+                                 "flap_frequency (replacing its value_min/value_max); '' = use those"),
         'joints': Field(dict, item=CHANNEL, doc='joint name -> channel spec'),
     },
     'safety': {
