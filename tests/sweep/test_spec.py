@@ -157,14 +157,20 @@ SHIPPED = sorted((Path(__file__).resolve().parents[2] / 'config' / 'sweeps').glo
 
 @pytest.mark.parametrize('path', SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_shipped_specs_parse(path):
+    from flap_control.sweep.spec import get_path
+
     s = load_spec(path)
     assert s.n_runs >= 2
     r = s.run(s.n_runs - 1)
+    trees = {'control': r.control, 'robot_model': r.robot_model}
     for p in s.parameters:
-        node = r.scenario
-        for k in p.path.split('.'):
-            node = node[k]
-        assert node == r.params[p.path]
+        if not p.to_scenario:
+            continue
+        ns, _, rest = p.path.partition('.')
+        tree, key = (trees[ns], rest) if ns in trees else (r.scenario, p.path)
+        assert get_path(tree, key) == r.params[p.path]
+    for path_, _ in s.derived:
+        assert get_path(r.scenario, path_) is not None
 
 
 def test_variables_and_derived_scenario_keys():

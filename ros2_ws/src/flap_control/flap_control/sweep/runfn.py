@@ -6,6 +6,7 @@ with status 'failed' or 'diverged' and a one-line reason, so one bad run never s
 """
 from __future__ import annotations
 
+import copy
 import math
 import os
 import shutil
@@ -20,8 +21,33 @@ from .spec import RunSpec, get_path
 
 _ABSENT = object()
 
-# The runner's end reasons that mean "ran the whole scenario".
-COMPLETE_REASONS = ('duration', 'completed', 'complete', 'done', 'finished', 'end', 'ok', 'duration_reached')
+
+
+def _complete_reasons() -> tuple:
+    """The simulator's end reasons that mean "ran the whole scenario"."""
+    from flap_sim.simulator import SUCCESS_REASONS
+
+    return tuple(SUCCESS_REASONS)
+
+
+def make_controller(run: RunSpec, nominal_robot: str):
+    """The run's ControlStack when its spec changes gains (control.*) or the robot (robot_model.*);
+    None otherwise (the runner then builds the scenario's own). The controllers always get the nominal
+    robot, so a robot_model change is a model error."""
+    sc = run.scenario
+    if not (run.control or run.robot_model):
+        return None
+    if not (sc.get('attitude_controller') or sc.get('trajectory_controller')):
+        if run.control:
+            raise ValueError('control.* parameters need a closed-loop scenario (attitude_controller or '
+                             'trajectory_controller set)')
+        return None
+    from flap_control.stack import ControlStack
+
+    return ControlStack.from_config(task=sc.get('task') or 'hover',
+                                    attitude_controller=sc.get('attitude_controller') or None,
+                                    trajectory_controller=sc.get('trajectory_controller') or None,
+                                    robot=nominal_robot or None, overrides=copy.deepcopy(dict(run.control)))
 
 
 def run_dir_name(index: int) -> str:
@@ -61,7 +87,15 @@ def execute_run(run: RunSpec) -> dict:
         if keep and out_dir.exists():
             shutil.rmtree(out_dir)  # a re-run replaces the old bag, never mixes with it
         out_dir.mkdir(parents=True, exist_ok=True)
-        result = run_scenario(dict(run.scenario), out_dir=str(out_dir), seed=run.seed, progress=False)
+        scenario = copy.deepcopy(dict(run.scenario))
+        nominal = scenario.get('robot') or 'default'
+        if run.robot_model:
+            from .robot_model import write_changed_robot
+
+            scenario['robot'] = str(write_changed_robot(nominal, run.robot_model, out_dir))
+        controller = make_controller(run, nominal)
+        result = run_scenario(scenario, out_dir=str(out_dir), seed=run.seed, controller=controller,
+                              progress=False)
         end = str(_field(result, 'end_reason', 'reason', default='') or '')
         row['end_reason'] = end
         sim_t = _field(result, 'sim_time_s', 'sim_time', default=None)
@@ -90,8 +124,9 @@ def execute_run(run: RunSpec) -> dict:
         if absent:
             raise KeyError(f'analyze_bag gave no {absent} (it gives {sorted(metrics)})')
         bad = [m for m in run.metrics if m not in not_applicable and not math.isfinite(row[m])]
-        if end and end.lower() not in COMPLETE_REASONS:
-            row['status'], row['reason'] = STATUS_DIVERGED, f'runner ended early: {end}'
+        if end and end not in _complete_reasons():
+            detail = str(_field(result, 'end_detail', 'detail', default='') or '')
+            row['status'], row['reason'] = STATUS_DIVERGED, f'ended early: {end}' + (f' ({detail})' if detail else '')
         elif bad:
             row['status'], row['reason'] = STATUS_DIVERGED, f'non-finite metric(s): {", ".join(bad)}'
         else:

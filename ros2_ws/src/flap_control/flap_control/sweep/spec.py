@@ -7,7 +7,8 @@ flap_msgs_py.config (a bad spec names the file, the key and the fix):
       name: gain_attitude_a
       seed: 7                        # sweep seed; every run's seed derives from it and its index
       base:
-        scenario: attitude_a         # config/scenarios/attitude_a.yaml (name or path)
+        scenario: attitude_a         # config/scenarios/attitude_a.yaml (name or path), or
+                                     # inline: {name: .., task: a, ...} (the scenario itself)
         override:                    # dotted paths, applied to every run
           duration: 4.0
       design: grid                   # grid: Cartesian product of the `values` parameters; zip: aligned lists
@@ -81,7 +82,8 @@ SPEC_SCHEMA = {
     'name': Field(str, default=None, doc='sweep name (default: the spec file stem)'),
     'seed': Field(int, range=(0, 2**63 - 1), doc='sweep seed'),
     'base': {
-        'scenario': Field(str, doc='scenario name in config/scenarios/ or a path to a scenario YAML'),
+        'scenario': Field(str, default=None, doc='scenario name in config/scenarios/ or a path to a scenario YAML'),
+        'inline': Field(dict, default=None, doc='the scenario itself (a scenario file\'s scenario: section)'),
         'override': Field(dict, default=None, doc='dotted path -> value, applied to every run'),
     },
     'design': Field(str, default='grid', choices=DESIGNS),
@@ -538,6 +540,12 @@ def spec_from_dict(raw: Mapping, source: str = '<spec>', default_name: str = 'sw
         raise ConfigError(f'{source}: key \'sweep.objective.metric\': {metric!r} is not among the metrics '
                           f'{list(metrics)}. Fix: add it to metrics or pick one of them')
     scenario_name = base['scenario']
+    if (scenario_name is None) == (base['inline'] is None) and base_scenario is None:
+        raise ConfigError(f'{source}: key \'sweep.base\': give exactly one of scenario (a name or path) or '
+                          f'inline (the scenario mapping). Fix: keep one of them')
+    if base['inline'] is not None and base_scenario is None:
+        base_scenario = base['inline']
+        scenario_name = f'inline:{base_scenario.get("name", "?")}'
     if base_scenario is None:
         f = scenario_file(scenario_name)
         if not f.is_file():

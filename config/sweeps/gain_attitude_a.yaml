@@ -1,0 +1,26 @@
+# Gain sweep of the attitude controller's k_R and k_Omega (MODEL.md 4.3) on attitude task (a):
+# Omega_d = [pi/2, 0, 0] rad/s from the identity attitude, hover frequency, position uncontrolled,
+# ground disabled (MODEL.md 5). Controller tau3 (the proposed one: tau1 = -k_R e_R - k_Omega e_Omega
+# plus the sliding-mode and robust terms). Paper gains: k_R = 2, k_Omega = 0.2 (in the grid).
+#   flap sweep config/sweeps/gain_attitude_a.yaml --out out/gain_attitude_a
+sweep:
+  name: gain_attitude_a
+  seed: 20240801
+  base:
+    inline:
+      name: gain_attitude_a
+      description: attitude task (a), constant roll rate, tau3, gains from the sweep
+      robot: default
+      duration: 12.0 s
+      task: a
+      attitude_controller: tau3
+      ground: {enabled: false}
+      sensor_noise: true
+      publish: {aero_elements: 0 Hz, aero_markers: 0 Hz}   # per-strip clouds are not scored here
+  design: grid
+  draws: 1
+  parameters:
+    control.attitude_node.k_R: {values: [0.5, 1.0, 2.0, 3.0, 4.0]}
+    control.attitude_node.k_Omega: {values: [0.05, 0.1, 0.2, 0.3, 0.4]}
+  metrics: [psi_max, psi_rms]
+  objective: {metric: psi_rms, goal: min}
