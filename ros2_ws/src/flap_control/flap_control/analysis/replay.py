@@ -20,6 +20,7 @@ Modes:
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import sys
 from pathlib import Path
@@ -29,8 +30,6 @@ import numpy as np
 from flap_msgs_py import contract as C
 
 PREFIX = '/replay'
-TICK_TOPICS = (C.SETPOINT_POSITION.name, C.SETPOINT_ATTITUDE.name, C.THRUST_COMMAND.name,
-               C.TORQUE_COMMAND.name, C.ACTUATOR_COMMAND.name)
 
 
 def replay_topic(name: str, topic: str) -> str:
@@ -43,7 +42,8 @@ def _stamp_ns(msg) -> int:
 
 
 def run_replay(path, controller: str, out_dir=None, mode: str | None = None, task: str | None = None,
-               trajectory_controller: str | None = None, robot=None, label: str | None = None) -> dict:
+               trajectory_controller: str | None = None, robot=None, label: str | None = None,
+               tick_on: str | None = None) -> dict:
     """Replay one bag; returns the comparison dict (also saved as replay.json in out_dir)."""
     from rclpy.serialization import deserialize_message
 
@@ -60,8 +60,14 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
     if mode not in ('stack', 'attitude'):
         raise ValueError(f'--mode {mode!r}: choose stack or attitude')
     label = label or controller
+    kw = {}
+    if 'tick_on' in inspect.signature(ControlStack.from_config).parameters:
+        # attitude mode: no tick of the stack's own reference; stack mode: as asked (runner's setting)
+        kw['tick_on'] = 'timer' if mode == 'attitude' else (tick_on or 'pose')
+    elif tick_on is not None:
+        raise ValueError('--tick-on: this ControlStack has no tick_on setting')
     stack = ControlStack.from_config(task=task or 'hover', attitude_controller=controller,
-                                     trajectory_controller=trajectory_controller, robot=robot)
+                                     trajectory_controller=trajectory_controller, robot=robot, **kw)
     out_dir = Path(out_dir) if out_dir is not None else src.parent / f'replay_{label}'
     types = reader.topics()
     classes: dict = {}
@@ -77,8 +83,7 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
     with BagWriter(out_dir, name=out_dir.name, overwrite=True) as bag:
         for topic, type_name, t_ns, data in reader.raw_messages():
             bag.write_serialized(topic, type_name, data, t_ns)
-            if topic not in (C.IMU.name, C.POSE.name) and not (mode == 'attitude' and topic == C.SETPOINT_ATTITUDE.name) \
-                    and not (mode == 'stack' and topic in TICK_TOPICS):
+            if topic not in (C.IMU.name, C.POSE.name) and not (mode == 'attitude' and topic == C.SETPOINT_ATTITUDE.name):
                 continue
             cls = classes.get(type_name) or classes.setdefault(type_name, message_class(type_name))
             msg = deserialize_message(data, cls)
@@ -99,16 +104,17 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
                         msg.points[0].accelerations = [Twist()]
                     emit(stack.attitude.on_attitude_setpoint(msg), t_ns)
             else:
-                # the runner ticks once per control period, after the step's IMU and pose: a tick is due
-                # at the first recorded tick-topic message of a new stamp
-                if topic in TICK_TOPICS:
-                    if t_cur != t_ns:
-                        t_cur = t_ns
-                        emit(stack.on_tick(t_ns), t_ns)
-                elif topic == C.IMU.name:
+                # the runner's order per physics step: on_imu, on_pose, then on_tick (gated by the stack's
+                # own period; a no-op when the stack ticks on pose)
+                if t_cur is not None and t_ns != t_cur:
+                    emit(stack.on_tick(t_cur), t_cur)
+                t_cur = t_ns
+                if topic == C.IMU.name:
                     emit(stack.on_imu(t_ns, msg), t_ns)
-                else:
+                elif topic == C.POSE.name:
                     emit(stack.on_pose(t_ns, msg), t_ns)
+        if mode == 'stack' and t_cur is not None:
+            emit(stack.on_tick(t_cur), t_cur)
         for t_ns, topic, msg in replayed:
             bag.write(replay_topic(label, topic), msg, t_ns, qos=C.TORQUE_COMMAND.qos)
     result = compare(src, replayed, label, mode)
@@ -209,6 +215,8 @@ def main(argv: list[str] | None = None) -> int:
                          'through the attitude controller (default for imported flights)')
     ap.add_argument('--task', default=None, help='task of config/tasks.yaml for stack mode (default hover)')
     ap.add_argument('--trajectory-controller', default=None, help='u_t1 | u_t2 | u_t3 (stack mode)')
+    ap.add_argument('--tick-on', choices=('pose', 'timer'), default=None,
+                    help="stack mode: when the stack's control tick runs (as the run that made the log)")
     ap.add_argument('--robot', default=None, help='robot name or config path (default config/robot.yaml)')
     ap.add_argument('--out', default=None, help='output bag folder (default RUN folder/replay_<controller>)')
     args = ap.parse_args(argv)
@@ -216,7 +224,8 @@ def main(argv: list[str] | None = None) -> int:
     from flap_msgs_py.config import ConfigError
     try:
         res = run_replay(args.run, args.controller, args.out, mode=args.mode, task=args.task,
-                         trajectory_controller=args.trajectory_controller, robot=args.robot)
+                         trajectory_controller=args.trajectory_controller, robot=args.robot,
+                         tick_on=args.tick_on)
     except (BagError, ConfigError, FileNotFoundError, ValueError, KeyError) as exc:
         print(f'flap replay: {exc}', file=sys.stderr)
         return 2
