@@ -251,7 +251,7 @@ def test_kill9_of_the_launcher_takes_the_nodes_with_it(tmp_path):
 def test_recorder_include_exclude_and_own_recorder_entry(tmp_path):
     g = graph(tmp_path, """\
   - {name: rec, package: flap_bridge, executable: recorder_node,
-     parameters: [{exclude_regex: '^/(skip|rosout)$'}]}
+     parameters: [{exclude_regex: '^/(skip|rosout|parameter_events)$'}]}
   - {name: keep, package: flap_msgs_py, executable: talker, end_of_run: true,
      parameters: [{topic: /keep, count: 20, rate_hz: 50.0, wait_for_subscribers: 1}]}
   - {name: skip, package: flap_msgs_py, executable: talker, parameters: [{topic: /skip, count: 0, rate_hz: 50.0}]}
@@ -282,3 +282,62 @@ def test_bad_recorder_parameter_is_named(tmp_path):
     assert "key 'queue_depth': value 0 is out of range [1, 100000]" in run.output
     assert "node 'rec' crashed (exit code 2)" in run.output
     assert_all_gone(run.pids().values())
+
+
+STUBBORN = '''#!{python}
+"""A node-like process that ignores SIGINT and SIGTERM and starts a child of its own."""
+import signal, subprocess, sys, time
+signal.signal(signal.SIGINT, signal.SIG_IGN)
+signal.signal(signal.SIGTERM, signal.SIG_IGN)
+child = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(600)'])
+print('grandchild', child.pid, flush=True)
+time.sleep(600)
+'''
+
+
+def test_stubborn_node_and_its_children_are_killed(tmp_path, monkeypatch):
+    """SIGINT -> SIGTERM -> SIGKILL escalation, and the node's own children go with its process group."""
+    prefix = tmp_path / 'prefix'
+    exe = prefix / 'lib' / 'stubborn_pkg' / 'stubborn'
+    exe.parent.mkdir(parents=True)
+    exe.write_text(STUBBORN.format(python=sys.executable))
+    exe.chmod(0o755)
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(prefix))
+    g = graph(tmp_path, """\
+  - {name: stubborn, package: stubborn_pkg, executable: stubborn}
+  - {name: short, package: flap_msgs_py, executable: talker, end_of_run: true, parameters: [{count: 10, rate_hz: 10.0}]}
+""")
+    run = Launch([g, '--no-record', '--sigint-timeout-s', '0.5', '--sigterm-timeout-s', '0.5'], cwd=tmp_path)
+    try:
+        run.wait_for(r'grandchild (\d+)')
+        grandchild = int(re.search(r'grandchild (\d+)', run.output).group(1))
+        code = run.wait(60)
+    finally:
+        run.cleanup()
+    assert code == 0, run.output
+    assert "end of run: node 'short' finished" in run.output
+    assert 'stubborn still running: sending SIGTERM' in run.output
+    assert 'stubborn still running: sending SIGKILL' in run.output
+    assert_all_gone(list(run.pids().values()) + [grandchild])
+
+
+def test_recorder_follows_a_best_effort_publisher_that_appears_later(tmp_path):
+    g = graph(tmp_path, """\
+  - {name: rel, package: flap_msgs_py, executable: talker,
+     parameters: [{topic: /mixed, prefix: rel, qos: reliable, count: 0, rate_hz: 20.0}]}
+  - {name: be, package: flap_msgs_py, executable: talker, end_of_run: true,
+     parameters: [{topic: /mixed, prefix: be, qos: sensor, count: 30, rate_hz: 20.0, start_delay_s: 1.5,
+                   wait_for_subscribers: 1}]}
+""")
+    run = Launch([g, '--record', tmp_path / 'bag'], cwd=tmp_path)
+    try:
+        code = run.wait(90)
+    finally:
+        run.cleanup()
+    assert code == 0, run.output
+    assert 'recording /mixed [std_msgs/msg/String] (reliable)' in run.output
+    assert '/mixed: a best-effort publisher appeared; resubscribing best effort' in run.output
+    data = [m.data for _, _, m in open_bag(tmp_path / 'bag').messages('/mixed')]
+    be = [d for d in data if d.startswith('be ')]
+    assert len(be) >= 25, data          # best effort on loopback: nearly all arrive
+    assert any(d.startswith('rel ') for d in data)

@@ -99,6 +99,7 @@ def run(args: list[str] | None = None) -> int:
             self.get_logger().info(f'recording to {self.writer.path}')
             self._subs: dict[str, object] = {}
             self._skipped: set[str] = set()
+            self._reliable: dict[str, bool] = {}
             self.drain_s = p['drain_s']
             self.create_timer(p['discovery_period_s'], self.discover)
             self.create_timer(min(p['chunk_period_s'], 0.5) / 2.0, self.writer.flush_if_due)
@@ -111,11 +112,19 @@ def run(args: list[str] | None = None) -> int:
 
         def discover(self) -> None:
             for topic, types in self.get_topic_names_and_types():
-                if topic in self._subs or topic in self._skipped or not self._wanted(topic):
+                if topic in self._skipped or not self._wanted(topic):
                     continue
                 pubs = self.get_publishers_info_by_topic(topic)
                 if not pubs:
                     continue  # known only from subscribers: wait for a publisher
+                if topic in self._subs:
+                    # a best-effort publisher that came later cannot serve a reliable subscription
+                    if (self._reliable[topic] and any(
+                            i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in pubs)):
+                        self.destroy_subscription(self._subs.pop(topic))
+                        self.get_logger().info(f'{topic}: a best-effort publisher appeared; resubscribing best effort')
+                    else:
+                        continue
                 type_name = types[0]
                 if len(types) > 1:
                     self.get_logger().warning(f'{topic} carries several types {types}; recording {type_name}')
@@ -130,6 +139,7 @@ def run(args: list[str] | None = None) -> int:
                 qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self._depth,
                                  reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
                                  durability=DurabilityPolicy.VOLATILE)
+                self._reliable[topic] = not best_effort
                 self._subs[topic] = self.create_subscription(
                     cls, topic, self._callback(topic, type_name, offered), qos, raw=True)
                 self.get_logger().info(f'recording {topic} [{type_name}] '

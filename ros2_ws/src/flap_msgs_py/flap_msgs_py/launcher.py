@@ -531,11 +531,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--record', metavar='DIR', help='bag folder for the recorder (DIR/<DIR name>.mcap + metadata.yaml)')
     parser.add_argument('--no-record', action='store_true', help='do not add the recorder')
     parser.add_argument('--dry-run', action='store_true', help='print the node commands and exit')
+    parser.add_argument('--sigint-timeout-s', type=float, metavar='S',
+                        help='wait after SIGINT before SIGTERM (default: config/launcher.yaml)')
+    parser.add_argument('--sigterm-timeout-s', type=float, metavar='S',
+                        help='wait after SIGTERM before SIGKILL (default: config/launcher.yaml)')
     ns = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if ns.record and ns.no_record:
         parser.error('--record and --no-record exclude each other')
     try:
         settings = launcher_settings()
+        overrides = {k: v for k, v in (('sigint_timeout_s', ns.sigint_timeout_s),
+                                       ('sigterm_timeout_s', ns.sigterm_timeout_s)) if v is not None}
+        settings = validate({**settings, **overrides}, LAUNCHER_SCHEMA, 'command line')
         graph = load_graph(ns.graph, parse_arg_overrides(ns.graph_args))
         bag_dir = None
         if not ns.no_record:

@@ -9,7 +9,8 @@ Publishes `count` messages at `rate_hz` on `topic`, then exits 0 (so a graph can
   about z, stamped with the node clock.
 qos: a contract QoS class ('sensor' = best effort, 'reliable'). wait_for_subscribers: before
 publishing, wait (at most wait_timeout_s) until this many subscriptions match, so a recorder started
-at the same time sees message 0. count = 0 publishes until SIGINT/SIGTERM.
+at the same time sees message 0. start_delay_s delays the publisher's creation. count = 0 publishes
+until SIGINT/SIGTERM.
 """
 from __future__ import annotations
 
@@ -31,6 +32,7 @@ PARAMETERS = {
     'step_rad': 0.01,             # rad per message about z (pose)
     'wait_for_subscribers': 0,    # matched subscriptions to wait for before publishing
     'wait_timeout_s': 10.0,       # s
+    'start_delay_s': 0.0,         # s, wait before creating the publisher
     'exit_code': 0,               # exit status after the last message (tests use non-zero for a crash)
 }
 TYPES = ('string', 'pose')
@@ -82,6 +84,9 @@ def main(args: list[str] | None = None) -> int:
             return 2
         from geometry_msgs.msg import PoseStamped
         from std_msgs.msg import String
+        start = time.monotonic() + p['start_delay_s']
+        while time.monotonic() < start and not stop['flag']:
+            time.sleep(0.02)
         pub = node.create_publisher(String if p['type'] == 'string' else PoseStamped, p['topic'],
                                     qos_profile(p['qos']))
         deadline = time.monotonic() + p['wait_timeout_s']
