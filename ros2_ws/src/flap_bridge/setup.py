@@ -34,6 +34,7 @@ setup(
         'console_scripts': [
             'bridge_node = flap_bridge.bridge_node:main',
             'recorder_node = flap_bridge.recorder_node:main',
+            'rc_receiver_node = flap_bridge.rc_receiver_node:main',
         ],
     },
 )
