@@ -10,9 +10,13 @@ from pathlib import Path
 
 from . import induced_delay, passive_rotation, trim, wrench
 from .context import StudyContext
-from .core import default_jobs, run_cases
+from .core import CaseFailure, default_jobs, run_cases
 from .output import write_csv, write_study_bag
 from .params import STRIP_VELOCITY_CHOICES, load_study_params
+
+class StudyError(RuntimeError):
+    """A study produced no result."""
+
 
 STUDIES = ('passive_rotation', 'induced_delay', 'averaged_wrench', 'rudder_wrench', 'free_flow', 'trim')
 
@@ -79,6 +83,12 @@ def run_study(ctx: StudyContext, write_config: bool = True, bag: bool = True, co
     else:
         raise ValueError(f'unknown study {name!r}; choose one of {STUDIES}')
     results = run_cases(specs, jobs=ctx.jobs, progress=ctx.progress, desc=name)
+    failed = [r for r in results if isinstance(r, CaseFailure)]
+    results = [r for r in results if not isinstance(r, CaseFailure)]
+    for f in failed:
+        ctx.notes.append(f'case {f.spec.label} left out: {f.reason}')
+    if not results:
+        raise StudyError(f'flap study {name}: every case failed; first: {failed[0].reason}')
 
     if name == 'passive_rotation':
         cols, rows, srows = passive_rotation.reduce(ctx, results)
@@ -130,6 +140,9 @@ def main(argv: list[str] | None = None) -> int:
         ctx = make_context(name, params, args.robot, args.strip_velocity, args.out, args.jobs, not args.quiet)
         try:
             out = run_study(ctx, write_config=not args.no_write_config, bag=not args.no_bag, command=command)
+        except StudyError as exc:
+            print(exc, file=sys.stderr)
+            return 1
         except SystemExit as exc:  # a study that does not apply to this robot
             print(exc, file=sys.stderr)
             if args.name != 'all':

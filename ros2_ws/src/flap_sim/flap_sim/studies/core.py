@@ -4,7 +4,7 @@ A `CaseSpec` says what to simulate (robot, strip-velocity convention, flapping f
 biases, rudder, free flow in world, how long to settle and to average). `simulate_case` runs it in
 the simulator's fixed-body mode and returns a `CaseResult`: the time series of the averaging window
 (whole cycles) of the stroke, the passive pitch deviations, the total aerodynamic wrench on the body
-(body frame, about the body origin), each surface's wrench, the induced velocity and the wake delay.
+(body frame, about the robot's centre of mass), each surface's wrench, the induced velocity and the wake delay.
 `run_cases` spreads cases over worker processes with a tqdm progress bar.
 """
 from __future__ import annotations
@@ -51,10 +51,11 @@ class CaseResult:
 
     t_s (n,): time since the case's start (s). stroke_rad: {drive: (n,)}. pitch_dev_rad: {wing: (n,)}
     pitch minus its bias (rad). force_N, torque_Nm (n, 3): total aerodynamic wrench on the robot in
-    the body frame (FLU) about the body origin. surface_force_N: {surface: (n, 3)} body frame.
+    the body frame (FLU) about the robot's centre of mass. surface_force_N: {surface: (n, 3)} body frame.
     induced_mps (n, 3): induced velocity at the wings' disk, world frame; delay_s (n,): wake delay
     to the tails (nan where the robot has none). record: {name: (m,) or (m, k)} last record_s at
     the step rate for the MCAP (keys t_s, joints {name: (m,)}, force_N, torque_Nm, induced_mps).
+    pitch_drive: {hinge joint: crank} that drives each pitching wing; tails: receiving surfaces.
     """
 
     spec: CaseSpec
@@ -69,6 +70,8 @@ class CaseResult:
     delay_s: np.ndarray
     record: dict
     wall_s: float = 0.0
+    pitch_drive: dict = field(default_factory=dict)  # {hinge joint: crank name driving it}
+    tails: tuple = ()                                # names of the induced-flow receivers
 
 
 def default_jobs() -> int:
@@ -79,14 +82,26 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _run_one(spec: CaseSpec) -> CaseResult:
-    from .harness import simulate_case
-    return simulate_case(spec)
+@dataclass
+class CaseFailure:
+    """A case whose simulation ended early (non-finite or runaway state): spec and the reason."""
+
+    spec: CaseSpec
+    reason: str
+
+
+def _run_one(spec: CaseSpec):
+    from .harness import CaseError, simulate_case
+    try:
+        return simulate_case(spec)
+    except CaseError as exc:
+        return CaseFailure(spec, str(exc))
 
 
 def run_cases(specs: list[CaseSpec], jobs: int | None = None, progress: bool = True,
-              desc: str = 'study') -> list[CaseResult]:
-    """Run every case (in worker processes when jobs > 1) and return results in spec order."""
+              desc: str = 'study') -> list:
+    """Run every case (in worker processes when jobs > 1); returns, in spec order, a CaseResult or,
+    for a case whose simulation ended early, a CaseFailure (the others still run)."""
     from tqdm import tqdm
 
     jobs = default_jobs() if jobs is None else max(1, int(jobs))

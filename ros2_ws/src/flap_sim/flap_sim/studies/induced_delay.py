@@ -27,8 +27,7 @@ def build(ctx: StudyContext):
 
 def tail_force(res) -> np.ndarray:
     """Magnitude of the summed force of the induced-flow receivers (tails), (n,) N."""
-    tails = [res.surface_force_N[s] for s in res.surface_force_N if s in res.spec.params.get('tails', ())] \
-        or [res.surface_force_N[s] for s in res.surface_force_N if 'tail' in s or 'rudder' in s]
+    tails = [res.surface_force_N[s] for s in res.tails]
     if not tails:
         return np.zeros_like(res.t_s)
     return np.linalg.norm(np.sum(tails, axis=0), axis=1)

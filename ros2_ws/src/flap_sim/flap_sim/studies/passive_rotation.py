@@ -43,9 +43,9 @@ def summarize(res) -> list[dict]:
     """One row per wing: pitch amplitude and lag against its drive's stroke."""
     rows = []
     f = res.spec.freq_hz
-    drives = list(res.stroke_rad)
-    for wi, (wing, dev) in enumerate(res.pitch_dev_rad.items()):
-        stroke = res.stroke_rad[_drive_for(wing, drives, wi)]
+    first = next(iter(res.stroke_rad))
+    for wing, dev in res.pitch_dev_rad.items():
+        stroke = res.stroke_rad[res.pitch_drive.get(wing) or first]
         lag = pitch_lag(stroke, dev, res.t_s, f)
         rows.append({'case': res.spec.label, 'freq_hz': f, 'wind_z_mps': res.spec.wind_world_mps[2], 'wing': wing,
                      'pitch_amplitude_rad': lag['amplitude_rad'], 'pitch_amplitude_deg': math.degrees(lag['amplitude_rad']),
@@ -55,14 +55,6 @@ def summarize(res) -> list[dict]:
                      'pitch_lag_s': lag['lag_s'],
                      'phase_to_stroke_deg': math.degrees(lag['phase_to_stroke_rad'])})
     return rows
-
-
-def _drive_for(wing: str, drives: list[str], index: int) -> str:
-    """The stroke drive a wing follows: a drive named in the wing's name, else the first drive."""
-    for d in drives:
-        if d in wing or wing in d:
-            return d
-    return drives[0]
 
 
 SUMMARY_COLUMNS = ['case', 'freq_hz', 'wind_z_mps', 'wing', 'pitch_amplitude_rad', 'pitch_amplitude_deg',
