@@ -274,3 +274,13 @@ def test_recover_bag_makes_a_killed_bag_complete_for_rosbags(tmp_path):
         assert ar.message_count == readable
         got = [ar.deserialize(raw, c.msgtype).data for c, _, raw in ar.messages()]
     assert got == [str(i) for i in range(readable)]
+
+
+def test_bench_bag_runs_and_prints_every_row(capsys):
+    from flap_msgs_py.cli import main
+    assert main(['bench', 'bag', '--messages', '200']) == 0
+    out = capsys.readouterr().out
+    for t in ('sensor_msgs/msg/Imu', 'geometry_msgs/msg/PoseStamped', 'sensor_msgs/msg/JointState'):
+        assert t in out
+    assert out.count('BagWriter.write') == 3 and out.count('baseline: raw mcap') == 3
+    assert out.count('baseline: mcap_ros2') == 3

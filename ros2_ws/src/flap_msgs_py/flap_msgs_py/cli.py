@@ -21,7 +21,7 @@ SUBCOMMANDS = {
     'render': ('flap_sim.render:main', 'offscreen rendering of a logged flight'),
     'import': ('flap_bridge.flight_import:main', "authors' .mat flight log -> bag folder"),
     'sweep': ('flap_control.sweep.cli:main', 'parameter sweeps and Monte Carlo (local pool, Dask)'),
-    'bench': ('flap_msgs_py.cli:bench', 'benchmarks: aero, sim, control, ros, sweep'),
+    'bench': ('flap_msgs_py.cli:bench', 'benchmarks: aero, sim, control, ros, sweep, bag'),
     'demo': ('flap_msgs_py.demo:main', 'the main job of `make demo`'),
 }
 
@@ -31,6 +31,7 @@ BENCHES = {
     'control': 'flap_control.bench:control_main',
     'ros': 'flap_control.bench:ros_main',
     'sweep': 'flap_control.sweep.bench:main',
+    'bag': 'flap_msgs_py.bench:bag_main',
 }
 
 
