@@ -121,3 +121,79 @@ def test_bridge_node_end_to_end(tmp_path):
             rc = proc.wait(timeout=5)
         port.close()
     assert rc == 0, proc.stdout.read()[-3000:]
+
+
+def test_bridge_node_qualisys_source(tmp_path):
+    """mocap_source qualisys: the node's qtm-rt client reads the fake QTM server; /flap/pose carries
+    the body (mm -> m); NaN frames (untracked) publish no pose and trip the failsafe when armed."""
+    import numpy as np
+    import rclpy
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import JointState
+    from std_srvs.srv import SetBool
+
+    from flap_msgs_py.contract import ACTUATOR_COMMAND, BRIDGE_ARM, POSE, topic_qos
+    from flap_msgs_py.conversions import make_joint_state
+
+    from fake_qtm import FakeQtm
+
+    nan_from = {'k': None}
+
+    def frames(k):
+        if nan_from['k'] is not None and k >= nan_from['k']:
+            return [([math.nan] * 3, np.full((3, 3), math.nan))]
+        return [([100.0, -200.0, 1500.0], np.eye(3))]
+
+    link = str(tmp_path / 'ttyFLAP')
+    proto = get_protocol('multiprotocol')
+    cmap = ChannelMap.from_config()
+    want_fs = [proto.us_to_value(u) for u in cmap.failsafe_us()]
+    port = PtyPort(link, proto)
+    with FakeQtm(['flapper'], frames, rate_hz=100.0, max_time_s=60.0) as srv:
+        proc = subprocess.Popen([sys.executable, '-m', 'flap_bridge.bridge_node', '--ros-args', '-p', f'port:={link}',
+                                 '-p', 'mocap_source:=qualisys', '-p', 'qualisys_host:=127.0.0.1',
+                                 '-p', f'qualisys_port:={srv.port}', '-p', 'qualisys_body:=flapper'],
+                                start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        rclpy.init()
+        node = rclpy.create_node('bridge_qtm_test')
+        poses = []
+        node.create_subscription(PoseStamped, POSE.name, lambda m: poses.append(m), topic_qos(POSE))
+        cmd_pub = node.create_publisher(JointState, ACTUATOR_COMMAND.name, topic_qos(ACTUATOR_COMMAND))
+        node.create_timer(0.01, lambda: cmd_pub.publish(make_joint_state(0, CMD)))
+        arm = node.create_client(SetBool, BRIDGE_ARM.name)
+
+        def spin_until(pred, timeout_s, what):
+            deadline = time.monotonic() + timeout_s
+            while time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.02)
+                if pred():
+                    return
+            raise AssertionError(f'timed out waiting for {what}')
+
+        try:
+            spin_until(lambda: len(poses) > 5, 20, '/flap/pose from Qualisys')
+            p = poses[-1].pose.position
+            assert (p.x, p.y, p.z) == (pytest.approx(0.1), pytest.approx(-0.2), pytest.approx(1.5))
+            assert arm.wait_for_service(timeout_sec=10)
+            fut = arm.call_async(SetBool.Request(data=True))
+            spin_until(lambda: fut.done(), 5, 'arm')
+            assert fut.result().success, fut.result().message
+            nan_from['k'] = srv.frames_sent
+            t_nan = time.monotonic()
+            spin_until(lambda: any(t > t_nan and v == want_fs for t, v in port.snapshot()), 5,
+                       'failsafe after NaN frames')
+            n = len(poses)
+            spin_until(lambda: False if time.monotonic() - t_nan < 0.5 else True, 2, 'a moment')
+            assert len(poses) <= n + 2                 # untracked frames publish no pose
+        finally:
+            node.destroy_node()
+            rclpy.shutdown()
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGINT)
+            try:
+                rc = proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                rc = proc.wait(timeout=5)
+            port.close()
+    assert rc == 0, proc.stdout.read()[-3000:]

@@ -11,7 +11,7 @@ Out: /flap/pose (PoseStamped, world), /flap/imu (sensor_msgs/Imu: orientation, b
      /flap/bridge/status (diagnostic_msgs/DiagnosticArray: state, measured mocap / command / TX rates,
      last error), and the RC frames on the serial port (TX thread at tx_rate_hz).
 Parameters (empty / 0 = take config/bridge.yaml's value): config, port, protocol, mocap_source,
-mocap_topic, tx_rate_hz; arm_on_ready (default false; only for hardware-in-the-loop simulation:
+mocap_topic, tx_rate_hz, qualisys_host, qualisys_port, qualisys_body; arm_on_ready (default false; only for hardware-in-the-loop simulation:
 arms once a fresh command and pose inside the geofence exist, one time).
 The node starts disarmed; on shutdown it sends failsafe frames for a few periods before closing.
 """
@@ -32,6 +32,9 @@ PARAMETERS = {
     'mocap_source': '',
     'mocap_topic': '',
     'tx_rate_hz': 0.0,
+    'qualisys_host': '',
+    'qualisys_port': 0,
+    'qualisys_body': '',
     'arm_on_ready': False,
 }
 
@@ -40,7 +43,8 @@ def _overrides(p: dict) -> dict:
     """Non-empty node parameters as dotted config keys."""
     out = {}
     for param, key in (('port', 'serial.port'), ('protocol', 'serial.protocol'), ('mocap_source', 'mocap.source'),
-                       ('mocap_topic', 'mocap.topic')):
+                       ('mocap_topic', 'mocap.topic'), ('qualisys_host', 'mocap.qualisys.host'),
+                       ('qualisys_port', 'mocap.qualisys.port'), ('qualisys_body', 'mocap.qualisys.body')):
         if p[param]:
             out[key] = p[param]
     if p['tx_rate_hz'] > 0:
