@@ -168,3 +168,11 @@ def test_launch_node_kwargs_match_the_launcher(tmp_path):
     talker = kw[1]['node']
     assert talker['package'] == 'flap_msgs_py' and talker['executable'] == 'talker'
     assert talker['parameters'][0]['topic'] == '/chatter' and talker['parameters'][-1] == {'use_sim_time': False}
+
+
+def test_missing_executable_fails_before_anything_starts(tmp_path, capsys):
+    g = write_graph(tmp_path, 'nodes: [{package: flap_msgs_py, executable: talker}, {package: nopkg, executable: nope}]')
+    assert launcher.main([str(g), '--no-record']) == 2
+    err = capsys.readouterr()
+    assert "executable 'nope' of package 'nopkg' not found" in err.err
+    assert 'started' not in err.out

@@ -345,14 +345,17 @@ def node_command(node: NodeSpec, param_files: list[Path], executable: Path | Non
     return cmd
 
 
+try:   # loaded here, not in the child: no dlopen between fork and exec
+    _LIBC = ctypes.CDLL(None, use_errno=True) if sys.platform.startswith('linux') else None
+except OSError:
+    _LIBC = None
+
+
 def _child_setup(parent_pid: int):
     """preexec_fn: die with the launcher (PR_SET_PDEATHSIG), own process group set by start_new_session."""
     def setup():
-        try:
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
-        except Exception:   # noqa: BLE001 - non-Linux: process groups still apply
-            pass
+        if _LIBC is not None:
+            _LIBC.prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
         if os.getppid() != parent_pid:   # the launcher died before prctl took effect
             os._exit(1)
     return setup
@@ -414,14 +417,16 @@ class Launcher:
 
     def start(self) -> None:
         cmds = self.commands()        # resolve every executable before starting anything
+        # Every fork happens before any output thread exists (preexec_fn in a threaded parent is unsafe).
         for node, cmd, env in cmds:
             popen = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      env=env, cwd=self.workdir, start_new_session=True,
                                      preexec_fn=_child_setup(os.getpid()))
             reader = threading.Thread(target=self._pump, args=(node.name, popen.stdout), daemon=True)
-            reader.start()
             self._procs.append(_Proc(node, popen, reader))
             self.say(f'started {node.name} (pid {popen.pid}): {" ".join(cmd)}')
+        for p in self._procs:
+            p.reader.start()
 
     def _on_signal(self, signum, _frame) -> None:
         if self._signal is None:
@@ -477,7 +482,8 @@ class Launcher:
             self._kill(p, signal.SIGKILL)
             if p.returncode is None:
                 p.returncode = p.popen.wait()
-            p.reader.join(timeout=2.0)
+            if p.reader.ident is not None:      # started
+                p.reader.join(timeout=2.0)
 
     def run(self) -> int:
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -552,6 +558,8 @@ def main(argv: list[str] | None = None) -> int:
             if (bag_dir / f'{bag_dir.name}.mcap').exists() or (bag_dir / 'metadata.yaml').exists():
                 raise GraphError(f'--record {bag_dir}: a bag is already there. Fix: choose a new folder (nothing was overwritten)')
             add_recorder(graph, bag_dir)
+        for node in graph.nodes:      # a missing executable fails here, before anything starts
+            find_executable(node.package, node.executable)
         launcher = Launcher(graph, settings)
         if ns.dry_run:
             for node, cmd, _ in launcher.commands():
