@@ -57,6 +57,7 @@ def main(args: list[str] | None = None) -> int:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from geometry_msgs.msg import PoseStamped
+    from rclpy.clock import Clock as RosClock, ClockType
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
@@ -163,12 +164,14 @@ def main(args: list[str] | None = None) -> int:
 
     auto_arm = {'pending': bool(p['arm_on_ready'])}
 
-    def on_status_timer() -> None:
+    def on_auto_arm_timer() -> None:
         if auto_arm['pending']:
             ok, _ = core.safety.arm(time.monotonic())
             if ok:
                 auto_arm['pending'] = False
                 log.info('armed (arm_on_ready)')
+
+    def on_status_timer() -> None:
         values = core.status()
         if qtm is not None:
             values['qualisys_connected'] = str(qtm.connected)
@@ -185,7 +188,11 @@ def main(args: list[str] | None = None) -> int:
         arr.status = [st]
         status_pub.publish(arr)
 
-    node.create_timer(1.0 / cfg['status_rate_hz'], on_status_timer)
+    # Steady-clock timers: status and auto-arm run on wall time even before /clock (use_sim_time) starts.
+    steady = RosClock(clock_type=ClockType.STEADY_TIME)
+    node.create_timer(1.0 / cfg['status_rate_hz'], on_status_timer, clock=steady)
+    if auto_arm['pending']:
+        node.create_timer(1.0 / cfg['serial']['tx_rate_hz'], on_auto_arm_timer, clock=steady)
     core.start()
     if qtm is not None:
         qtm.start()
