@@ -16,7 +16,8 @@ eso_node:
     G_z: [5.0, 5.0, 5.0]
     rho_e: 0.5
     max_gap_s: 0.2                  # s, longer pose gap restarts the observer
-    max_dt_s: 0.02                  # s, largest Euler step
+    max_dt_s: 0.02                  # s, longest interval integrated (a longer one is clipped)
+    step_s: 0.001                   # s, internal Euler step: 1 kHz (MODEL.md 4.4) even on 100 Hz mocap
     publish_period_s: 0.01          # s, publish odom/disturbance once per control tick (0: every sample)
     input_timeout_s: 0.1            # s, thrust command older than this -> observer uses hover thrust
 reference_node:
@@ -24,6 +25,7 @@ reference_node:
     task: hover                     # name in config/tasks.yaml
     control_period_s: 0.01          # s, control tick (MODEL.md 1: controller 10 ms)
     start_delay_s: 0.0              # s, task clock starts this long after the first pose
+    input_timeout_s: 0.1            # s, pose older than this at a tick -> reported
 trajectory_node:
   ros__parameters:
     controller: u_t1                # u_t1 | u_t2 | u_t3 (MODEL.md 4.5)

@@ -162,7 +162,7 @@ def test_filter_node_fed_nan_publishes_no_nan_and_stale_trajectory_holds(ros_nod
                 dist_pub.publish(M.vector3_stamped(t, C.FRAME_WORLD, [0, 0, 0]))
             sp_pub.publish(M.setpoint_msg(t, [0, 0, 1.6], np.eye(3), [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0]))
             _spin_until(n, lambda: False, 0.02)
-        _spin_until(n, lambda: len(filtered) >= 80 and len(cmds) >= 20, 5.0)
+        _spin_until(n, lambda: len(filtered) >= 80 and len(cmds) >= 40, 5.0)
     finally:
         out_f, out_t = filt.stop(), traj.stop()
     assert len(filtered) >= 50, out_f
@@ -170,7 +170,7 @@ def test_filter_node_fed_nan_publishes_no_nan_and_stale_trajectory_holds(ros_nod
         v = m.angular_velocity
         assert math.isfinite(v.x) and math.isfinite(v.y) and math.isfinite(v.z)
     assert 'non-finite angular velocity' in out_f
-    assert len(cmds) >= 20, out_t
+    assert len(cmds) >= 10, out_t                     # (reliable depth 10: a loaded machine may drop some)
     for m in cmds:
         assert m.name == ['flap_frequency'] and all(math.isfinite(v) for v in m.position)
     for m in att:

@@ -46,13 +46,18 @@ class AttitudeErrors:
     __slots__ = ('e_R', 'e_Omega', 'alpha_d', 'e_A', 'psi')
 
     def __init__(self, R, Omega, R_d, Omega_d, Omega_d_dot, G, c):
-        Q = R.T @ R_d
+        M = R_d.T @ R                   # R_d^T R
+        Q = M.T                         # R^T R_d
         wq = Q @ Omega_d
-        self.e_R = so3.e_R(R, R_d, G)
-        self.e_Omega = Omega - wq
-        self.alpha_d = -np.cross(Omega, wq) + Q @ Omega_d_dot
-        self.e_A = self.e_Omega + c * self.e_R
-        self.psi = so3.psi(R, R_d, G)
+        GM = G[:, None] * M
+        S = GM - GM.T
+        self.e_R = 0.5 * np.array([S[2, 1], S[0, 2], S[1, 0]])          # so3.e_R
+        self.e_Omega = Omega - wq                                         # so3.e_Omega
+        o0, o1, o2 = Omega[0], Omega[1], Omega[2]
+        cr = np.array([o1 * wq[2] - o2 * wq[1], o2 * wq[0] - o0 * wq[2], o0 * wq[1] - o1 * wq[0]])
+        self.alpha_d = Q @ Omega_d_dot - cr                               # so3.alpha_d
+        self.e_A = self.e_Omega + c * self.e_R                            # so3.e_A
+        self.psi = 0.5 * float(G @ (1.0 - np.diagonal(M)))                # so3.psi
 
 
 class Tau1:
@@ -102,7 +107,10 @@ class Tau2(Tau1):
     def torque(self, R, Omega, R_d, Omega_d, Omega_d_dot, dt_s: float) -> np.ndarray:
         err = self.errors(R, Omega, R_d, Omega_d, Omega_d_dot)
         J = self.Jbar
-        tau = (self.pd(err) + self.robust_term(err.e_A) + np.cross(Omega, J @ Omega) + J @ err.alpha_d)
+        JO = J @ Omega
+        gyro = np.array([Omega[1] * JO[2] - Omega[2] * JO[1], Omega[2] * JO[0] - Omega[0] * JO[2],
+                         Omega[0] * JO[1] - Omega[1] * JO[0]])
+        tau = self.pd(err) + self.robust_term(err.e_A) + gyro + J @ err.alpha_d
         if dt_s > 0.0:
             g = self.gains
             eA, ad = err.e_A, err.alpha_d

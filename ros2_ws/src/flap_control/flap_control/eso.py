@@ -10,8 +10,9 @@ p_o (m), v_o (m/s): estimated position and velocity; z (N): lumped disturbance m
 u_t (m/s^2) is the trajectory controller's virtual input (an acceleration, MODEL.md 4.5), so the
 commanded force is m u_t: MODEL.md writes the force term as "u_t"; we multiply by the mass m (kg)
 because u_t is an acceleration everywhere else. The observer is stepped on each position sample
-(1 kHz in simulation, the mocap rate on the robot) with dt_s from the stamps (explicit Euler; the
-sample spacing bounds the finite-time terms' chattering).
+(the mocap rate: 100 Hz in simulation and on the robot) with dt_s from the stamps, integrated by
+explicit Euler in substeps of at most step_s (1 ms: the observer runs at 1 kHz, MODEL.md 4.4) with
+the measurement held over the interval.
 """
 from __future__ import annotations
 
@@ -30,11 +31,11 @@ class ExtendedStateObserver:
     Initialised at the first sample: p_o = p, v_o = 0, z = 0. A gap longer than max_gap_s restarts it.
     """
 
-    __slots__ = ('G_p', 'G_v', 'G_z', 'rho_e', 'mass_kg', 'g', 'max_gap_s', 'max_dt_s', 'u_t',
+    __slots__ = ('G_p', 'G_v', 'G_z', 'rho_e', 'mass_kg', 'g', 'max_gap_s', 'max_dt_s', 'step_s', 'u_t',
                  'p_o', 'v_o', 'z', '_t_ns', '_a1', '_a0')
 
     def __init__(self, G_p, G_v, G_z, rho_e: float, mass_kg: float, g_m_s2: float,
-                 max_gap_s: float = 0.2, max_dt_s: float = 0.02):
+                 max_gap_s: float = 0.2, max_dt_s: float = 0.02, step_s: float = 1e-3):
         self.G_p = [float(v) for v in G_p]
         self.G_v = [float(v) for v in G_v]
         self.G_z = [float(v) for v in G_z]
@@ -45,7 +46,7 @@ class ExtendedStateObserver:
         self.rho_e, self.mass_kg, self.g = float(rho_e), float(mass_kg), float(g_m_s2)
         self._a1 = 0.5 * (self.rho_e + 1.0)
         self._a0 = self.rho_e
-        self.max_gap_s, self.max_dt_s = float(max_gap_s), float(max_dt_s)
+        self.max_gap_s, self.max_dt_s, self.step_s = float(max_gap_s), float(max_dt_s), float(step_s)
         self.u_t = [0.0, 0.0, self.g]          # virtual input held between control ticks, m/s^2
         self.reset()
 
@@ -77,9 +78,12 @@ class ExtendedStateObserver:
             return self.p_o, self.v_o, self.z
         self._t_ns = t_ns
         dt = min(dt, self.max_dt_s)
+        n = max(1, int(math.ceil(dt / self.step_s - 1e-9)))
+        dt /= n
         m, a1, a0 = self.mass_kg, self._a1, self._a0
         po, vo, z, u = self.p_o, self.v_o, self.z, self.u_t
-        for i in range(3):
+        for k in range(n * 3):
+            i = k % 3
             e = po[i] - p[i]
             if e > 0.0:
                 s1, s0 = e ** a1, e ** a0

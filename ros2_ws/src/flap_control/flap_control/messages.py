@@ -42,6 +42,12 @@ def finite(*values) -> bool:
     return True
 
 
+# Setpoints built in this process remember their numbers, so an in-process consumer (the embedded
+# ControlStack) skips decoding them again; a message from DDS is a new object and is decoded.
+_PARSED: dict = {}
+_PARSED_MAX = 64
+
+
 def setpoint_msg(t_ns: int, p, R, v, w, a, wd):
     """MultiDOFJointTrajectory setpoint (see module docstring)."""
     msg = MultiDOFJointTrajectory()
@@ -57,11 +63,20 @@ def setpoint_msg(t_ns: int, p, R, v, w, a, wd):
     pt.accelerations = [Twist(linear=Vector3(x=float(a[0]), y=float(a[1]), z=float(a[2])),
                               angular=Vector3(x=float(wd[0]), y=float(wd[1]), z=float(wd[2])))]
     msg.points = [pt]
+    vals = np.array([p[0], p[1], p[2], v[0], v[1], v[2], w[0], w[1], w[2], a[0], a[1], a[2], wd[0], wd[1], wd[2]],
+                    dtype=float)
+    if np.all(np.isfinite(vals)) and np.all(np.isfinite(R)):
+        if len(_PARSED) >= _PARSED_MAX:
+            _PARSED.clear()
+        _PARSED[id(msg)] = (msg, (int(t_ns), vals[0:3], quat_to_rot(q), vals[3:6], vals[6:9], vals[9:12], vals[12:15]))
     return msg
 
 
 def parse_setpoint(msg):
     """MultiDOFJointTrajectory -> (t_ns, p, R, v, w, a, wd) numpy arrays; ValueError if malformed/NaN."""
+    hit = _PARSED.get(id(msg))
+    if hit is not None and hit[0] is msg:
+        return hit[1]
     if not msg.points or not msg.points[0].transforms:
         raise ValueError('setpoint has no point/transform')
     pt = msg.points[0]
@@ -87,16 +102,19 @@ def parse_setpoint(msg):
 
 def vector3_stamped(t_ns: int, frame_id: str, v):
     msg = Vector3Stamped()
-    msg.header.stamp = stamp(t_ns)
+    st = msg.header.stamp
+    st.sec, st.nanosec = int(t_ns) // NS_PER_S, int(t_ns) % NS_PER_S
     msg.header.frame_id = frame_id
-    msg.vector = Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+    vec = msg.vector
+    vec.x, vec.y, vec.z = float(v[0]), float(v[1]), float(v[2])
     return msg
 
 
 def odometry(t_ns: int, p, v, q_xyzw):
     """nav_msgs/Odometry with ESO position p (m) and velocity v (m/s), both world; orientation passed through."""
     msg = Odometry()
-    msg.header.stamp = stamp(t_ns)
+    st = msg.header.stamp
+    st.sec, st.nanosec = int(t_ns) // NS_PER_S, int(t_ns) % NS_PER_S
     msg.header.frame_id = FRAME_WORLD
     msg.child_frame_id = FRAME_WORLD        # twist expressed in world
     pp = msg.pose.pose.position
@@ -106,6 +124,21 @@ def odometry(t_ns: int, p, v, q_xyzw):
     tl = msg.twist.twist.linear
     tl.x, tl.y, tl.z = float(v[0]), float(v[1]), float(v[2])
     return msg
+
+
+class Command:
+    """An actuator command inside the control process: stamp (ns) and {joint name: value}.
+
+    Units return these on /flap/actuators/command; a node publishes each as a JointState
+    (to_msg), the embedded stack merges those of one tick by name into one JointState."""
+
+    __slots__ = ('t_ns', 'values')
+
+    def __init__(self, t_ns: int, values: dict):
+        self.t_ns, self.values = int(t_ns), values
+
+    def to_msg(self):
+        return joint_command(self.t_ns, self.values)
 
 
 def joint_command(t_ns: int, values: dict):

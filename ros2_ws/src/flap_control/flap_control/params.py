@@ -26,6 +26,7 @@ ESO = {
     'rho_e': Field(float, range=(1e-3, 1.0)),
     'max_gap_s': Field(float, unit='s', range=POS, default=0.2),
     'max_dt_s': Field(float, unit='s', range=(1e-6, None), default=0.02),
+    'step_s': Field(float, unit='s', range=(1e-6, 1.0), default=0.001),
     'publish_period_s': Field(float, unit='s', range=POS, default=0.0),
     'input_timeout_s': Field(float, unit='s', range=POS, default=0.1),
 }
@@ -33,6 +34,7 @@ REFERENCE = {
     'task': Field(str),
     'control_period_s': Field(float, unit='s', range=(1e-4, 1.0)),
     'start_delay_s': Field(float, unit='s', range=POS, default=0.0),
+    'input_timeout_s': Field(float, unit='s', range=POS, default=0.1),
 }
 TRAJECTORY = {
     'controller': Field(str, choices=('u_t1', 'u_t2', 'u_t3')),

@@ -20,10 +20,11 @@ Nothing here subscribes to a sim-only topic (contract.SIM_ONLY_TOPICS).
 """
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
-from sensor_msgs.msg import Imu
+from geometry_msgs.msg import Vector3
 
 from flap_msgs_py import contract as C
 from flap_msgs_py.conversions import quat_to_rot
@@ -119,12 +120,9 @@ class FilterUnit(Unit):
         out = self.health.report(t, OK, 'ok') if self.health.state[0] else []
         fx, fy, fz = self.filter.update(t, x, y, z)
         if self.gate.due(t):
-            f = Imu(header=msg.header, orientation=msg.orientation, orientation_covariance=msg.orientation_covariance,
-                    linear_acceleration=msg.linear_acceleration,
-                    linear_acceleration_covariance=msg.linear_acceleration_covariance,
-                    angular_velocity_covariance=msg.angular_velocity_covariance)
-            av = f.angular_velocity
-            av.x, av.y, av.z = fx, fy, fz
+            # the input's other fields are shared, not copied: messages are never mutated after publishing
+            f = copy.copy(msg)
+            f.angular_velocity = Vector3(x=fx, y=fy, z=fz)
             out.append((C.IMU_FILTERED.name, f))
         return out
 
@@ -138,7 +136,7 @@ class EsoUnit(Unit):
     def __init__(self, p: dict, robot: RobotParams):
         super().__init__()
         self.eso = ExtendedStateObserver(p['G_p'], p['G_v'], p['G_z'], p['rho_e'], robot.mass_kg, robot.g_m_s2,
-                                         p['max_gap_s'], p['max_dt_s'])
+                                         p['max_gap_s'], p['max_dt_s'], p['step_s'])
         self.gate = PeriodGate(p['publish_period_s'])
         self.timeout_ns = int(p['input_timeout_s'] * 1e9)
         self.hover = (0.0, 0.0, robot.g_m_s2)
@@ -191,8 +189,9 @@ class ReferenceUnit(Unit):
         self.task = task
         self.start_delay_ns = int(p['start_delay_s'] * 1e9)
         self.f_hover_hz = robot.f_hover_hz
+        self.timeout_ns = int(round(p['input_timeout_s'] * 1e9))
         self.t0_ns = None
-        self.pose = None
+        self.pose_ns = None
 
     def inputs(self):
         return {C.POSE.name: self.observe_pose}
@@ -203,11 +202,12 @@ class ReferenceUnit(Unit):
         return kind + [C.CONTROL_STATUS.name]
 
     def observe_pose(self, msg) -> list:
-        if self.t0_ns is None:
-            pp, q = msg.pose.position, msg.pose.orientation
-            vals = (pp.x, pp.y, pp.z, q.x, q.y, q.z, q.w)
-            if all(math.isfinite(v) for v in vals):
-                self.t0_ns = M.stamp_ns(msg.header)
+        pp, q = msg.pose.position, msg.pose.orientation
+        vals = (pp.x, pp.y, pp.z, q.x, q.y, q.z, q.w)
+        if all(math.isfinite(v) for v in vals):
+            self.pose_ns = M.stamp_ns(msg.header)
+            if self.t0_ns is None:
+                self.t0_ns = self.pose_ns
                 self.task.p0 = np.array(vals[:3])
                 if self.task.kind == 'attitude':
                     self.task.R0 = quat_to_rot(vals[3:])
@@ -218,19 +218,26 @@ class ReferenceUnit(Unit):
         return self.t0_ns is not None
 
     def tick(self, t_ns: int) -> list:
+        """Setpoints for the control tick at t_ns, stamped with the newest valid pose's stamp (the data
+        the tick acts on; downstream units wait for inputs at least that new) and evaluated at that time."""
         if self.t0_ns is None:
             return self.health.report(t_ns, WARN, 'no valid pose yet: task not started')
-        out = self.health.report(t_ns, OK, 'ok') if self.health.state[0] else []
-        t_s = max(0.0, (t_ns - self.t0_ns - self.start_delay_ns) * 1e-9)
+        ts = self.pose_ns
+        if t_ns - ts > self.timeout_ns:
+            out = self.health.report(t_ns, WARN, 'pose older than input_timeout_s: setpoint from the tick time')
+            ts = t_ns
+        else:
+            out = self.health.report(ts, OK, 'ok') if self.health.state[0] else []
+        t_s = max(0.0, (ts - self.t0_ns - self.start_delay_ns) * 1e-9)
         z3 = (0.0, 0.0, 0.0)
         if self.task.kind == 'attitude':
             sp = self.task.attitude(t_s)
             out.append((C.SETPOINT_ATTITUDE.name,
-                        M.setpoint_msg(t_ns, self.task.p0, sp.R_d, z3, sp.Omega_d, z3, sp.Omega_d_dot)))
-            out.append((C.ACTUATOR_COMMAND.name, M.joint_command(t_ns, {C.JOINT_FLAP_FREQUENCY: self.f_hover_hz})))
+                        M.setpoint_msg(ts, self.task.p0, sp.R_d, z3, sp.Omega_d, z3, sp.Omega_d_dot)))
+            out.append((C.ACTUATOR_COMMAND.name, M.Command(ts, {C.JOINT_FLAP_FREQUENCY: self.f_hover_hz})))
         else:
             sp = self.task.position(t_s)
-            out.append((C.SETPOINT_POSITION.name, M.setpoint_msg(t_ns, sp.p_d, np.eye(3), sp.v_d, z3, sp.v_d_dot, z3)))
+            out.append((C.SETPOINT_POSITION.name, M.setpoint_msg(ts, sp.p_d, np.eye(3), sp.v_d, z3, sp.v_d_dot, z3)))
         return out
 
 
@@ -330,7 +337,7 @@ class TrajectoryUnit(Unit):
         self.last_good = (Rf, wf, wfd, f)
         out.append((C.THRUST_COMMAND.name, M.vector3_stamped(t, C.FRAME_WORLD, u)))
         out.append((C.SETPOINT_ATTITUDE.name, M.setpoint_msg(t, p_d, Rf, v_d, wf, a_d, wfd)))
-        out.append((C.ACTUATOR_COMMAND.name, M.joint_command(t, {C.JOINT_FLAP_FREQUENCY: f})))
+        out.append((C.ACTUATOR_COMMAND.name, M.Command(t, {C.JOINT_FLAP_FREQUENCY: f})))
         return out
 
     def _safe(self, t: int, why: str) -> list:
@@ -342,7 +349,7 @@ class TrajectoryUnit(Unit):
             Rf, f = np.eye(3), self.hover_hz
         p = self.odom[0:3] if self.odom is not None else z3
         out.append((C.SETPOINT_ATTITUDE.name, M.setpoint_msg(t, p, Rf, z3, z3, z3, z3)))
-        out.append((C.ACTUATOR_COMMAND.name, M.joint_command(t, {C.JOINT_FLAP_FREQUENCY: f})))
+        out.append((C.ACTUATOR_COMMAND.name, M.Command(t, {C.JOINT_FLAP_FREQUENCY: f})))
         return out
 
 
@@ -445,13 +452,13 @@ class AttitudeUnit(Unit):
             return out + self._safe(t, 'controller produced a non-finite torque: neutral actuators (controller reset)')
         self.last_psi = self.controller.last_errors.psi
         out.append((C.TORQUE_COMMAND.name, M.vector3_stamped(t, C.FRAME_BODY, tau)))
-        out.append((C.ACTUATOR_COMMAND.name, M.joint_command(t, self.allocation(tau))))
+        out.append((C.ACTUATOR_COMMAND.name, M.Command(t, self.allocation(tau))))
         return out
 
     def _safe(self, t: int, why: str) -> list:
         out = self.health.report(t, WARN, why)
         out.append((C.TORQUE_COMMAND.name, M.vector3_stamped(t, C.FRAME_BODY, (0.0, 0.0, 0.0))))
-        out.append((C.ACTUATOR_COMMAND.name, M.joint_command(
+        out.append((C.ACTUATOR_COMMAND.name, M.Command(
             t, {C.JOINT_WING_BIAS_LEFT: 0.0, C.JOINT_WING_BIAS_RIGHT: 0.0, C.JOINT_RUDDER: 0.0})))
         return out
 

@@ -74,8 +74,12 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
             pubs[topic] = node.create_publisher(_msg_class(t.type), topic, C.topic_qos(t))
         log = node.get_logger()
 
+        from ..messages import Command
+
         def publish(items):
             for topic, msg in items:
+                if isinstance(msg, Command):
+                    msg = msg.to_msg()
                 if _has_nan(msg):
                     log.error(f'dropped a non-finite message on {topic} (bug: units must guard)')
                     continue
