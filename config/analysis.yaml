@@ -38,11 +38,13 @@ analysis:
     span_instants_fraction: [0.25, 0.5, 0.75]
     dpi: 110
   render:
-    width_px: 640
-    height_px: 480
-    fps: 25.0
-    duration_max_s: 12.0
+    width_px: 480
+    height_px: 360
+    fps: 10.0
+    duration_max_s: 10.0
     snapshots: 4
     # Length of a force arrow per newton of strip force.
-    arrow_m_per_n: 2.0
+    arrow_m_per_n: 20.0        # m/N: a 1 mN strip force draws a 2 cm arrow
     arrow_width_m: 0.0015
+    headlight_ambient: 0.35   # grey level of the camera headlight (0..1)
+    headlight_diffuse: 0.75

@@ -61,7 +61,9 @@ def element_cloud(t_ns, phase):
         surf, i = divmod(k, N_STRIPS)
         r = 0.01 + 0.015 * i
         a[k]['span_m'] = r
-        a[k]['x'] = r
+        a[k]['x'] = 0.0
+        a[k]['y'] = r if surf == 0 else -r           # along the two wings' spans, at the robot (world)
+        a[k]['z'] = P_D[2] + 0.09
         a[k]['surface'] = surf
         a[k]['strip'] = i
         a[k]['lift_z'] = 0.01 * r * (1 + s)

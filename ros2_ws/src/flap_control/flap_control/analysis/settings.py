@@ -37,6 +37,8 @@ SCHEMA = {
         'snapshots': Field(int, range=(1, 50)),
         'arrow_m_per_n': Field(float, range=(0.0, None), doc='arrow length per newton (m/N)'),
         'arrow_width_m': Field(float, unit='m', range=(0.0, None)),
+        'headlight_ambient': Field(float, range=(0.0, 1.0)),
+        'headlight_diffuse': Field(float, range=(0.0, 1.0)),
     },
 }
 
