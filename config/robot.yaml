@@ -11,8 +11,13 @@ robot:
   name: xwing
   description: "authors' X-wing tailed robot: two crank-driven links with four passively pitching wings, fixed horizontal tail, servo rudder"
   physics:
-    timestep: 1 ms
-    integrator: implicitfast       # stable at 1 ms with the stiff crank servo (its damping is implicit)
+    timestep: 1 ms                 # simulator step: sensors, commands, outputs, sim time
+    # MuJoCo steps per simulator step, each with its own aerodynamics. The passive pitch hinge
+    # (wing inertia 1.6e-6 kg m^2 about the leading edge) coupled explicitly to the blade-element
+    # forces goes unstable at one 1 ms step above ~12 Hz (pitch overruns the stoppers, forces of
+    # ~10 N); at 0.25 ms it stays within its stoppers and symmetric (checked at 19 Hz).
+    substeps: 4
+    integrator: implicitfast       # the stiff crank servo's damping is integrated implicitly
     gravity: [0.0, 0.0, -9.81]     # m/s^2, world ENU
   multibody:
     source: spec                   # spec (bodies below, built with mujoco.MjSpec) | mjcf | urdf (file:)
@@ -98,7 +103,8 @@ robot:
         rgba: [0.9, 0.5, 0.2, 0.8]
         collision: true
   # Passive pitch (MODEL.md section 1): each wing's hinge carries a torsional spring about the bias
-  # angle its servo sets, with stoppers at +-stop about the bias.
+  # angle its servo sets, with stoppers at +-stop about the bias. The stoppers are MuJoCo joint
+  # limits with time constant stop_timeconst (default 2 ms = 2 steps, the stiffest stable at 1 ms).
   passive_hinges:
     - {joint: pitch_LU, stiffness: 0.025 N m/rad, stop: 0.7853981634 rad, bias_servo: wing_bias_left, bias_sign: -1.0}
     - {joint: pitch_LD, stiffness: 0.025 N m/rad, stop: 0.7853981634 rad, bias_servo: wing_bias_left, bias_sign: -1.0}

@@ -60,6 +60,8 @@ _HINGE = {
     'joint': Field(str),
     'stiffness': Field(float, unit='N m/rad', range=(0.0, None)),
     'stop': Field(float, unit='rad', range=(0.0, math.pi)),
+    'stop_timeconst': Field(float, unit='s', range=(1e-6, 1.0), default=0.002,
+                            doc="stopper stiffness as MuJoCo's solref time constant (>= 2 timesteps)"),
     'bias_servo': Field(str, default=''),
     'bias_sign': Field(float, choices=(-1.0, 1.0), default=1.0),
 }
@@ -107,6 +109,8 @@ ROBOT_SCHEMA = {
     'physics': {
         'timestep': Field(float, unit='s', range=(1e-6, 0.1)),
         'integrator': Field(str, choices=('euler', 'implicitfast', 'implicit', 'rk4')),
+        'substeps': Field(int, range=(1, 100), default=1,
+                          doc='MuJoCo steps (each with its aerodynamics) per simulator step of timestep'),
         'gravity': Field(list, length=3, item=Field(float)),
     },
     'multibody': {
@@ -176,6 +180,7 @@ class PassiveHinge:
     stop_rad: float
     bias_servo: str
     bias_sign: float
+    stop_timeconst_s: float = 0.002
 
 
 @dataclass(frozen=True)
@@ -297,7 +302,7 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
                               'Fix: name the joint it drives')
         if s.range[0] > s.range[1]:
             raise ConfigError(f'{src}: key robot.drives.servos[{i}].range: low > high. Fix: write [low, high]')
-    hinges = tuple(PassiveHinge(h['joint'], h['stiffness'], h['stop'], h['bias_servo'], h['bias_sign'])
+    hinges = tuple(PassiveHinge(h['joint'], h['stiffness'], h['stop'], h['bias_servo'], h['bias_sign'], h['stop_timeconst'])
                    for h in raw['passive_hinges'])
     for i, h in enumerate(hinges):
         if h.bias_servo and h.bias_servo not in servo_names:
@@ -403,7 +408,7 @@ def build_spec(robot: RobotDescription, ground: bool = True, visual: bool = True
         if not any(j.type == mujoco.mjtJoint.mjJNT_FREE for j in root.joints):
             root.add_freejoint(name=f'{mb["root"]}_root')
     phys = raw['physics']
-    spec.option.timestep = phys['timestep']
+    spec.option.timestep = phys['timestep'] / phys['substeps']
     spec.option.integrator = {'euler': mujoco.mjtIntegrator.mjINT_EULER,
                               'implicitfast': mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                               'implicit': mujoco.mjtIntegrator.mjINT_IMPLICIT,
@@ -419,6 +424,8 @@ def build_spec(robot: RobotDescription, ground: bool = True, visual: bool = True
         j.springref = 0.0
         j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
         j.range = [-h.stop_rad, h.stop_rad]
+        j.solref_limit = [h.stop_timeconst_s, 1.0]   # critically damped stopper
+        j.solimp_limit = [0.95, 0.99, 0.001, 0.5, 2.0]   # hard: impedance 0.95..0.99 over 1 mrad
     for c in robot.cranks:
         for cj in c.joints:
             if spec.joint(cj.joint) is None:

@@ -1,0 +1,38 @@
+# Simulator settings shared by sim_node and the embedded runner (flap_sim.scenario.SIM_SCHEMA).
+# Scenarios (config/scenarios/*.yaml) may override `publish` rates and turn sensor noise off.
+sim:
+  sensors:
+    # Mocap-like pose (the authors' Qualisys: 100 Hz); noise per sample, per axis.
+    mocap: {rate: 100 Hz, latency: 5 ms, position_noise: 0.2 mm, attitude_noise: 0.002 rad}
+    # IMU at the robot's imu_site (the filter, ESO and tracker run at 1 kHz, MODEL.md section 1).
+    # Noise per sample; bias: initial N(0, sigma), random walk per sqrt(s). Typical MEMS figures.
+    imu: {rate: 1000 Hz, latency: 0 ms, gyro_noise: 0.003 rad/s, gyro_bias_sigma: 0.005 rad/s, gyro_bias_walk: 0.0005,
+          accel_noise: 0.05 m/s^2, accel_bias_sigma: 0.05 m/s^2, accel_bias_walk: 0.001, orientation_noise: 0.002 rad}
+  # Publication rates of the simulator's own topics (sim time). 0 turns a topic off.
+  publish:
+    clock: 1000 Hz
+    joint_states: 100 Hz
+    aero_wrench: 100 Hz          # total + one per surface
+    aero_elements: 10 Hz         # PointCloud2 of every strip
+    aero_markers: 10 Hz
+    induced_velocity: 100 Hz
+    ground_truth: 100 Hz
+    status: 1 Hz
+  # A run ends early (failure) when the state leaves these bounds or becomes non-finite.
+  end:
+    max_speed: 50 m/s
+    max_rate: 1000 rad/s
+    max_distance: 1000 m
+  # Fixed-body mode: the root is moved kinematically along the scenario's start pose and velocity;
+  # this armature (kg on the translations, kg m^2 on the rotations) makes the flapping parts see a
+  # base that does not yield to their reactions within a step.
+  fixed_body_armature: 1000.0
+  # The added-mass force and alpha_dot need each surface's acceleration. Within a step it is not
+  # known yet, so the previous step's is used (1 ms old); the wings' added mass (~1.2 x their own
+  # mass) makes that explicit loop unstable (gain -m_a/m per step), so the accelerations pass a
+  # first-order low-pass with this time constant: the loop pole moves to beta - r (1 - beta),
+  # beta = exp(-dt/tau), stable for added-to-body mass ratios r < (1 + beta)/(1 - beta) (= 6 at 3 ms),
+  # at the cost of a lag of about tau (3 ms: 20 deg of phase at 19 Hz). 0 = no filter.
+  accel_filter_tau: 0 ms
+  # Arrow length per newton of force on /flap/aero/markers.
+  marker_scale: 0.5             # m of arrow per N

@@ -1,0 +1,247 @@
+"""ROS messages of every simulator topic, built in one place for sim_node and the embedded runner.
+
+`SimOutputs(sim)` decides what is due after each step and builds it: sensor samples whose latency
+has passed (/flap/pose, /flap/imu), and at their configured rates (config/sim.yaml `publish`)
+/clock, /flap/joint_states, /flap/aero/wrench (total, body frame, about the root's com) plus one per
+surface (/flap/aero/wrench/<surface>, surface body frame, about the surface origin),
+/flap/aero/elements (PointCloud2, one point per strip), /flap/aero/markers (arrows),
+/flap/induced_velocity, /flap/ground_truth/odom and /flap/sim/status. Nothing is built on steps where
+nothing is due. Frames: world ENU, body FLU (contract FRAME_WORLD / FRAME_BODY).
+
+PointCloud2 fields (float32, world frame, per strip): x y z (leading-edge point, m), surface (index),
+alpha (rad), alpha_dot (rad/s), u_w x/y/z (m/s), lift_x/y/z, drag_x/y/z, rot_x/y/z, am_x/y/z (N),
+cop_x/y/z (translational centre of pressure, m).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from flap_msgs_py import contract
+from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp, np_to_vector3
+
+ELEMENT_FIELDS = ('x', 'y', 'z', 'surface', 'alpha', 'alpha_dot', 'u_w_x', 'u_w_y', 'u_w_z',
+                  'lift_x', 'lift_y', 'lift_z', 'drag_x', 'drag_y', 'drag_z', 'rot_x', 'rot_y', 'rot_z',
+                  'am_x', 'am_y', 'am_z', 'cop_x', 'cop_y', 'cop_z')
+STRIP_TOPICS = ('aero_elements', 'aero_markers')
+
+
+def _period(rate_hz: float, dt_s: float) -> int:
+    return 0 if rate_hz <= 0 else max(1, int(round(1.0 / (rate_hz * dt_s))))
+
+
+class SimOutputs:
+    """Messages due after each step of `sim` (a Simulator). Call `due()` once per step."""
+
+    def __init__(self, sim):
+        from builtin_interfaces.msg import Time  # noqa: F401  (fail early without ROS messages)
+        self.sim = sim
+        rates = sim.settings['publish']
+        self.periods = {k: _period(v, sim.dt_s) for k, v in rates.items()}
+        self.marker_scale = sim.settings['marker_scale']
+        self._status_level = 0
+
+    def strips_due_next(self) -> bool:
+        """True when the coming step must produce per-strip aero outputs."""
+        k = self.sim.step_count + 1
+        return any(self.periods[t] and k % self.periods[t] == 0 for t in STRIP_TOPICS)
+
+    def prepare(self) -> None:
+        """Call before sim.step(): asks for per-strip outputs when they will be published."""
+        self.sim.want_strips(self.strips_due_next())
+
+    def due(self) -> list:
+        """[(topic, t_ns, msg)] due now (after a step), sensor samples first."""
+        sim = self.sim
+        k = sim.step_count
+        t = sim.time_ns
+        out = []
+        for stamp, p, q in sim.mocap.pop_ready(k):
+            out.append((contract.POSE.name, t, self.pose(stamp, p, q)))
+        for stamp, gyro, acc, q in sim.imu.pop_ready(k):
+            out.append((contract.IMU.name, t, self.imu(stamp, gyro, acc, q)))
+        P = self.periods
+        aero_t = t - sim.dt_ns        # aerodynamics describe the state at the start of the step
+        if P['clock'] and k % P['clock'] == 0:
+            out.append((contract.CLOCK.name, t, self.clock(t)))
+        if P['joint_states'] and k % P['joint_states'] == 0:
+            out.append((contract.JOINT_STATES.name, t, self.joint_states(t)))
+        if sim.aero is not None:
+            if P['aero_wrench'] and k % P['aero_wrench'] == 0:
+                out.extend((topic, t, msg) for topic, msg in self.wrenches(aero_t))
+            if P['aero_elements'] and k % P['aero_elements'] == 0 and sim.aero.alpha is not None:
+                out.append((contract.AERO_ELEMENTS.name, t, self.elements(aero_t)))
+            if P['aero_markers'] and k % P['aero_markers'] == 0 and sim.aero.alpha is not None:
+                out.append((contract.AERO_MARKERS.name, t, self.markers(aero_t)))
+        if P['induced_velocity'] and k % P['induced_velocity'] == 0:
+            out.append((contract.INDUCED_VELOCITY.name, t, self.vector(aero_t, sim.induced_velocity, contract.FRAME_WORLD)))
+        if P['ground_truth'] and k % P['ground_truth'] == 0:
+            out.append((contract.GROUND_TRUTH.name, t, self.ground_truth()))
+        if (P['status'] and k % P['status'] == 0) or sim.done:
+            out.append((contract.SIM_STATUS.name, t, self.status()))
+        return out
+
+    # ------------------------------------------------------------ builders
+    @staticmethod
+    def clock(t_ns: int):
+        from rosgraph_msgs.msg import Clock
+        return Clock(clock=ns_to_stamp(t_ns))
+
+    @staticmethod
+    def pose(stamp_ns: int, p, q_xyzw):
+        from geometry_msgs.msg import PoseStamped
+        msg = PoseStamped()
+        msg.header.stamp = ns_to_stamp(stamp_ns)
+        msg.header.frame_id = contract.FRAME_WORLD
+        pp, o = msg.pose.position, msg.pose.orientation
+        pp.x, pp.y, pp.z = float(p[0]), float(p[1]), float(p[2])
+        o.x, o.y, o.z, o.w = float(q_xyzw[0]), float(q_xyzw[1]), float(q_xyzw[2]), float(q_xyzw[3])
+        return msg
+
+    @staticmethod
+    def imu(stamp_ns: int, gyro, acc, q_xyzw):
+        from sensor_msgs.msg import Imu
+        msg = Imu()
+        msg.header.stamp = ns_to_stamp(stamp_ns)
+        msg.header.frame_id = contract.FRAME_IMU
+        o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+        o.x, o.y, o.z, o.w = float(q_xyzw[0]), float(q_xyzw[1]), float(q_xyzw[2]), float(q_xyzw[3])
+        w.x, w.y, w.z = float(gyro[0]), float(gyro[1]), float(gyro[2])
+        a.x, a.y, a.z = float(acc[0]), float(acc[1]), float(acc[2])
+        return msg
+
+    def joint_states(self, t_ns: int):
+        """Every joint of the robot (rad, rad/s) plus each crank's stroke phi as '<crank>' (rad)."""
+        from sensor_msgs.msg import JointState
+        names, q, v = self.sim.joint_positions()
+        msg = JointState()
+        msg.header.stamp = ns_to_stamp(t_ns)
+        msg.name = list(names) + [c.name for (c, *_r) in self.sim.cranks]
+        msg.position = [float(x) for x in q] + [float(kin.phi_rad) for (_c, kin, *_r) in self.sim.cranks]
+        msg.velocity = [float(x) for x in v] + [float(kin.phi_dot_rad_s) for (_c, kin, *_r) in self.sim.cranks]
+        return msg
+
+    def wrenches(self, t_ns: int) -> list:
+        """Total wrench (body frame, about the root com) and one per surface (its body frame, about
+        the surface origin)."""
+        from geometry_msgs.msg import WrenchStamped
+        sim = self.sim
+        res = sim.aero
+        d = sim.data
+        out = []
+        F = res.force_total[0]
+        root = sim.root_body
+        R_root = d.xmat[root].reshape(3, 3)
+        com = d.xipos[root]
+        origin = sim._k['origin'][0]
+        Ftot = F.sum(axis=0)
+        Mtot = (res.moment_origin[0] + np.cross(origin - com, F)).sum(axis=0)
+        msg = WrenchStamped()
+        msg.header.stamp = ns_to_stamp(t_ns)
+        msg.header.frame_id = contract.FRAME_BODY
+        msg.wrench.force = np_to_vector3(R_root.T @ Ftot)
+        msg.wrench.torque = np_to_vector3(R_root.T @ Mtot)
+        out.append((contract.AERO_WRENCH.name, msg))
+        for s, name in enumerate(sim.surface_names):
+            Rb = sim._k['R'][0, s]
+            w = WrenchStamped()
+            w.header.stamp = msg.header.stamp
+            w.header.frame_id = sim.robot.surfaces[s].body
+            w.wrench.force = np_to_vector3(Rb.T @ F[s])
+            w.wrench.torque = np_to_vector3(Rb.T @ res.moment_origin[0, s])
+            out.append((contract.aero_wrench_topic(name), w))
+        return out
+
+    def elements(self, t_ns: int):
+        from sensor_msgs.msg import PointCloud2, PointField
+        res = self.sim.aero
+        M = res.alpha.shape[-1]
+        surf = np.empty(M)
+        for s, sl in enumerate(self.sim.aero_system.slices):
+            surf[sl] = s
+        cols = [res.point[0], surf[:, None], res.alpha[0][:, None], res.alpha_dot[0][:, None], res.u_w[0],
+                res.lift[0], res.drag[0], res.rotational[0], res.added_mass[0], res.cop_translational[0]]
+        data = np.ascontiguousarray(np.hstack(cols).astype(np.float32))
+        msg = PointCloud2()
+        msg.header.stamp = ns_to_stamp(t_ns)
+        msg.header.frame_id = contract.FRAME_WORLD
+        msg.height, msg.width = 1, M
+        msg.fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+                      for i, n in enumerate(ELEMENT_FIELDS)]
+        msg.is_bigendian = False
+        msg.point_step = 4 * len(ELEMENT_FIELDS)
+        msg.row_step = msg.point_step * M
+        msg.data = data.tobytes()
+        msg.is_dense = True
+        return msg
+
+    def markers(self, t_ns: int):
+        """One arrow per strip from its translational centre of pressure along its total force."""
+        from geometry_msgs.msg import Point
+        from visualization_msgs.msg import Marker, MarkerArray
+        res = self.sim.aero
+        arr = MarkerArray()
+        stamp = ns_to_stamp(t_ns)
+        for s, (name, sl) in enumerate(zip(self.sim.surface_names, self.sim.aero_system.slices)):
+            mk = Marker()
+            mk.header.stamp = stamp
+            mk.header.frame_id = contract.FRAME_WORLD
+            mk.ns = name
+            mk.id = s
+            mk.type = Marker.LINE_LIST
+            mk.action = Marker.ADD
+            mk.scale.x = 0.001
+            mk.color.r, mk.color.g, mk.color.b, mk.color.a = 0.9, 0.2, 0.2, 1.0
+            mk.pose.orientation.w = 1.0
+            a = res.cop_translational[0, sl]
+            b = a + self.marker_scale * res.force[0, sl]
+            pts = []
+            for p0, p1 in zip(a, b):
+                pts.append(Point(x=float(p0[0]), y=float(p0[1]), z=float(p0[2])))
+                pts.append(Point(x=float(p1[0]), y=float(p1[1]), z=float(p1[2])))
+            mk.points = pts
+            arr.markers.append(mk)
+        return arr
+
+    @staticmethod
+    def vector(t_ns: int, v, frame: str):
+        from geometry_msgs.msg import Vector3Stamped
+        msg = Vector3Stamped()
+        msg.header.stamp = ns_to_stamp(t_ns)
+        msg.header.frame_id = frame
+        msg.vector = np_to_vector3(v)
+        return msg
+
+    def ground_truth(self):
+        """nav_msgs/Odometry: pose in world; twist in the body frame (child_frame_id), as the standard says."""
+        from nav_msgs.msg import Odometry
+        st = self.sim.true_state()
+        msg = Odometry()
+        msg.header.stamp = ns_to_stamp(st.t_ns)
+        msg.header.frame_id = contract.FRAME_WORLD
+        msg.child_frame_id = contract.FRAME_BODY
+        msg.pose.pose = make_pose_stamped(st.t_ns, contract.FRAME_WORLD, st.position_m, st.R).pose
+        msg.twist.twist.linear = np_to_vector3(st.R.T @ st.velocity_m_s)
+        msg.twist.twist.angular = np_to_vector3(st.omega_body_rad_s)
+        return msg
+
+    def status(self):
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        sim = self.sim
+        arr = DiagnosticArray()
+        arr.header.stamp = ns_to_stamp(sim.time_ns)
+        st = DiagnosticStatus()
+        st.name = 'flap_sim'
+        st.hardware_id = sim.robot.name
+        if sim.done:
+            st.level = DiagnosticStatus.OK if sim.success else DiagnosticStatus.ERROR
+            st.message = f'ended: {sim.end_reason}: {sim.end_detail}'
+        else:
+            st.level = DiagnosticStatus.OK
+            st.message = 'running'
+        vals = {'scenario': sim.scenario.name, 'time_s': f'{sim.time_s:.3f}', 'seed': str(sim.seed),
+                'end_reason': sim.end_reason or '', 'flap_frequency_hz': f'{sim.crank_frequency_hz:.3f}',
+                'wake_delay_s': f'{sim.wake_delay_s:.4f}'}
+        vals.update({f'command.{k}': f'{v:.6g}' for k, v in sim.commands.items()})
+        st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+        arr.status = [st]
+        return arr

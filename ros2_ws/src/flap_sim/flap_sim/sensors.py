@@ -1,0 +1,129 @@
+"""Sensors: a mocap-like pose and an IMU, each with its own rate, latency and seeded noise.
+
+Both sample the true state at multiples of their period (stamp = the sampling time, ns) and hand
+the sample out `latency` later (rounded to physics steps), as a real receiver would. Noise is on
+unless the scenario turns it off; every sensor draws from its own numpy Generator spawned from the
+scenario seed, so a seed fixes every sample. Ground truth is kept apart (Simulator.true_state).
+
+Mocap (world ENU): position + N(0, position_noise_m^2) per axis; orientation R_meas = R exp(hat(n)),
+n ~ N(0, attitude_noise_rad^2) per axis (body-frame small rotation).
+IMU (body frame FLU, at the robot's imu_site): gyro = omega_body + b_g + N(0, gyro_noise^2);
+accelerometer = specific force R^T (a - g) + b_a + N(0, accel_noise^2); orientation like the mocap's
+with orientation_noise_rad. Biases b start at N(0, bias_sigma^2) and random-walk with
+bias_walk * sqrt(dt) per sample (units per sqrt(s)).
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+from flap_msgs_py.config import Field
+from flap_msgs_py.conversions import rot_to_quat
+
+MOCAP_SCHEMA = {
+    'rate': Field(float, unit='Hz', range=(0.1, 100000.0)),
+    'latency': Field(float, unit='s', range=(0.0, 1.0)),
+    'position_noise': Field(float, unit='m', range=(0.0, 1.0)),
+    'attitude_noise': Field(float, unit='rad', range=(0.0, 1.0)),
+}
+IMU_SCHEMA = {
+    'rate': Field(float, unit='Hz', range=(0.1, 100000.0)),
+    'latency': Field(float, unit='s', range=(0.0, 1.0)),
+    'gyro_noise': Field(float, unit='rad/s', range=(0.0, 100.0)),
+    'gyro_bias_sigma': Field(float, unit='rad/s', range=(0.0, 100.0)),
+    'gyro_bias_walk': Field(float, unit=None, range=(0.0, 100.0), doc='rad/s per sqrt(s)'),
+    'accel_noise': Field(float, unit='m/s^2', range=(0.0, 1000.0)),
+    'accel_bias_sigma': Field(float, unit='m/s^2', range=(0.0, 1000.0)),
+    'accel_bias_walk': Field(float, unit=None, range=(0.0, 1000.0), doc='m/s^2 per sqrt(s)'),
+    'orientation_noise': Field(float, unit='rad', range=(0.0, 1.0)),
+}
+
+
+def _small_rotation(n: np.ndarray) -> np.ndarray:
+    """exp(hat(n)) for a rotation vector n (rad), Rodrigues."""
+    th = math.sqrt(float(n @ n))
+    if th < 1e-12:
+        return np.eye(3)
+    k = n / th
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(th) * K + (1.0 - math.cos(th)) * (K @ K)
+
+
+class _PeriodicSensor:
+    """Sampling schedule in integer steps: sample when step % period_steps == 0, deliver latency later."""
+
+    def __init__(self, rate_hz: float, latency_s: float, dt_s: float):
+        self.period_steps = max(1, int(round(1.0 / (rate_hz * dt_s))))
+        self.latency_steps = int(round(latency_s / dt_s))
+        self.dt_ns = int(round(dt_s * 1e9))
+        self.dt_s = dt_s
+        self._queue: deque = deque()
+
+    def due_sample(self, step: int) -> bool:
+        return step % self.period_steps == 0
+
+    def push(self, step: int, sample) -> None:
+        self._queue.append((step + self.latency_steps, sample))
+
+    def pop_ready(self, step: int) -> list:
+        """Samples whose delivery step has come (oldest first)."""
+        out = []
+        q = self._queue
+        while q and q[0][0] <= step:
+            out.append(q.popleft()[1])
+        return out
+
+    @property
+    def rate_hz(self) -> float:
+        return 1.0 / (self.period_steps * self.dt_s)
+
+
+class MocapSensor(_PeriodicSensor):
+    """Pose samples (stamp_ns, position_m (3,), q_xyzw (4,)) in world ENU."""
+
+    def __init__(self, cfg: dict, dt_s: float, rng: np.random.Generator, noise: bool = True):
+        super().__init__(cfg['rate'], cfg['latency'], dt_s)
+        self.sigma_p = cfg['position_noise'] if noise else 0.0
+        self.sigma_att = cfg['attitude_noise'] if noise else 0.0
+        self.rng = rng
+
+    def sample(self, step: int, p: np.ndarray, R: np.ndarray) -> None:
+        """Sample the true pose (p world m, R world-from-body) at `step`."""
+        if self.sigma_p > 0.0:
+            p = p + self.rng.normal(0.0, self.sigma_p, 3)
+        if self.sigma_att > 0.0:
+            R = R @ _small_rotation(self.rng.normal(0.0, self.sigma_att, 3))
+        self.push(step, (step * self.dt_ns, np.array(p, dtype=float), rot_to_quat(R)))
+
+
+class ImuSensor(_PeriodicSensor):
+    """IMU samples (stamp_ns, gyro_rad_s (3,), accel_m_s2 (3,), q_xyzw (4,)), body frame."""
+
+    def __init__(self, cfg: dict, dt_s: float, rng: np.random.Generator, noise: bool = True):
+        super().__init__(cfg['rate'], cfg['latency'], dt_s)
+        k = 1.0 if noise else 0.0
+        self.sg, self.sa, self.so = k * cfg['gyro_noise'], k * cfg['accel_noise'], k * cfg['orientation_noise']
+        self.walk_g = k * cfg['gyro_bias_walk'] * math.sqrt(self.period_steps * dt_s)
+        self.walk_a = k * cfg['accel_bias_walk'] * math.sqrt(self.period_steps * dt_s)
+        self.rng = rng
+        self.gyro_bias = rng.normal(0.0, cfg['gyro_bias_sigma'], 3) * k
+        self.accel_bias = rng.normal(0.0, cfg['accel_bias_sigma'], 3) * k
+        self.noise = noise
+
+    def sample(self, step: int, R: np.ndarray, omega_body: np.ndarray, specific_force_body: np.ndarray) -> None:
+        """Sample at `step` from R (world-from-body), body rates (rad/s) and specific force (m/s^2, body)."""
+        gyro = omega_body + self.gyro_bias
+        acc = specific_force_body + self.accel_bias
+        if self.noise:
+            n = self.rng.standard_normal(9)
+            gyro = gyro + self.sg * n[0:3]
+            acc = acc + self.sa * n[3:6]
+            if self.so > 0.0:
+                R = R @ _small_rotation(self.so * n[6:9])
+            if self.walk_g > 0.0 or self.walk_a > 0.0:
+                w = self.rng.standard_normal(6)
+                self.gyro_bias = self.gyro_bias + self.walk_g * w[0:3]
+                self.accel_bias = self.accel_bias + self.walk_a * w[3:6]
+        self.push(step, (step * self.dt_ns, np.array(gyro, dtype=float), np.array(acc, dtype=float), rot_to_quat(R)))

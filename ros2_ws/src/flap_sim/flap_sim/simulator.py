@@ -1,0 +1,492 @@
+"""The simulator: MuJoCo multibody + blade-element aerodynamics, drives, wind, sensors.
+
+One step (1 ms, the robot's physics.timestep):
+ 1. drives: crank PD targets (phase from the slew-limited frequency) and servo outputs; a passive
+    hinge's spring equilibrium (m.qpos_spring) and stoppers (m.jnt_range) follow its bias servo;
+ 2. mj_step1 (positions, velocities);
+ 3. aerodynamics from that state: every surface frame's origin, rotation, velocity and angular
+    velocity (accelerations from the previous step's mj_rnePostConstraint, one step = 1 ms old);
+    the kernel computes each strip point's velocity; free flow = wind + (for receiving surfaces)
+    the induced velocity produced one wake delay earlier;
+ 4. the per-surface totals go into xfrc_applied, once per body (force at the body com + moment
+    about it; MuJoCo turns each row into generalised forces with mj_applyFT);
+ 5. mj_step2 (accelerations, integration); the wings' translational lift feeds the induced flow;
+ 6. sensors sample the new state; end conditions are checked.
+
+Why the bias moves m.qpos_spring and m.jnt_range: the real servo sets the angle the wing's spring
+and stoppers are anchored to on the link; a servo much faster than the wing's pitch dynamics is a
+prescribed (slew-limited) anchor angle, so the hinge torque is -k (q - bias) and the stoppers sit at
+bias +- stop, acting between link and wing like the physical parts. A position actuator with
+kp = k would give the same torque but not move the stoppers, and an extra servo joint would add a
+massless stiff degree of freedom.
+
+Fixed-body mode holds the root on the scenario's start pose moving with its start velocity (linear,
+world; angular, body): the root's state is written each step and a large armature on its degrees
+of freedom makes the flapping parts see a base that does not yield within a step.
+
+Time: `time_ns` is step * timestep (integer ns). Sensor samples and ground truth are stamped with
+the time of the state they describe.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from flap_msgs_py.conversions import merge_joint_values, rot_from_euler_zyx
+
+from .drives import CrankKinematics, SlewLimiter
+from .kinematics import all_finite, apply_surface_wrenches, surface_kinematics
+from .robot import RobotDescription, build_model, load_robot
+from .scenario import Scenario, load_scenario, load_sim_settings, scenario_from_dict
+from .sensors import ImuSensor, MocapSensor
+from .wind import WindModel
+
+END_DURATION = 'duration'          # success
+END_GROUND = 'ground_contact'
+END_NAN = 'nan_state'
+END_RUNAWAY = 'runaway'
+END_ABORTED = 'aborted'
+SUCCESS_REASONS = (END_DURATION,)
+
+
+@dataclass
+class TrueState:
+    """Ground truth of the root body at t_ns: position_m (world), R (world-from-body), velocity_m_s
+    (world), omega_body_rad_s (body), accel_m_s2 (world, last step), omega_dot_body (body)."""
+    t_ns: int
+    position_m: np.ndarray
+    R: np.ndarray
+    velocity_m_s: np.ndarray
+    omega_body_rad_s: np.ndarray
+    accel_m_s2: np.ndarray
+    omega_dot_body: np.ndarray
+
+
+def _default_scenario(robot_name: str) -> Scenario:
+    return scenario_from_dict({'name': 'default', 'robot': robot_name, 'duration': 1e6}, '<default scenario>')
+
+
+class Simulator:
+    """MuJoCo robot + aerodynamics for one scenario.
+
+    robot: RobotDescription, a robot name/path, or None (the scenario's robot); scenario: Scenario,
+    name/path, dict (the `scenario:` mapping) or None (a long default run); seed: overrides the
+    scenario's seed; aero_params: an AeroParams (default config/aero.yaml, with the scenario's
+    strip_velocity override); settings: config/sim.yaml contents (default: read it).
+
+    Use: `set_commands({name: value})`, `step()` (returns the end reason or None), `time_ns`,
+    `true_state()`, `aero` (last AeroResult), `outputs()` (messages due now, see messages.py).
+    """
+
+    def __init__(self, robot=None, scenario=None, seed: int | None = None, aero_params=None, settings: dict | None = None):
+        from .aero import AeroSystem, InducedFlow, WakeDelay, load_aero_params, load_strip_table
+        if scenario is None:
+            sc = _default_scenario(robot.name if isinstance(robot, RobotDescription) else (robot or 'default'))
+        else:
+            sc = load_scenario(scenario)
+        if seed is not None:
+            sc = sc.with_(seed=seed)
+        self.scenario = sc
+        self.seed = sc.seed
+        self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or sc.raw['robot'])
+        self.settings = settings if settings is not None else load_sim_settings(scenario=sc)
+        raw = sc.raw
+        self.fixed_body = bool(raw['fixed_body'])
+        self.ground = bool(raw['ground']['enabled']) and not self.fixed_body
+        self.end_on_ground = self.ground and raw['ground']['end_on_contact']
+        self.model = m = build_model(self.robot, ground=self.ground)
+        self.data = d = mujoco.MjData(m)
+        self.substeps = int(self.robot.raw['physics']['substeps'])
+        self.sub_dt_s = float(m.opt.timestep)
+        self.dt_s = self.sub_dt_s * self.substeps
+        self.dt_ns = int(round(self.dt_s * 1e9))
+        self.step_count = 0
+        self.n_steps = int(round(sc.duration_s / self.dt_s))
+        self.end_reason: str | None = None
+        self.end_detail = ''
+
+        # --- RNG streams: mocap, imu, wind (independent, fixed by the seed)
+        ss = np.random.SeedSequence(self.seed)
+        r_mocap, r_imu, r_wind = (np.random.Generator(np.random.PCG64(s)) for s in ss.spawn(3))
+
+        # --- indices
+        root = m.body(self.robot.root)
+        self.root_body = root.id
+        jid = m.body_jntadr[root.id]
+        self.root_qadr = int(m.jnt_qposadr[jid])
+        self.root_vadr = int(m.jnt_dofadr[jid])
+        self.joint_names = [m.joint(j).name for j in range(m.njnt) if j != jid]
+        self._joint_qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.joint_names], dtype=np.int64)
+        self._joint_vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.joint_names], dtype=np.int64)
+        self.imu_site = m.site('imu').id
+        self.imu_offset = np.array(m.site_pos[self.imu_site]) if m.site_bodyid[self.imu_site] == root.id else None
+        if self.imu_offset is None:
+            raise ValueError(f'robot {self.robot.name}: imu_site must be on the root body {self.robot.root!r}')
+        self.gravity = np.array(m.opt.gravity)
+
+        # --- commands and drives
+        self.command_names = self.robot.command_names
+        cmds = {}
+        for c in self.robot.cranks:
+            cmds[c.command] = float(raw['commands'].get(c.command, self.robot.f_hover_hz))
+        for s in self.robot.servos:
+            cmds[s.command] = float(raw['commands'].get(s.command, s.initial))
+        unknown = set(raw['commands']) - set(cmds)
+        if unknown:
+            raise ValueError(f'scenario {sc.name}: key scenario.commands: unknown names {sorted(unknown)}. '
+                             f'Fix: use the robot\'s commands {list(self.command_names)}')
+        self.commands = cmds
+        self._steps = sorted(((int(round(st['t'] / self.dt_s)), st['values']) for st in raw['command_steps']),
+                             key=lambda x: x[0])
+        self._next_cmd_step = 0
+        self.cranks = []
+        for c in self.robot.cranks:
+            f0 = cmds[c.command] if raw['start']['flapping'] else 0.0
+            kin = CrankKinematics(c.amplitude_rad, c.mean_rad, c.frequency_range_hz, c.frequency_slew_hz_s, f0)
+            acts = np.array([m.actuator(f'crank_{c.name}_{cj.joint}').id for cj in c.joints], dtype=np.int64)
+            qadr = np.array([m.jnt_qposadr[m.joint(cj.joint).id] for cj in c.joints], dtype=np.int64)
+            vadr = np.array([m.jnt_dofadr[m.joint(cj.joint).id] for cj in c.joints], dtype=np.int64)
+            sign = np.array([cj.sign for cj in c.joints])
+            off = np.array([cj.offset_rad for cj in c.joints])
+            self.cranks.append((c, kin, acts, qadr, vadr, sign, off, c.kv / c.kp if c.kp > 0 else 0.0))
+        self.servos = []
+        for s in self.robot.servos:
+            lim = SlewLimiter(cmds[s.command], s.slew_rad_s, s.range[0], s.range[1])
+            act = m.actuator(f'servo_{s.name}').id if s.kind != 'spring_bias' else -1
+            hinges = [(h, m.joint(h.joint).id, int(m.jnt_qposadr[m.joint(h.joint).id]))
+                      for h in self.robot.passive_hinges if h.bias_servo == s.name]
+            self.servos.append((s, lim, act, hinges, (s.kv / s.kp) if s.kp > 0 else 0.0))
+        self.fixed_hinges = [(h, m.joint(h.joint).id, int(m.jnt_qposadr[m.joint(h.joint).id]))
+                             for h in self.robot.passive_hinges if not h.bias_servo]
+
+        # --- aerodynamics
+        params = aero_params if aero_params is not None else load_aero_params()
+        if raw['strip_velocity']:
+            params = params.with_(strip_velocity=raw['strip_velocity'])
+        self.aero_params = params
+        geoms = []
+        for s in self.robot.surfaces:
+            tbl = list(s.table)
+            geoms.append(load_strip_table(tbl[0], tbl[1] if len(tbl) > 1 else None,
+                                          n_strips=(s.n_strips or None) if len(tbl) > 1 else None, name=s.name,
+                                          span_axis=tuple(s.span_axis), chord_axis=tuple(s.chord_axis)))
+        self.strip_geometry = geoms
+        self.aero_system = AeroSystem(geoms, params)
+        S = len(geoms)
+        self.surface_names = [s.name for s in self.robot.surfaces]
+        self._surf_body = np.array([m.body(s.body).id for s in self.robot.surfaces], dtype=np.int64)
+        self._surf_site = np.array([m.site(f'surface_{s.name}').id for s in self.robot.surfaces], dtype=np.int64)
+        self._wrench_bodies = np.unique(self._surf_body)
+        z = np.zeros
+        self._k = dict(origin=z((1, S, 3)), R=z((1, S, 3, 3)), v=z((1, S, 3)), omega=z((1, S, 3)),
+                       acc=z((1, S, 3)), omega_dot=z((1, S, 3)), com=z((1, S, 3)), v_com=z((1, S, 3)))
+        self._point = z((1, S, 3))
+        self._acc_f, self._wd_f = z((1, S, 3)), z((1, S, 3))
+        self._acc_k = dict(origin=z((1, S, 3)), R=z((1, S, 3, 3)), v=z((1, S, 3)), omega=z((1, S, 3)),
+                           com=z((1, S, 3)), v_com=z((1, S, 3)), point=z((1, S, 3)))   # scratch
+        tau = self.settings['accel_filter_tau']
+        self._accel_beta = math.exp(-self.sub_dt_s / tau) if tau > 0 else 0.0
+        self._free_flow = z((1, S, 3))
+        from .aero import SurfaceKinematics
+        self._kin = SurfaceKinematics(**self._k)
+        self._producers = [i for i, s in enumerate(self.robot.surfaces) if s.produces]
+        self.induced_flow = InducedFlow.from_params(params)
+        self._wakes = {}
+        for i, s in enumerate(self.robot.surfaces):
+            if s.receives:
+                wake = self._wakes.get(s.distance_m)
+                if wake is None:
+                    wake = self._wakes[s.distance_m] = [WakeDelay(self.dt_s, s.distance_m, params.history_capacity_s), [],
+                                                       np.zeros(3), math.inf]
+                wake[1].append(i)
+        self.induced_velocity = np.zeros(3)         # u_i produced at the last step (world, m/s)
+        self.aero = None                            # last AeroResult
+        self._want_strips = False
+        self.record_strips = False                  # True: per-strip outputs every step (studies)
+
+        # --- wind, sensors
+        self.wind_model = WindModel(raw['wind'], r_wind, self.dt_s)
+        self.wind = self.wind_model.wind(0.0).copy()
+        noise = bool(raw['sensor_noise'])
+        self.mocap = MocapSensor(self.settings['sensors']['mocap'], self.dt_s, r_mocap, noise)
+        self.imu = ImuSensor(self.settings['sensors']['imu'], self.dt_s, r_imu, noise)
+        end = self.settings['end']
+        self._max_speed, self._max_rate, self._max_dist = end['max_speed'], end['max_rate'], end['max_distance']
+
+        # --- initial state
+        st = raw['start']
+        self._p0 = np.asarray(st['position'], dtype=float)
+        self._R0 = rot_from_euler_zyx(*st['rpy'])
+        self._v0 = np.asarray(st['velocity'], dtype=float)
+        self._w0_body = np.asarray(st['angular_velocity'], dtype=float)
+        self._set_root(0.0)
+        for (c, kin, acts, qadr, vadr, sign, off, ff) in self.cranks:
+            d.qpos[qadr] = sign * kin.phi_rad + off
+            d.qvel[vadr] = sign * kin.phi_dot_rad_s
+        self._apply_drives()
+        for (s, lim, act, hinges, ff) in self.servos:
+            if act >= 0:
+                d.qpos[m.jnt_qposadr[m.joint(s.joint).id]] = lim.value
+            for (h, j, qa) in hinges:
+                d.qpos[qa] = h.bias_sign * lim.value
+        if self.fixed_body:
+            m.dof_armature[self.root_vadr:self.root_vadr + 6] += self.settings['fixed_body_armature']
+        mujoco.mj_forward(m, d)
+        self._accelerations()
+        self._bad_qacc0 = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        self._R = np.zeros(9)
+        self._acc_world = np.zeros(3)
+        self._sample_sensors()
+
+    # ------------------------------------------------------------ commands
+    @property
+    def time_ns(self) -> int:
+        """Simulation time of the current state, integer ns."""
+        return self.step_count * self.dt_ns
+
+    @property
+    def time_s(self) -> float:
+        return self.step_count * self.dt_s
+
+    @property
+    def done(self) -> bool:
+        return self.end_reason is not None
+
+    @property
+    def success(self) -> bool:
+        return self.end_reason in SUCCESS_REASONS
+
+    def set_commands(self, values: dict) -> dict:
+        """Merge actuator commands by name (rad, Hz). Unknown names and non-finite values are rejected
+        (the last good value is kept); returns {name: reason} of the rejected ones."""
+        self.commands, rejected = merge_joint_values(self.commands, values, self.command_names)
+        return rejected
+
+    @property
+    def crank_frequency_hz(self) -> float:
+        """Current flapping frequency of the first crank (Hz), 0 without cranks."""
+        return self.cranks[0][1].freq_hz if self.cranks else 0.0
+
+    def servo_value(self, name: str) -> float:
+        """Current (slew-limited) output of a servo by its name."""
+        for (s, lim, *_rest) in self.servos:
+            if s.name == name:
+                return lim.value
+        raise KeyError(f'no servo {name!r}; servos: {[s.name for s, *_ in self.servos]}')
+
+    def stroke_angles(self) -> dict:
+        """{crank name: phi (rad)}: the crank strokes now."""
+        return {c.name: kin.phi_rad for (c, kin, *_rest) in self.cranks}
+
+    # ------------------------------------------------------------ internals
+    def _set_root(self, t_s: float) -> None:
+        d, qa, va = self.data, self.root_qadr, self.root_vadr
+        p = self._p0 + self._v0 * t_s
+        R = self._R0
+        w = self._w0_body
+        th = float(np.linalg.norm(w)) * t_s
+        if th > 0.0:
+            k = w / np.linalg.norm(w)
+            K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+            R = R @ (np.eye(3) + math.sin(th) * K + (1.0 - math.cos(th)) * (K @ K))
+        q = np.zeros(4)
+        mujoco.mju_mat2Quat(q, np.ascontiguousarray(R).reshape(9))
+        d.qpos[qa:qa + 3] = p
+        d.qpos[qa + 3:qa + 7] = q
+        d.qvel[va:va + 3] = self._v0
+        d.qvel[va + 3:va + 6] = w
+
+    def _apply_drives(self) -> None:
+        m, d = self.model, self.data
+        for (c, kin, acts, qadr, vadr, sign, off, ff) in self.cranks:
+            d.ctrl[acts] = sign * (kin.phi_rad + ff * kin.phi_dot_rad_s) + off
+        for (s, lim, act, hinges, ff) in self.servos:
+            v = lim.value
+            if act >= 0:
+                d.ctrl[act] = v + ff * lim.rate if s.kind == 'position' else v
+            for (h, j, qa) in hinges:
+                b = h.bias_sign * v
+                m.qpos_spring[qa] = b
+                m.jnt_range[j, 0] = b - h.stop_rad
+                m.jnt_range[j, 1] = b + h.stop_rad
+
+    def _advance_drives(self) -> None:
+        cmds, dt = self.commands, self.sub_dt_s
+        for (c, kin, *_rest) in self.cranks:
+            kin.step(cmds[c.command], dt)
+        for (s, lim, *_rest) in self.servos:
+            lim.step(cmds[s.command], dt)
+
+    def _accelerations(self) -> None:
+        """cacc for the next step's aerodynamics: the crank joints' accelerations are the prescribed
+        stroke's (exact, at the new time); the other joints' are the step just taken (1 ms old)."""
+        d = self.data
+        for (c, kin, acts, qadr, vadr, sign, off, ff) in self.cranks:
+            d.qacc[vadr] = sign * kin.phi_ddot_rad_s2
+        mujoco.mj_rnePostConstraint(self.model, d)
+        m, k = self.model, self._acc_k
+        surface_kinematics(d.xmat, d.xipos, d.cvel, d.cacc, d.subtree_com, d.site_xpos, m.body_rootid,
+                           self._surf_body, self._surf_site, self.gravity, k['origin'], k['R'], k['v'], k['omega'],
+                           self._k['acc'], self._k['omega_dot'], k['com'], k['v_com'], k['point'], True)
+
+    def _aerodynamics(self) -> None:
+        m, d, k = self.model, self.data, self._k
+        surface_kinematics(d.xmat, d.xipos, d.cvel, d.cacc, d.subtree_com, d.site_xpos, m.body_rootid,
+                           self._surf_body, self._surf_site, self.gravity, k['origin'], k['R'], k['v'], k['omega'],
+                           k['acc'], k['omega_dot'], k['com'], k['v_com'], self._point, False)
+        # Accelerations: previous step's (cacc), low-pass filtered (see _accel_beta) for stability.
+        b = self._accel_beta
+        if b > 0.0:
+            fa, fw = self._acc_f, self._wd_f
+            fa *= b
+            fa += (1.0 - b) * k['acc']
+            fw *= b
+            fw += (1.0 - b) * k['omega_dot']
+            k['acc'][:] = fa
+            k['omega_dot'][:] = fw
+        ff = self._free_flow
+        ff[0, :, :] = self.wind
+        for wake, idx, u_tail, _delay in self._wakes.values():
+            ff[0, idx, :] += u_tail
+        res = self.aero_system.evaluate(self._kin, ff, None, self._point,
+                                        per_strip=self._want_strips or self.record_strips)
+        self.aero = res
+        apply_surface_wrenches(res.force_total, res.moment_point, self._surf_body, self._wrench_bodies, d.xfrc_applied)
+
+    def _update_wake(self) -> None:
+        """Once per simulator step: the wings' translational lift -> induced velocity -> wake history."""
+        res = self.aero
+        if self._producers and self._wakes and res is not None:
+            lift = res.lift_total[0, self._producers].sum(axis=0)
+            self.induced_velocity = self.induced_flow.velocity(lift)
+            f = self.crank_frequency_hz
+            for w in self._wakes.values():
+                w[0].push(self.induced_velocity, f)
+                w[2], w[3] = w[0].delayed()
+
+    @property
+    def wake_delay_s(self) -> float:
+        """Current wake delay (s) of the first receiving group (inf: no induced flow at the tails yet)."""
+        for w in self._wakes.values():
+            return float(w[3])
+        return math.inf
+
+    @property
+    def tail_induced_velocity(self) -> np.ndarray:
+        """Delayed induced velocity the receiving surfaces see now (world, m/s)."""
+        for w in self._wakes.values():
+            return w[2]
+        return np.zeros(3)
+
+    def _sample_sensors(self) -> None:
+        d, qa, va, k = self.data, self.root_qadr, self.root_vadr, self.step_count
+        mujoco.mju_quat2Mat(self._R, d.qpos[qa + 3:qa + 7])
+        imu_due, mocap_due = self.imu.due_sample(k), self.mocap.due_sample(k)
+        if not (imu_due or mocap_due):
+            return
+        R = self._R.reshape(3, 3)
+        if mocap_due:
+            self.mocap.sample(k, d.qpos[qa:qa + 3], R)
+        if imu_due:
+            w = d.qvel[va + 3:va + 6]
+            a = d.qacc[va:va + 3]
+            r = self.imu_offset
+            if r.any():
+                al = d.qacc[va + 3:va + 6]
+                a = a + R @ (np.cross(al, r) + np.cross(w, np.cross(w, r)))
+            self.imu.sample(k, R, np.array(w), R.T @ (a - self.gravity))
+
+    def _check_end(self) -> None:
+        d, qa, va = self.data, self.root_qadr, self.root_vadr
+        if int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number) > self._bad_qacc0 or not (
+                all_finite(d.qpos) and all_finite(d.qvel)):
+            self.end_reason, self.end_detail = END_NAN, f'non-finite state at t = {self.time_s:.3f} s'
+            return
+        if not self.fixed_body:
+            v = d.qvel[va:va + 3]
+            w = d.qvel[va + 3:va + 6]
+            p = d.qpos[qa:qa + 3]
+            sp, rt, ds = math.sqrt(v @ v), math.sqrt(w @ w), math.sqrt(float((p - self._p0) @ (p - self._p0)))
+            if sp > self._max_speed or rt > self._max_rate or ds > self._max_dist:
+                self.end_reason = END_RUNAWAY
+                self.end_detail = (f'runaway state at t = {self.time_s:.3f} s: speed {sp:.3g} m/s (max {self._max_speed}), '
+                                   f'body rate {rt:.3g} rad/s (max {self._max_rate}), distance {ds:.3g} m (max {self._max_dist})')
+                return
+        if self.end_on_ground and d.ncon > 0:
+            self.end_reason = END_GROUND
+            self.end_detail = f'ground contact at t = {self.time_s:.3f} s (height {d.qpos[qa + 2]:.3f} m)'
+            return
+        if self.step_count >= self.n_steps:
+            self.end_reason, self.end_detail = END_DURATION, f'duration {self.scenario.duration_s:g} s reached'
+
+    # ------------------------------------------------------------ stepping
+    def want_strips(self, flag: bool) -> None:
+        """Ask for per-strip aero outputs in the next step (the message layer does this when due)."""
+        self._want_strips = flag
+
+    def step(self) -> str | None:
+        """Advance one physics step. Returns the end reason once the run has ended (then no-op)."""
+        if self.end_reason is not None:
+            return self.end_reason
+        m, d = self.model, self.data
+        while self._next_cmd_step < len(self._steps) and self._steps[self._next_cmd_step][0] <= self.step_count:
+            self.set_commands(self._steps[self._next_cmd_step][1])
+            self._next_cmd_step += 1
+        if not self.wind_model.steady:
+            self.wind = self.wind_model.wind(self.time_s)
+        want = self._want_strips
+        for i in range(self.substeps):
+            self._want_strips = want and i == self.substeps - 1
+            self._apply_drives()
+            if self.fixed_body:
+                self._set_root(self.time_s + i * self.sub_dt_s)
+            mujoco.mj_step1(m, d)
+            self._aerodynamics()
+            mujoco.mj_step2(m, d)
+            self._advance_drives()
+            self._accelerations()
+        self._want_strips = want
+        self._update_wake()
+        self.step_count += 1
+        self._sample_sensors()
+        self._check_end()
+        return self.end_reason
+
+    def run(self, steps: int) -> str | None:
+        """step() up to `steps` times or until the run ends."""
+        for _ in range(steps):
+            if self.step() is not None:
+                break
+        return self.end_reason
+
+    def abort(self, reason: str = '') -> None:
+        """End the run now with END_ABORTED (e.g. lockstep timeout)."""
+        if self.end_reason is None:
+            self.end_reason, self.end_detail = END_ABORTED, reason or 'aborted'
+
+    # ------------------------------------------------------------ state
+    def true_state(self) -> TrueState:
+        """Ground truth of the root now (analysis only)."""
+        d, qa, va = self.data, self.root_qadr, self.root_vadr
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, d.qpos[qa + 3:qa + 7])
+        return TrueState(self.time_ns, d.qpos[qa:qa + 3].copy(), R.reshape(3, 3), d.qvel[va:va + 3].copy(),
+                         d.qvel[va + 3:va + 6].copy(), d.qacc[va:va + 3].copy(), d.qacc[va + 3:va + 6].copy())
+
+    def joint_positions(self) -> tuple[list, np.ndarray, np.ndarray]:
+        """(names, positions rad, velocities rad/s) of every joint but the root's."""
+        return self.joint_names, self.data.qpos[self._joint_qadr].copy(), self.data.qvel[self._joint_vadr].copy()
+
+    def qpos_from_pose(self, position_m, q_xyzw, joints: dict | None = None) -> np.ndarray:
+        """A qpos vector of this model from a root pose and {joint name: angle} (for rendering)."""
+        q = self.model.qpos0.copy()
+        qa = self.root_qadr
+        q[qa:qa + 3] = position_m
+        q[qa + 3:qa + 7] = [q_xyzw[3], q_xyzw[0], q_xyzw[1], q_xyzw[2]]
+        for n, v in (joints or {}).items():
+            j = self.model.joint(n).id
+            q[self.model.jnt_qposadr[j]] = v
+        return q
