@@ -83,7 +83,7 @@ def test_span_distribution_plot(figs):
     axes = figs['span_distribution'].axes
     assert len(axes) == 3
     for a in axes:
-        assert a.get_xlabel() == 'span position (m)'
+        assert a.get_xlabel() == 'span position from the root strip (m)'
         assert a.get_title().startswith('t = ')
         assert labels(a) == ['surface 0', 'surface 1']
         assert len(a.get_lines()[0].get_xdata()) == S.N_STRIPS

@@ -7,7 +7,7 @@ free joint from the logged pose (/flap/ground_truth/odom if present, else /flap/
 joints from /flap/joint_states (by joint name); a log without joint states (a real flight) gets the
 crank stroke from the flap_frequency command (phi = A sin(theta) + mean, theta' = 2 pi f) and the wing
 pitch / rudder from the bias and rudder commands. --forces draws one arrow per blade element from
-/flap/aero/elements (at the strip's x, y, z in the world frame, length arrow_m_per_n per newton of
+/flap/aero/elements (at the strip's centre of pressure, world frame, length arrow_m_per_n per newton of
 the strip's total force). Sizes, frame rate and arrow scale: config/analysis.yaml (render).
 """
 from __future__ import annotations
@@ -152,16 +152,18 @@ def render_run(path, out_dir=None, forces: bool = False, robot_name=None, fps: f
 
 
 def _add_arrows(scene, cloud, cfg, element_components) -> int:
-    """Add one arrow per strip (at x, y, z; along its total force) to the scene; returns how many."""
+    """Add one arrow per strip (at its centre of pressure cop_x/y/z if logged, else at x, y, z; along
+    its total force) to the scene; returns how many."""
     import mujoco
     names = cloud.dtype.names or ()
-    if not all(a in names for a in 'xyz'):
+    at = 'cop_' if all(f'cop_{a}' in names for a in 'xyz') else ''
+    if not all(f'{at}{a}' in names for a in 'xyz'):
         return 0
     comps = element_components(cloud)
     if not comps:
         return 0
     total = sum(comps.values())
-    pos = np.stack([cloud[a].astype(float) for a in 'xyz'], axis=1)
+    pos = np.stack([cloud[f'{at}{a}'].astype(float) for a in 'xyz'], axis=1)
     n = 0
     for p, f in zip(pos, total):
         if scene.ngeom >= scene.maxgeom:

@@ -165,11 +165,20 @@ def element_components(cloud: np.ndarray) -> dict:
 
 
 def element_span(cloud: np.ndarray) -> np.ndarray:
-    """Spanwise coordinate of each strip (m) if the cloud has one ('span_m', 'r_m', 'r'), else the strip index."""
+    """Spanwise coordinate of each strip (m): a 'span_m' / 'r_m' field if the cloud has one, else the
+    distance of each strip's point (x, y, z) from its surface's first strip (the root)."""
     names = cloud.dtype.names or ()
-    for f in ('span_m', 'r_m', 'r', 'span'):
+    for f in ('span_m', 'r_m'):
         if f in names:
             return cloud[f].astype(float)
+    if all(a in names for a in 'xyz'):
+        pts = np.stack([cloud[a].astype(float) for a in 'xyz'], axis=1)
+        surf = element_surface(cloud)
+        out = np.zeros(len(cloud))
+        for sid in np.unique(surf):
+            idx = np.flatnonzero(surf == sid)
+            out[idx] = np.linalg.norm(pts[idx] - pts[idx[0]], axis=1)
+        return out
     if 'strip' in names:
         return cloud['strip'].astype(float)
     return np.arange(len(cloud), dtype=float)
@@ -224,7 +233,7 @@ def plot_span_distribution(instants: Sequence[tuple[float, np.ndarray]], surface
             order = np.argsort(span[m])
             ax.plot(span[m][order], mag[m][order], marker='.', lw=1.0, label=label)
         ax.set_title(f't = {t:.3f} s')
-        ax.set_xlabel('span position (m)')
+        ax.set_xlabel('span position from the root strip (m)')
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
     axes[0, 0].set_ylabel('strip force |F| (N)')
