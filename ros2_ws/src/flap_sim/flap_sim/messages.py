@@ -60,7 +60,7 @@ class SimOutputs:
         for stamp, gyro, acc, q in sim.imu.pop_ready(k):
             out.append((contract.IMU.name, t, self.imu(stamp, gyro, acc, q)))
         P = self.periods
-        aero_t = t - sim.dt_ns        # aerodynamics describe the state at the start of the step
+        aero_t = max(0, t - sim.dt_ns)   # aerodynamics describe the state at the start of the step
         if P['clock'] and k % P['clock'] == 0:
             out.append((contract.CLOCK.name, t, self.clock(t)))
         if P['joint_states'] and k % P['joint_states'] == 0:
