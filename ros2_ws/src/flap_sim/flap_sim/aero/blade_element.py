@@ -125,7 +125,9 @@ def reference_evaluate(geo, prm, kin, flow_surface, flow_strip, point):
     n_s_surf = np.einsum('bsij,sj->bsi', kin['R'], geo.span_axis)
     hinge = _dot(moment_origin, n_s_surf)
     moment_point = moment_origin + _cross(kin['origin'] - point, force_total)
+    n_surf = np.cross(n_s_surf, np.einsum('bsij,sj->bsi', kin['R'], geo.chord_axis))
     return dict(point=r, u_w=u_w, alpha=alpha, alpha_dot=alpha_dot, lift=lift, drag=drag, rotational=rot,
-                added_mass=am, cop_translational=cop_t, cop_rotational=cop_r, cop_added_mass=cop_a,
+                added_mass=am, cop_fraction=d_t, cop_translational=cop_t, cop_rotational=cop_r, cop_added_mass=cop_a,
                 force=force, moment=moment, force_total=force_total, moment_origin=moment_origin,
-                moment_point=moment_point, hinge_moment=hinge, lift_total=lift_total)
+                moment_point=moment_point, hinge_moment=hinge, lift_total=lift_total, span_axis=n_s_surf,
+                chord_axis=np.einsum('bsij,sj->bsi', kin['R'], geo.chord_axis), normal_axis=n_surf)

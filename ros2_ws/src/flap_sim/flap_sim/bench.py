@@ -1,0 +1,144 @@
+"""Benchmarks of flap_sim: `flap bench aero` (aero_main) and `flap bench sim` (sim_main, the simulator's).
+
+aero_main times the blade-element evaluation of the authors' whole robot (4 wings x 40 strips +
+vertical and horizontal tail x 20 strips = 200 strips) per robot-step: one robot per call, and 64
+robots per call. Baseline measured in the same run: the plain numpy reference kernel
+(flap_sim.aero.blade_element), same inputs. Kinematics: one flapping cycle (15 Hz, pi/4
+peak-to-peak, passive-like pitch, X-wing pairs mirrored) sampled at 1 ms, tails at rest, body still.
+The last line is machine-readable:
+    aero_us_per_robot_step=<float> batched64_us_per_robot_step=<float>
+(both with every per-strip output computed, the full observable evaluation).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import sys
+import time
+
+import numpy as np
+
+
+def _rot(axis: int, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    R = np.eye(3)
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+def robot_kinematics(system, n_steps: int, freq_hz: float = 15.0, batch: int | None = None, jitter: float = 0.0,
+                     seed: int = 0):
+    """n_steps kinematics buffers (system.new_kinematics) of the authors' robot layout over one stroke."""
+    rng = np.random.default_rng(seed)
+    out = []
+    w = 2 * math.pi * freq_hz
+    amp = math.pi / 4
+    hinge = np.array([-0.00773, 0.0, 0.0975])
+    for k in range(n_steps):
+        th = w * k * 1e-3
+        kin = system.new_kinematics(batch)
+        lead = () if batch is None else (batch,)
+        phi = amp / 2 * math.sin(th) + amp / 2
+        phi_dot = amp / 2 * w * math.cos(th)
+        phi_ddot = -amp / 2 * w * w * math.sin(th)
+        for s, (side, link) in enumerate([(1, 1), (1, -1), (-1, 1), (-1, -1)]):
+            p = link * phi
+            pd, pdd = link * phi_dot, link * phi_ddot
+            pitch = -math.copysign(math.radians(35), pd * side)
+            R_w = _rot(2, p + (0 if side > 0 else math.pi)) @ _rot(0, math.pi / 2) @ _rot(0, pitch)
+            omega = np.array([0.0, 0.0, pd])
+            kin.R[..., s, :, :] = R_w
+            kin.origin[..., s, :] = hinge
+            kin.omega[..., s, :] = omega
+            kin.omega_dot[..., s, :] = [0.0, 0.0, pdd]
+        kin.R[..., 4, :, :] = _rot(1, -math.pi / 2)          # vertical tail, span down
+        kin.origin[..., 4, :] = [-0.01318, 0.0, -0.15346]
+        kin.R[..., 5, :, :] = _rot(0, math.pi / 2)           # horizontal tail
+        kin.origin[..., 5, :] = [-0.0105, 0.0, -0.1535]
+        kin.free_flow[...] = [0.0, 0.0, -1.5]                # some flow everywhere (induced / wind)
+        if jitter:
+            kin.v[...] += rng.normal(scale=jitter, size=lead + kin.v.shape[len(lead):])
+        out.append(kin)
+    return out
+
+
+def _time_us(fn, items, repeats: int, loops: int) -> float:
+    """Median over `repeats` of the mean time per call (us) of fn(item) cycling through items."""
+    for it in items[:3]:
+        fn(it)
+    per = []
+    n = len(items)
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for j in range(loops):
+            fn(items[j % n])
+        per.append((time.perf_counter() - t0) / loops * 1e6)
+    return statistics.median(per)
+
+
+def aero_main(argv: list[str] | None = None) -> int:
+    """`flap bench aero [--repeats N] [--batch B] [--quick]`."""
+    ap = argparse.ArgumentParser(prog='flap bench aero', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--repeats', type=int, default=7, help='timing repeats (median reported)')
+    ap.add_argument('--batch', type=int, default=64, help='robots per call in the batched case')
+    ap.add_argument('--quick', action='store_true', help='fewer loops (a smoke run)')
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    from flap_sim.aero import AeroSystem, load_aero_params, load_authors_surface
+    from flap_sim.aero import kernel as _kernel  # noqa: F401  (loads or compiles the numba kernel)
+    t_import = time.perf_counter() - t0
+    params = load_aero_params()
+    wing = load_authors_surface('wing')
+    surfaces = [wing] * 4 + [load_authors_surface('tail_vertical'), load_authors_surface('tail_horizontal')]
+    n_strips = sum(s.n_strips for s in surfaces)
+    fast = AeroSystem(surfaces, params, reuse_buffers=True)
+    ref = AeroSystem(surfaces, params, backend='numpy')
+    B = args.batch
+    single = robot_kinematics(fast, 67)
+    batched = robot_kinematics(fast, 8, batch=B, jitter=0.05)
+    single_ref = robot_kinematics(ref, 67)
+    batched_ref = robot_kinematics(ref, 2, batch=B, jitter=0.05)
+    t0 = time.perf_counter()
+    fast.evaluate(single[0])
+    t_first = time.perf_counter() - t0
+    # agreement of the two kernels on the benchmark inputs
+    a, b = fast.evaluate(single[5]).copy(), ref.evaluate(single_ref[5])
+    diff = max(float(np.max(np.abs(a.force - b.force)) / np.max(np.abs(b.force))),
+               float(np.max(np.abs(a.moment_point - b.moment_point)) / np.max(np.abs(b.moment_point))))
+    q = 0.2 if args.quick else 1.0
+    loops1, loopsB = max(50, int(3000 * q)), max(5, int(60 * q))
+    res = {}
+    res['numpy_single'] = _time_us(lambda k: ref.evaluate(k), single_ref, args.repeats, max(10, int(150 * q)))
+    res['numpy_batched'] = _time_us(lambda k: ref.evaluate(k), batched_ref, args.repeats, max(2, int(8 * q))) / B
+    res['single'] = _time_us(lambda k: fast.evaluate(k), single, args.repeats, loops1)
+    res['single_totals'] = _time_us(lambda k: fast.force_and_moment(k), single, args.repeats, loops1)
+    res['batched'] = _time_us(lambda k: fast.evaluate(k), batched, args.repeats, loopsB) / B
+    res['batched_totals'] = _time_us(lambda k: fast.force_and_moment(k), batched, args.repeats, loopsB) / B
+    fresh = AeroSystem(surfaces, params)            # allocating a new result per call
+    res['single_alloc'] = _time_us(lambda k: fresh.evaluate(k), robot_kinematics(fresh, 67), args.repeats, loops1)
+
+    print('flap bench aero: blade elements of the authors\' robot, 4 wings x 40 + 2 tails x 20 = '
+          f'{n_strips} strips, coefficients {params.coefficient_model}, strip_velocity {params.strip_velocity}')
+    print(f'numba kernel: import (load/compile) {t_import:.3f} s, first call {t_first * 1e3:.2f} ms; '
+          f'numba vs numpy max relative difference {diff:.2e}')
+    print(f'{"case":<46} {"us/robot-step":>14} {"ns/strip":>9}')
+    rows = [('numpy reference, 1 robot/call (baseline)', 'numpy_single'),
+            (f'numpy reference, {B} robots/call', 'numpy_batched'),
+            ('numba, 1 robot/call, all per-strip outputs', 'single'),
+            ('numba, 1 robot/call, new result arrays', 'single_alloc'),
+            ('numba, 1 robot/call, totals only', 'single_totals'),
+            (f'numba, {B} robots/call, all per-strip outputs', 'batched'),
+            (f'numba, {B} robots/call, totals only', 'batched_totals')]
+    for label, key in rows:
+        print(f'{label:<46} {res[key]:>14.2f} {res[key] * 1e3 / n_strips:>9.1f}')
+    print(f'speed-up numba vs numpy reference: single {res["numpy_single"] / res["single"]:.0f}x, '
+          f'batched {res["numpy_batched"] / res["batched"]:.0f}x; batched/single per robot: '
+          f'{res["single"] / res["batched"]:.2f}x less (totals only {res["single_totals"] / res["batched_totals"]:.2f}x)')
+    print(f'aero_us_per_robot_step={res["single"]:.3f} batched{B}_us_per_robot_step={res["batched"]:.3f}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(aero_main())
