@@ -341,3 +341,35 @@ def test_recorder_follows_a_best_effort_publisher_that_appears_later(tmp_path):
     be = [d for d in data if d.startswith('be ')]
     assert len(be) >= 25, data          # best effort on loopback: nearly all arrive
     assert any(d.startswith('rel ') for d in data)
+
+
+def test_recorder_logs_simulation_time_under_use_sim_time(tmp_path):
+    """With use_sim_time the log time is the /clock time at receipt (the embedded runner's time base)."""
+    from mcap.reader import make_reader
+    g = tmp_path / 'sim.yaml'
+    g.write_text("""\
+graph: {name: simtime, use_sim_time: true}
+nodes:
+  - {name: clock, package: flap_msgs_py, executable: talker, use_sim_time: false,
+     parameters: [{topic: /clock, type: clock, qos: clock, count: 0, rate_hz: 100.0, clock_start_s: 1.0}]}
+  - {name: chatter, package: flap_msgs_py, executable: talker, end_of_run: true,
+     parameters: [{count: 30, rate_hz: 20.0, start_delay_s: 1.5, wait_for_subscribers: 1}]}
+""")
+    run = Launch([g, '--record', tmp_path / 'bag'], cwd=tmp_path)
+    try:
+        code = run.wait(90)
+    finally:
+        run.cleanup()
+    assert code == 0, run.output
+    assert '-p use_sim_time:=true' in run.output       # the recorder and chatter run on sim time
+    wall_start_ns = int((tmp_path / 'sim.yaml').stat().st_mtime * 1e9)
+    with open(tmp_path / 'bag' / 'bag.mcap', 'rb') as f:
+        chatter = [(m.log_time, m.publish_time) for _, ch, m in make_reader(f).iter_messages(log_time_order=False)
+                   if ch.topic == '/chatter']
+    assert len(chatter) == 30
+    sim = [t for t, _ in chatter if t >= 1_000_000_000]
+    assert all(t == 0 for t, _ in chatter if t < 1_000_000_000)    # before the first /clock: 0
+    assert len(sim) >= 27
+    assert max(sim) < 1_000_000_000 + 60 * 10**9                  # sim time since 1 s, not wall time
+    assert sim == sorted(sim)
+    assert all(p >= wall_start_ns for _, p in chatter)               # publish time: the wall-clock source stamp

@@ -6,7 +6,9 @@ Publishes `count` messages at `rate_hz` on `topic`, then exits 0 (so a graph can
 `end_of_run: true`). type:
 - `string`: std_msgs/String with data "<prefix> <i>" (i = 0, 1, ...);
 - `pose`: geometry_msgs/PoseStamped in frame `world`, position (i * step_m, 0, 0) m, yaw i * step_rad
-  about z, stamped with the node clock.
+  about z, stamped with the node clock;
+- `clock`: rosgraph_msgs/Clock with clock = clock_start_s + i / rate_hz (a stand-in simulation clock
+  running at wall speed; publish it on /clock with qos: clock).
 qos: a contract QoS class ('sensor' = best effort, 'reliable'). wait_for_subscribers: before
 publishing, wait (at most wait_timeout_s) until this many subscriptions match, so a recorder started
 at the same time sees message 0. start_delay_s delays the publisher's creation. count = 0 publishes
@@ -19,6 +21,7 @@ import signal
 import sys
 import time
 
+from .conversions import ns_to_stamp
 from .env import ensure_local_dds
 
 PARAMETERS = {
@@ -33,9 +36,10 @@ PARAMETERS = {
     'wait_for_subscribers': 0,    # matched subscriptions to wait for before publishing
     'wait_timeout_s': 10.0,       # s
     'start_delay_s': 0.0,         # s, wait before creating the publisher
+    'clock_start_s': 1.0,         # s, first simulated time (clock)
     'exit_code': 0,               # exit status after the last message (tests use non-zero for a crash)
 }
-TYPES = ('string', 'pose')
+TYPES = ('string', 'pose', 'clock')
 
 
 def make_message(kind: str, i: int, p: dict, stamp_ns: int):
@@ -43,10 +47,14 @@ def make_message(kind: str, i: int, p: dict, stamp_ns: int):
     if kind == 'string':
         from std_msgs.msg import String
         return String(data=f'{p["prefix"]} {i}')
+    if kind == 'clock':
+        from rosgraph_msgs.msg import Clock
+
+        from .conversions import seconds_to_ns
+        return Clock(clock=ns_to_stamp(seconds_to_ns(p['clock_start_s']) + round(i * 1e9 / p['rate_hz'])))
     from geometry_msgs.msg import PoseStamped
 
     from .contract import FRAME_WORLD
-    from .conversions import ns_to_stamp
     msg = PoseStamped()
     msg.header.frame_id = FRAME_WORLD
     msg.header.stamp = ns_to_stamp(stamp_ns)
@@ -83,11 +91,13 @@ def main(args: list[str] | None = None) -> int:
             print(f'talker: parameter rate_hz={p["rate_hz"]}: expected > 0 Hz', file=sys.stderr)
             return 2
         from geometry_msgs.msg import PoseStamped
+        from rosgraph_msgs.msg import Clock
         from std_msgs.msg import String
+        msg_type = {'string': String, 'pose': PoseStamped, 'clock': Clock}[p['type']]
         start = time.monotonic() + p['start_delay_s']
         while time.monotonic() < start and not stop['flag']:
             time.sleep(0.02)
-        pub = node.create_publisher(String if p['type'] == 'string' else PoseStamped, p['topic'],
+        pub = node.create_publisher(msg_type, p['topic'],
                                     qos_profile(p['qos']))
         deadline = time.monotonic() + p['wait_timeout_s']
         while (pub.get_subscription_count() < p['wait_for_subscribers'] and time.monotonic() < deadline
