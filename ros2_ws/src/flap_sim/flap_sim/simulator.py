@@ -236,7 +236,7 @@ class Simulator:
             m.dof_armature[self.root_vadr:self.root_vadr + 6] += self.settings['fixed_body_armature']
         mujoco.mj_forward(m, d)
         self._accelerations()
-        self._bad_qacc0 = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        self._bad_qacc0 = self._bad_warnings()
         self._R = np.zeros(9)
         self._acc_world = np.zeros(3)
         self._sample_sensors()
@@ -399,9 +399,14 @@ class Simulator:
                 a = a + R @ (np.cross(al, r) + np.cross(w, np.cross(w, r)))
             self.imu.sample(k, R, np.array(w), R.T @ (a - self.gravity))
 
+    def _bad_warnings(self) -> int:
+        """MuJoCo's count of bad qpos/qvel/qacc events (it resets the data when one happens)."""
+        w, W = self.data.warning, mujoco.mjtWarning
+        return int(w[W.mjWARN_BADQPOS].number + w[W.mjWARN_BADQVEL].number + w[W.mjWARN_BADQACC].number)
+
     def _check_end(self) -> None:
         d, qa, va = self.data, self.root_qadr, self.root_vadr
-        if int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number) > self._bad_qacc0 or not (
+        if self._bad_warnings() > self._bad_qacc0 or not (
                 all_finite(d.qpos) and all_finite(d.qvel)):
             self.end_reason, self.end_detail = END_NAN, f'non-finite state at t = {self.time_s:.3f} s'
             return

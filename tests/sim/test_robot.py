@@ -1,0 +1,112 @@
+"""The compiled X-wing model against its config; crank kinematics and slew limits; bad robot files."""
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from flap_msgs_py.config import ConfigError
+from flap_sim.drives import CrankKinematics, SlewLimiter
+from flap_sim.robot import build_model, load_robot
+
+
+@pytest.fixture(scope='module')
+def robot():
+    return load_robot()
+
+
+def test_masses_and_inertias_match_config(robot):
+    m = build_model(robot, ground=False)
+    for b in robot.raw['multibody']['bodies']:
+        bid = m.body(b['name']).id
+        assert m.body_mass[bid] == pytest.approx(b['mass'], rel=1e-12)
+        assert np.allclose(m.body_ipos[bid], b['com'], atol=1e-12)
+        # full inertia tensor about the com in body axes, rebuilt from MuJoCo's principal form
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, m.body_iquat[bid])
+        R = R.reshape(3, 3)
+        I = R @ np.diag(m.body_inertia[bid]) @ R.T
+        ixx, iyy, izz, ixy, ixz, iyz = b['inertia']
+        want = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        assert np.allclose(I, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
+    assert m.body_subtreemass[m.body(robot.root).id] == pytest.approx(0.026985, rel=1e-9)   # MODEL.md total
+    assert m.opt.timestep * robot.raw['physics']['substeps'] == pytest.approx(0.001)
+    assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+
+
+def test_joint_axes_follow_the_proto_and_springs(robot):
+    m = build_model(robot, ground=False)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    for b in robot.raw['multibody']['bodies']:
+        if b['joint'] is None:
+            continue
+        j = m.joint(b['joint']['name']).id
+        parent = m.body(b['parent']).id
+        want = d.xmat[parent].reshape(3, 3) @ np.asarray(b['joint']['axis']) / np.linalg.norm(b['joint']['axis'])
+        assert np.allclose(d.xaxis[j], want, atol=1e-6), b['name']
+    for h in robot.passive_hinges:
+        j = m.joint(h.joint).id
+        assert m.jnt_stiffness[j] == pytest.approx(0.025)
+        assert np.allclose(m.jnt_range[j], [-math.pi / 4, math.pi / 4])
+
+
+def test_positive_bias_moves_trailing_edges_dorsally(robot):
+    """MODEL.md 4.7: positive bias = dorsal (towards body -X) for every wing."""
+    m = build_model(robot, ground=False)
+    d = mujoco.MjData(m)
+    for h in robot.passive_hinges:
+        surf = robot.surface(h.joint.replace('pitch_', 'wing_'))
+        bid = m.body(surf.body).id
+        te = []
+        for bias in (0.0, 0.1):
+            d.qpos[:] = m.qpos0
+            d.qpos[m.jnt_qposadr[m.joint(h.joint).id]] = h.bias_sign * bias
+            mujoco.mj_kinematics(m, d)
+            R = d.xmat[bid].reshape(3, 3)
+            mid_chord = np.asarray(surf.chord_axis) * 0.05 + np.asarray(surf.span_axis) * 0.07
+            te.append(d.xpos[bid] + R @ mid_chord)
+        assert te[1][0] < te[0][0] - 1e-3, h.joint
+
+
+def test_crank_phase_integrates_frequency_with_slew():
+    crank = CrankKinematics(math.pi / 8, math.pi / 8, (0.0, 40.0), 40.0, initial_freq_hz=0.0)
+    dt = 1e-3
+    theta = 0.0
+    for k in range(1000):
+        crank.step(20.0, dt)
+        # frequency ramps at 40 Hz/s, never faster
+        assert crank.freq_hz == pytest.approx(min(20.0, 40.0 * (k + 1) * dt))
+        theta = (theta + 2 * math.pi * crank.freq_hz * dt) % (2 * math.pi)
+    assert crank.theta_rad == pytest.approx(theta)
+    assert crank.phi_rad == pytest.approx(math.pi / 8 * math.sin(theta) + math.pi / 8)
+    assert 0.0 <= crank.phi_rad <= math.pi / 4
+    crank.step(100.0, dt)
+    assert crank.freq_hz <= 40.0                     # clamped to the crank's range
+
+
+def test_servo_slew_limit_and_range():
+    s = SlewLimiter(0.0, math.pi / 3 / 0.1, -math.pi / 4, math.pi / 4)
+    n = 0
+    while s.value < math.pi / 4 - 1e-12:
+        s.step(10.0, 1e-3)
+        n += 1
+    assert s.value == pytest.approx(math.pi / 4)
+    assert n == math.ceil((math.pi / 4) / (math.pi / 3 / 0.1 * 1e-3))   # pi/3 per 0.1 s
+
+
+def test_bad_robot_file_names_key_and_fix(tmp_path, robot):
+    import yaml
+    data = yaml.safe_load(open(robot.source))
+    data['robot']['passive_hinges'][0]['stiffness'] = 'a lot'
+    p = tmp_path / 'bad.yaml'
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"passive_hinges\[0\].stiffness.*Fix"):
+        load_robot(p)
+    data = yaml.safe_load(open(robot.source))
+    data['robot']['passive_hinges'][0]['bias_servo'] = 'nope'
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r'bias_servo.*Fix'):
+        load_robot(p)
+    with pytest.raises(ConfigError, match='no such robot'):
+        load_robot('no_such_robot_name')

@@ -1,0 +1,127 @@
+"""Simulator behaviour: sensors, seeding, determinism of the embedded runner, commands, fixed body, end conditions."""
+import math
+
+import numpy as np
+import pytest
+
+from flap_msgs_py.bag import open_bag
+from flap_msgs_py.config import ConfigError
+from flap_sim.runner import run_scenario
+from flap_sim.scenario import load_scenario, load_sim_settings
+from flap_sim.sensors import ImuSensor, MocapSensor
+from flap_sim.simulator import END_DURATION, END_GROUND, END_NAN, Simulator
+
+HOLD = {'name': 'hold', 'duration': 0.2, 'fixed_body': True, 'ground': {'enabled': False},
+        'start': {'position': [0.0, 0.0, 1.5]}}
+
+
+def _settings():
+    return load_sim_settings()
+
+
+def test_mocap_rate_latency_and_noise_statistics():
+    cfg = dict(_settings()['sensors']['mocap'], rate=100.0, latency=0.005, position_noise=0.001)
+    rng = np.random.Generator(np.random.PCG64(3))
+    s = MocapSensor(cfg, 0.001, rng, noise=True)
+    p, R = np.array([1.0, 2.0, 3.0]), np.eye(3)
+    got = []
+    for k in range(20000):
+        if s.due_sample(k):
+            s.sample(k, p, R)
+        for stamp, pm, q in s.pop_ready(k):
+            got.append((k, stamp, pm))
+    steps = np.array([g[0] for g in got])
+    stamps = np.array([g[1] for g in got])
+    assert np.all(np.diff(stamps) == 10_000_000)                 # 100 Hz
+    assert np.all(steps * 1_000_000 - stamps == 5_000_000)       # delivered 5 ms after sampling
+    err = np.array([g[2] for g in got]) - p
+    assert abs(err.mean()) < 3 * 0.001 / math.sqrt(err.size)
+    assert err.std() == pytest.approx(0.001, rel=0.05)
+
+
+def test_imu_noise_bias_and_seeding():
+    cfg = dict(_settings()['sensors']['imu'], gyro_noise=0.01, gyro_bias_sigma=0.02, gyro_bias_walk=0.0)
+
+    def samples(seed, noise=True):
+        s = ImuSensor(cfg, 0.001, np.random.Generator(np.random.PCG64(seed)), noise=noise)
+        out = []
+        for k in range(5000):
+            if s.due_sample(k):
+                s.sample(k, np.eye(3), np.zeros(3), np.array([0.0, 0.0, 9.81]))
+            out += s.pop_ready(k)
+        return s, np.array([o[1] for o in out]), np.array([o[2] for o in out])
+
+    s, g, a = samples(7)
+    assert len(g) == 5000                                        # 1 kHz
+    assert np.allclose(g.mean(axis=0), s.gyro_bias, atol=4 * 0.01 / math.sqrt(5000))
+    assert (g - s.gyro_bias).std() == pytest.approx(0.01, rel=0.05)
+    assert np.allclose(samples(7)[1], g)                         # same seed, same samples
+    assert not np.allclose(samples(8)[1], g)
+    _, g0, a0 = samples(7, noise=False)
+    assert np.all(g0 == 0.0) and np.allclose(a0, [0.0, 0.0, 9.81])
+
+
+def test_fixed_body_holds_the_pose_while_flapping():
+    sim = Simulator(scenario=HOLD)
+    phis = []
+    while not sim.done:
+        sim.step()
+        phis.append(sim.stroke_angles()['stroke'])
+    st = sim.true_state()
+    assert sim.end_reason == END_DURATION
+    assert np.allclose(st.position_m, [0.0, 0.0, 1.5], atol=1e-6)
+    assert np.allclose(st.R, np.eye(3), atol=1e-6)
+    assert max(phis) - min(phis) > 0.7                           # the wings did flap (pi/4 peak to peak)
+    # passive pitch stays near its stoppers' range (+-pi/4 about zero bias)
+    names, q, _ = sim.joint_positions()
+    for n, v in zip(names, q):
+        if n.startswith('pitch_'):
+            assert abs(v) < math.pi / 4 + 0.15
+
+
+def test_commands_merge_by_name_reject_unknown_and_nan():
+    sim = Simulator(scenario=HOLD)
+    rej = sim.set_commands({'wing_bias_left': 0.2, 'bogus': 1.0, 'rudder': float('nan')})
+    assert set(rej) == {'bogus', 'rudder'}
+    assert sim.commands['wing_bias_left'] == 0.2 and sim.commands['rudder'] == 0.0
+    sim.run(50)
+    # the bias servo slews at pi/3 per 0.1 s towards 0.2 rad
+    assert sim.servo_value('wing_bias_left') == pytest.approx(min(0.2, 50 * 1e-3 * math.pi / 3 / 0.1))
+
+
+def test_ground_contact_and_nan_end_the_run_with_a_reason():
+    sim = Simulator(scenario='drop_to_ground')
+    sim.run(2000)
+    assert sim.end_reason == END_GROUND and 'ground contact' in sim.end_detail
+    sim = Simulator(scenario=dict(HOLD, fixed_body=False))
+    sim.run(3)
+    sim.data.qvel[sim.root_vadr + 2] = float('nan')
+    sim.step()
+    assert sim.end_reason == END_NAN and not sim.success
+
+
+def test_bad_scenario_names_the_key():
+    with pytest.raises(ConfigError, match=r'scenario.duration.*Fix'):
+        load_scenario({'name': 'x', 'duration': 'long'})
+    with pytest.raises(ConfigError, match='not found'):
+        load_scenario('no_such_scenario')
+
+
+def _decoded(bag):
+    r = open_bag(bag)
+    return [(topic, t, bytes(str(msg), 'utf8')) for topic, t, msg in r.messages()]
+
+
+def test_same_seed_gives_identical_bag_contents(tmp_path):
+    sc = load_scenario('hover_open_loop', duration_s=0.15)
+    a = run_scenario(sc, tmp_path / 'a', seed=5)
+    b = run_scenario(sc, tmp_path / 'b', seed=5)
+    c = run_scenario(sc, tmp_path / 'c', seed=6)
+    assert a.success and b.success
+    da, db, dc = _decoded(a.bag_path), _decoded(b.bag_path), _decoded(c.bag_path)
+    topics = {t for t, _, _ in da}
+    assert {'/flap/pose', '/flap/imu', '/clock', '/flap/joint_states', '/flap/aero/wrench',
+            '/flap/ground_truth/odom', '/flap/sim/status', '/flap/aero/elements'} <= topics
+    assert len(da) == len(db) and da == db                       # every decoded message equal
+    imu = lambda d: [m for t, _, m in d if t == '/flap/imu']
+    assert imu(da) != imu(dc)                                    # another seed, other noise
