@@ -122,27 +122,36 @@ class LocalPoolExecutor(Executor):
         window = 2 * self.workers  # bounded queue: a crash loses at most this many runs in flight
         while pending or inflight or suspects:
             alone = bool(suspects)
-            if alone and not inflight:
-                k = suspects.pop(0)
-                inflight[self._pool.submit(fn, items[k])] = k
-            while not alone and pending and len(inflight) < window:
-                k = pending.pop(0)
-                inflight[self._pool.submit(fn, items[k])] = k
-            done, _ = wait(inflight, return_when=FIRST_COMPLETED)
-            broken = []
-            for fut in done:
-                k = inflight.pop(fut)
-                exc = fut.exception()
-                if exc is None:
-                    yield items[k], Outcome(True, fut.result())
-                elif isinstance(exc, BrokenProcessPool):
-                    broken.append(k)
-                else:
-                    yield items[k], Outcome(False, reason=_reason(exc))
-            if broken:
-                # The pool is unusable: every run still in flight is lost with it.
+            broken: list[int] = []
+            try:
+                if alone and not inflight:
+                    k = suspects[0]
+                    inflight[self._pool.submit(fn, items[k])] = k
+                    suspects.pop(0)
+                while not alone and pending and len(inflight) < window:
+                    k = pending[0]
+                    inflight[self._pool.submit(fn, items[k])] = k
+                    pending.pop(0)
+            except BrokenProcessPool:
+                # A worker died since the last wait (submit refuses); the runs in flight are lost.
                 broken += list(inflight.values())
                 inflight.clear()
+            if inflight:
+                done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    k = inflight.pop(fut)
+                    exc = fut.exception()
+                    if exc is None:
+                        yield items[k], Outcome(True, fut.result())
+                    elif isinstance(exc, BrokenProcessPool):
+                        broken.append(k)
+                    else:
+                        yield items[k], Outcome(False, reason=_reason(exc))
+                if broken:
+                    broken += list(inflight.values())
+                    inflight.clear()
+            if broken or self._pool_is_broken():
+                # The pool is unusable: rebuild it; every run lost with it is re-run alone.
                 self._pool.shutdown(wait=False, cancel_futures=True)
                 self._pool = self._new_pool()
                 for k in sorted(set(broken)):
@@ -153,6 +162,9 @@ class LocalPoolExecutor(Executor):
                             f'the last time alone: segfault, abort or out of memory)'))
                     elif k not in suspects:
                         suspects.append(k)
+
+    def _pool_is_broken(self) -> bool:
+        return bool(getattr(self._pool, '_broken', False))
 
     def close(self):
         if self._pool is not None:

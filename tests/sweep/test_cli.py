@@ -1,0 +1,47 @@
+"""`flap sweep` command line: errors, --list; the runs themselves are in test_end_to_end.py."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+from flap_control.sweep.cli import main
+
+REPO = Path(__file__).resolve().parents[2]
+GAIN = REPO / 'config' / 'sweeps' / 'gain_attitude_a.yaml'
+
+
+def test_bad_spec_exits_2_naming_the_key(tmp_path, capsys):
+    spec = yaml.safe_load(GAIN.read_text())
+    spec['sweep']['parameters']['control.attitude_node.k_R'] = {'values': [1.0], 'distribution': 'uniform'}
+    p = tmp_path / 'bad.yaml'
+    p.write_text(yaml.safe_dump(spec))
+    assert main([str(p), '--out', str(tmp_path / 'o')]) == 2
+    err = capsys.readouterr().err
+    assert "sweep.parameters.control.attitude_node.k_R" in err and 'Fix:' in err
+    assert not (tmp_path / 'o').exists()
+
+
+def test_list_prints_every_run(capsys):
+    assert main([str(GAIN), '--list']) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith('gain_attitude_a: 25 runs (25 points x 1 draws)')
+    assert len(out) == 26 and out[1].startswith('0\tseed=')
+    assert 'control.attitude_node.k_R=0.5\tcontrol.attitude_node.k_Omega=0.05' in out[1]
+
+
+def test_out_is_required(capsys):
+    assert main([str(GAIN)]) == 2
+    assert '--out DIR is required' in capsys.readouterr().err
+
+
+def test_flap_sweep_console_entry():
+    """The `flap` command dispatches `sweep` to this package."""
+    flap = REPO / '.venv' / 'bin' / 'flap'
+    cmd = [str(flap)] if flap.exists() else [sys.executable, '-m', 'flap_msgs_py.cli']
+    r = subprocess.run(cmd + ['sweep', str(GAIN), '--list', '--limit', '2'], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert len(r.stdout.splitlines()) == 3
