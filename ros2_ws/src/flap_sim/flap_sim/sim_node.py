@@ -1,0 +1,149 @@
+"""sim_node: the Simulator as a ROS 2 node (thin: parameters in, commands in, messages out).
+
+Parameters (config/graphs/sim.yaml): scenario (name or path), pacing ('' = the scenario's;
+realtime | lockstep | free), duration_s (<= 0: the scenario's), seed (< 0: the scenario's),
+control_period_s (lockstep tick), lockstep_required (command names each tick must answer; empty:
+any command stamped with the tick), lockstep_timeout_s, lockstep_on_timeout (hold | abort),
+wait_for_subscribers (publish nothing until /flap/sim/status has this many subscribers, e.g. the
+recorder; 0 = don't wait), wait_timeout_s.
+
+Subscribes /flap/actuators/command (JointState, merged by name; unknown names and NaN rejected
+with a warning, the last good value kept). Publishes /clock and every topic of messages.SimOutputs.
+Lockstep: after publishing the state of a control tick t, the node waits until commands stamped t
+arrived for every required name, then steps on; on timeout it holds the last commands (warning) or
+aborts. Exits 0 when the scenario's duration is reached, 1 on any other end.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+from flap_msgs_py import contract
+from flap_msgs_py.conversions import joint_state_to_dict, stamp_to_ns
+from flap_msgs_py.env import ensure_local_dds
+
+PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed': -1, 'control_period_s': 0.01,
+          'lockstep_required': [''], 'lockstep_timeout_s': 5.0, 'lockstep_on_timeout': 'abort',
+          'wait_for_subscribers': 0, 'wait_timeout_s': 10.0}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ensure_local_dds()
+    import rclpy
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from .messages import SimOutputs
+    from .scenario import PACING_MODES, load_scenario
+    from .simulator import Simulator
+    from flap_msgs_py.bag import message_class
+
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = Node('sim_node')
+    p = {k: node.declare_parameter(k, v).value for k, v in PARAMS.items()}
+    log = node.get_logger()
+    sc = load_scenario(p['scenario'], duration_s=p['duration_s'] if p['duration_s'] > 0 else None,
+                       seed=p['seed'] if p['seed'] >= 0 else None)
+    pacing = p['pacing'] or sc.raw['pacing']
+    if pacing not in PACING_MODES:
+        log.error(f'parameter pacing: {pacing!r} is not one of {PACING_MODES}. Fix: set pacing to one of them')
+        return 2
+    if p['lockstep_on_timeout'] not in ('hold', 'abort'):
+        log.error("parameter lockstep_on_timeout: use 'hold' or 'abort'")
+        return 2
+    sim = Simulator(scenario=sc)
+    outputs = SimOutputs(sim)
+    pubs = {}
+
+    def publisher(topic: str):
+        pub = pubs.get(topic)
+        if pub is None:
+            t = contract.TOPICS_BY_NAME.get(topic)
+            if t is None and topic.startswith(contract.AERO_WRENCH.name + '/'):
+                t = contract.AERO_WRENCH
+            pub = pubs[topic] = node.create_publisher(message_class(t.type), topic, contract.topic_qos(t))
+        return pub
+
+    for t in (contract.CLOCK, contract.POSE, contract.IMU, contract.SIM_STATUS):
+        publisher(t.name)
+    required = [n for n in p['lockstep_required'] if n]
+    answered: dict = {}          # tick stamp -> set of names seen
+
+    def on_command(msg: JointState):
+        try:
+            values = joint_state_to_dict(msg)
+        except ValueError as exc:
+            log.warning(f'/flap/actuators/command rejected: {exc}')
+            return
+        for name, why in sim.set_commands(values).items():
+            log.warning(f'/flap/actuators/command: {why}')
+        answered.setdefault(stamp_to_ns(msg.header.stamp), set()).update(values)
+
+    node.create_subscription(JointState, contract.ACTUATOR_COMMAND.name, on_command,
+                             contract.topic_qos(contract.ACTUATOR_COMMAND))
+    if p['wait_for_subscribers'] > 0:
+        deadline = time.monotonic() + p['wait_timeout_s']
+        while pubs[contract.SIM_STATUS.name].get_subscription_count() < p['wait_for_subscribers']:
+            if time.monotonic() > deadline:
+                log.warning(f'wait_for_subscribers: only {pubs[contract.SIM_STATUS.name].get_subscription_count()} '
+                            f'after {p["wait_timeout_s"]} s; starting anyway')
+                break
+            rclpy.spin_once(node, timeout_sec=0.05)
+        time.sleep(0.5)          # let the late joiner's other subscriptions match too
+    log.info(f'scenario {sc.name}: robot {sim.robot.name}, {sc.duration_s:g} s, seed {sim.seed}, pacing {pacing}')
+    tick_steps = max(1, int(round(p['control_period_s'] / sim.dt_s)))
+
+    def publish_due():
+        for topic, _t, msg in outputs.due():
+            publisher(topic).publish(msg)
+
+    def wait_for_tick(t_ns: int) -> bool:
+        deadline = time.monotonic() + p['lockstep_timeout_s']
+        while True:
+            got = answered.get(t_ns, set())
+            if (got and not required) or (required and set(required) <= got):
+                for k in [k for k in answered if k <= t_ns]:
+                    del answered[k]
+                return True
+            if time.monotonic() > deadline:
+                return False
+            rclpy.spin_once(node, timeout_sec=0.001)
+
+    wall0 = time.monotonic()
+    code = 0
+    try:
+        publish_due()
+        while not sim.done and rclpy.ok():
+            if pacing == 'lockstep' and sim.step_count % tick_steps == 0:
+                if not wait_for_tick(sim.time_ns):
+                    msg = f'lockstep: no command for the tick at t = {sim.time_s:.3f} s within {p["lockstep_timeout_s"]} s'
+                    if p['lockstep_on_timeout'] == 'abort':
+                        log.error(msg + '; aborting')
+                        sim.abort(msg)
+                        break
+                    log.warning(msg + '; holding the last commands')
+            else:
+                rclpy.spin_once(node, timeout_sec=0.0)
+            outputs.prepare()
+            sim.step()
+            publish_due()
+            if pacing == 'realtime':
+                lag = sim.time_s - (time.monotonic() - wall0)
+                if lag > 0:
+                    time.sleep(lag)
+        publish_due()
+        pubs[contract.SIM_STATUS.name].publish(outputs.status())
+        log.info(f'ended: {sim.end_reason}: {sim.end_detail}')
+        code = 0 if sim.success else 1
+        time.sleep(0.3)          # let reliable subscribers take the last messages
+    except KeyboardInterrupt:
+        code = 0
+    finally:
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
