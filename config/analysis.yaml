@@ -23,11 +23,13 @@ analysis:
   airborne:
     # Real flights: airborne while the altitude is above min_altitude_m and the motor channel is not at
     # stop (farther than motor_stop_margin_us from the stop pulse); segments shorter than min_duration_s
-    # are dropped, gaps shorter than merge_gap_s are bridged.
+    # are dropped, gaps shorter than merge_gap_s are bridged. The last fall_trim_s of each segment (the
+    # fall that ends it: the motor is cut only after the crash) are left out.
     min_altitude_m: 0.3
     motor_stop_margin_us: 50.0
     min_duration_s: 2.0
     merge_gap_s: 0.2
+    fall_trim_s: 0.5
   import:
     # Rotation matrices in the authors' logs that are farther than this from SO(3) (|det R - 1| or
     # ||R^T R - I||_F) are projected to the nearest rotation (SVD) and counted as invalid in the report.

@@ -89,6 +89,10 @@ def test_rate_stats_counts_drops():
     assert r['median_gap_ms'] == pytest.approx(10.0)
     assert r['max_gap_ms'] == pytest.approx(30.0)
     assert r['mean_rate_hz'] == pytest.approx((t.size - 1) / 9.99)
+    # rows logged twice at one stamp are duplicates, not a 0 ms median gap
+    r2 = M.rate_stats(np.sort(np.concatenate([t, t[::2]])), drop_factor=1.5)
+    assert r2['duplicate_stamps'] == t[::2].size
+    assert r2['median_gap_ms'] == pytest.approx(10.0) and r2['drops'] == 3
 
 
 def test_saturation_fractions():

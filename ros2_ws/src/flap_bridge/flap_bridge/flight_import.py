@@ -102,8 +102,9 @@ def commands_from_pwm(cmap, pwm_us: np.ndarray) -> list[dict]:
 def airborne_segments(t_s: np.ndarray, z_m: np.ndarray, motor_on: np.ndarray, settings: dict) -> list[list[float]]:
     """[[start, end], ...] (s, on t_s's axis) where z > min_altitude_m and the motor is on.
 
-    Runs shorter than merge_gap_s between two airborne runs are bridged; segments shorter than
-    min_duration_s are dropped (config/analysis.yaml airborne).
+    Runs shorter than merge_gap_s between two airborne runs are bridged; the last fall_trim_s of each
+    segment (the fall) are cut; segments then shorter than min_duration_s are dropped
+    (config/analysis.yaml airborne).
     """
     up = (np.asarray(z_m) > settings['min_altitude_m']) & np.asarray(motor_on, dtype=bool)
     segs = []
@@ -123,6 +124,8 @@ def airborne_segments(t_s: np.ndarray, z_m: np.ndarray, motor_on: np.ndarray, se
             merged[-1][1] = s[1]
         else:
             merged.append(s)
+    trim = settings.get('fall_trim_s', 0.0)
+    merged = [[a, b - trim] for a, b in merged]
     return [s for s in merged if s[1] - s[0] >= settings['min_duration_s']]
 
 
@@ -227,7 +230,8 @@ def import_flight(mat_path, out_dir, name: str | None = None, config=None) -> di
         'airborne_rule': (f"altitude record_p z > {cfg['airborne']['min_altitude_m']} m and motor channel "
                           f"farther than {cfg['airborne']['motor_stop_margin_us']} us from its stop pulse; "
                           f"gaps <= {cfg['airborne']['merge_gap_s']} s bridged, segments < "
-                          f"{cfg['airborne']['min_duration_s']} s dropped; times from the first message"),
+                          f"{cfg['airborne']['min_duration_s']} s dropped, the last {cfg['airborne']['fall_trim_s']} s "
+                          f"(the fall) cut; times from the first message"),
         'invalid_rotations': {'record_Flapper_att': len(bad_R), 'record_R_d': len(bad_Rd),
                               'tolerance': tol, 'fix': 'projected to the nearest rotation (SVD)'},
         # stamps (s from the first message) of the samples whose logged R was not a rotation:

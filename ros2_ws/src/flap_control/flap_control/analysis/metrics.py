@@ -185,27 +185,31 @@ def upsilon(f: np.ndarray, step_s: float | None = None, t_s: np.ndarray | None =
 def rate_stats(t_ns: np.ndarray, drop_factor: float | None = None) -> dict:
     """Rate statistics of one topic's message log times (ns).
 
-    Returns {'count', 'mean_rate_hz', 'median_gap_ms', 'p99_gap_ms', 'max_gap_ms', 'drops'}:
-    mean rate = (count - 1) / (last - first); a gap longer than drop_factor x the median gap counts
-    round(gap / median) - 1 dropped messages (drop_factor from config/analysis.yaml rates).
+    Returns {'count', 'mean_rate_hz', 'median_gap_ms', 'p99_gap_ms', 'max_gap_ms', 'drops',
+    'duplicate_stamps'}: mean rate = (count - 1) / (last - first); the median gap is taken over the
+    non-zero gaps (messages logged twice at one time count as duplicate_stamps); a gap longer than
+    drop_factor x the median gap counts round(gap / median) - 1 dropped messages (drop_factor from
+    config/analysis.yaml rates).
     """
     if drop_factor is None:
         from .settings import analysis_config
         drop_factor = analysis_config()['rates']['drop_factor']
     t = np.sort(np.asarray(t_ns, dtype=np.int64))
     out = {'count': int(t.size), 'mean_rate_hz': None, 'median_gap_ms': None, 'p99_gap_ms': None,
-           'max_gap_ms': None, 'drops': 0}
+           'max_gap_ms': None, 'drops': 0, 'duplicate_stamps': 0}
     if t.size < 2:
         return out
     gaps = np.diff(t).astype(float) * 1e-9
     span = float(t[-1] - t[0]) * 1e-9
-    med = float(np.median(gaps))
+    pos = gaps[gaps > 0]
+    out['duplicate_stamps'] = int(gaps.size - pos.size)
     out['mean_rate_hz'] = (t.size - 1) / span if span > 0 else None
-    out['median_gap_ms'] = med * 1e3
     out['p99_gap_ms'] = float(np.percentile(gaps, 99)) * 1e3
     out['max_gap_ms'] = float(np.max(gaps)) * 1e3
-    if med > 0:
-        big = gaps[gaps > drop_factor * med]
+    if pos.size:
+        med = float(np.median(pos))
+        out['median_gap_ms'] = med * 1e3
+        big = pos[pos > drop_factor * med]
         out['drops'] = int(np.sum(np.maximum(np.round(big / med) - 1, 0)))
     return out
 

@@ -139,7 +139,8 @@ def text_summary(result: dict) -> str:
     lines.append('  topic rates:')
     for topic, r in result['rates'].items():
         lines.append(f"    {topic:<32} n={r['count']:<7} mean {_fmt(r['mean_rate_hz'])} Hz  "
-                     f"p99 gap {_fmt(r['p99_gap_ms'])} ms  drops {r['drops']}")
+                     f"p99 gap {_fmt(r['p99_gap_ms'])} ms  drops {r['drops']}"
+                     + (f"  duplicate stamps {r['duplicate_stamps']}" if r.get('duplicate_stamps') else ''))
     if result['saturation']:
         lines.append('  command saturation (fraction of window samples at a limit):')
         for j, s in result['saturation'].items():
@@ -164,9 +165,10 @@ def _tables_md(result: dict) -> str:
         out += [f"| [{s['span_s'][0]:.2f}, {s['span_s'][1]:.2f}] | [{s['window_s'][0]:.2f}, {s['window_s'][1]:.2f}] | "
                 f"{_fmt(s['psi_max'])} | {_fmt(s['psi_rms'])} | {_fmt(s['pos_err_max'])} | {_fmt(s['pos_err_rms'])} |"
                 for s in result['segments']]
-    out += ['', '| topic | messages | mean rate (Hz) | p99 gap (ms) | drops |', '|---|---|---|---|---|']
-    out += [f"| {t} | {r['count']} | {_fmt(r['mean_rate_hz'])} | {_fmt(r['p99_gap_ms'])} | {r['drops']} |"
-            for t, r in result['rates'].items()]
+    out += ['', '| topic | messages | mean rate (Hz) | median gap (ms) | p99 gap (ms) | drops | duplicate stamps |',
+            '|---|---|---|---|---|---|---|']
+    out += [f"| {t} | {r['count']} | {_fmt(r['mean_rate_hz'])} | {_fmt(r['median_gap_ms'])} | {_fmt(r['p99_gap_ms'])} | "
+            f"{r['drops']} | {r.get('duplicate_stamps', 0)} |" for t, r in result['rates'].items()]
     if result['saturation']:
         out += ['', '| command | at low limit | at high limit | limits |', '|---|---|---|---|']
         out += [f"| {j} | {s['low']:.3f} | {s['high']:.3f} | [{s['limits'][0]:.4g}, {s['limits'][1]:.4g}] |"

@@ -23,6 +23,7 @@ SCHEMA = {
         'motor_stop_margin_us': Field(float, unit='us', range=(0.0, None)),
         'min_duration_s': Field(float, unit='s', range=(0.0, None)),
         'merge_gap_s': Field(float, unit='s', range=(0.0, None)),
+        'fall_trim_s': Field(float, unit='s', range=(0.0, None), default=0.0),
     },
     'import': {'rotation_tolerance': Field(float, range=(0.0, 1.0))},
     'plots': {
