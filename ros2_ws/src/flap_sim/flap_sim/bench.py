@@ -142,3 +142,56 @@ def aero_main(argv: list[str] | None = None) -> int:
 
 if __name__ == '__main__':
     sys.exit(aero_main())
+
+
+# ---------------------------------------------------------------- flap bench sim (simulator engineer)
+def sim_main(argv: list[str] | None = None) -> int:
+    """`flap bench sim [--duration S] [--closed-loop]`: real-time factor of the embedded runner with
+    the full robot and its per-step cost split, against a bare mj_step of the same model (no aero)
+    measured in the same run. Last line: `rtf_open_loop=<x> step_us=<us> mj_step_us=<us>` (or
+    `rtf_closed_loop=<x>` with --closed-loop)."""
+    import mujoco
+
+    from flap_sim.runner import run_scenario
+    from flap_sim.scenario import load_scenario
+    from flap_sim.simulator import Simulator
+    ap = argparse.ArgumentParser(prog='flap bench sim')
+    ap.add_argument('--duration', type=float, default=2.0, help='simulated seconds per run')
+    ap.add_argument('--scenario', default='hover_open_loop')
+    ap.add_argument('--closed-loop', action='store_true', help='with the ControlStack (scenario needs controllers)')
+    args = ap.parse_args(argv)
+    sc = load_scenario(args.scenario, duration_s=args.duration)
+    warm = Simulator(scenario=sc.with_(duration_s=0.01))        # compiles / loads the numba caches
+    warm.run(10)
+    # bare MuJoCo: the same model, no aero, same substeps
+    sim = Simulator(scenario=sc)
+    m, d = sim.model, sim.data
+    n = sim.n_steps * sim.substeps
+    t0 = time.perf_counter()
+    for _ in range(n):
+        mujoco.mj_step(m, d)
+    mj_us = (time.perf_counter() - t0) / sim.n_steps * 1e6     # per simulator step (all substeps)
+    # the simulator alone (physics + aero + sensors), no messages
+    sim = Simulator(scenario=sc)
+    t0 = time.perf_counter()
+    sim.run(sim.n_steps)
+    core_us = (time.perf_counter() - t0) / max(sim.step_count, 1) * 1e6
+    # the embedded runner with messages and the bag
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        if args.closed_loop:
+            res = run_scenario(sc, out_dir=tmp)
+        else:
+            res = run_scenario(sc.with_(attitude_controller='', trajectory_controller=''), out_dir=tmp)
+    step_us = res.wall_time_s / max(res.steps, 1) * 1e6
+    print(f'scenario {sc.name}: {res.steps} steps of {sim.dt_s * 1e3:g} ms ({sim.substeps} MuJoCo substeps each), '
+          f'end {res.end_reason}, {res.messages} messages')
+    print(f'bare mj_step (same model, no aero), per simulator step: {mj_us:8.1f} us')
+    print(f'simulator step (physics + aero + sensors):           {core_us:8.1f} us')
+    print(f'runner step (+ messages, bag{", controllers" if args.closed_loop else ""}):            {step_us:8.1f} us')
+    print(f'ratio runner / bare mj_step: {step_us / mj_us:.1f}')
+    if args.closed_loop:
+        print(f'rtf_closed_loop={res.rtf:.3f}')
+    else:
+        print(f'rtf_open_loop={res.rtf:.3f} step_us={step_us:.1f} mj_step_us={mj_us:.1f}')
+    return 0
