@@ -284,3 +284,32 @@ def test_bench_bag_runs_and_prints_every_row(capsys):
         assert t in out
     assert out.count('BagWriter.write') == 3 and out.count('baseline: raw mcap') == 3
     assert out.count('baseline: mcap_ros2') == 3
+
+
+def test_every_contract_type_decodes_from_its_own_schema(tmp_path):
+    """mcap_ros2 and rosbags decode each contract type using only the schema text in the file."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    from flap_msgs_py.bag import message_class
+    from flap_msgs_py.contract import ALL_TOPICS
+    with BagWriter(tmp_path / 'all') as w:
+        for i, topic in enumerate(ALL_TOPICS):
+            msg = message_class(topic.type)()
+            if hasattr(msg, 'header'):
+                msg.header.frame_id = f'frame_{i}'
+                msg.header.stamp.sec = i
+            w.write(topic.name, msg, i)
+    with open(w.path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        decoded = {ch.topic: (schema, msg) for schema, ch, _, msg in reader.iter_decoded_messages()}
+    assert set(decoded) == {t.name for t in ALL_TOPICS}
+    for i, topic in enumerate(ALL_TOPICS):
+        schema, msg = decoded[topic.name]
+        store = get_typestore(Stores.EMPTY)             # nothing known but what the file says
+        store.register(get_types_from_msg(schema.data.decode(), schema.name))
+        raw = next(d for t, _, _, d in open_bag(w.path).raw_messages(topic.name))
+        theirs = store.deserialize_cdr(raw, schema.name)
+        if hasattr(msg, 'header'):
+            assert msg.header.frame_id == theirs.header.frame_id == f'frame_{i}'
+            assert msg.header.stamp.sec == theirs.header.stamp.sec == i
