@@ -313,3 +313,24 @@ def test_every_contract_type_decodes_from_its_own_schema(tmp_path):
         if hasattr(msg, 'header'):
             assert msg.header.frame_id == theirs.header.frame_id == f'frame_{i}'
             assert msg.header.stamp.sec == theirs.header.stamp.sec == i
+
+
+def test_flap_bag_info_and_recover(tmp_path, capsys):
+    from std_msgs.msg import String
+    from flap_msgs_py.cli import main
+    w = BagWriter(tmp_path / 'k', chunk_size_bytes=1024)
+    for i in range(300):
+        w.write('/c', String(data=str(i)), i)
+    w.flush()
+    data = w.path.read_bytes()
+    w.close()
+    (tmp_path / 'k' / 'metadata.yaml').unlink()
+    w.path.write_bytes(data[:len(data) // 2])
+    assert main(['bag', 'info', str(tmp_path / 'k')]) == 0
+    out = capsys.readouterr().out
+    assert 'INCOMPLETE' in out and '/c  std_msgs/msg/String' in out
+    assert main(['bag', 'recover', str(tmp_path / 'k')]) == 0
+    out = capsys.readouterr().out
+    assert 'State:        complete' in out and 'Metadata:     metadata.yaml' in out
+    assert main(['bag', 'info', str(tmp_path / 'nothing')]) == 2
+    assert 'no such bag folder' in capsys.readouterr().err

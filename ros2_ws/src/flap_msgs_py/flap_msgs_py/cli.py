@@ -23,6 +23,7 @@ SUBCOMMANDS = {
     'sweep': ('flap_control.sweep.cli:main', 'parameter sweeps and Monte Carlo (local pool, Dask)'),
     'bench': ('flap_msgs_py.cli:bench', 'benchmarks: aero, sim, control, ros, sweep, bag'),
     'demo': ('flap_msgs_py.demo:main', 'the main job of `make demo`'),
+    'bag': ('flap_msgs_py.bag:main', 'bag info PATH / bag recover PATH (a killed recording -> complete bag)'),
 }
 
 BENCHES = {
