@@ -70,7 +70,7 @@ def run(args: list[str] | None = None) -> int:
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
 
-    from flap_msgs_py.bag import BagError, BagWriter, message_class
+    from flap_msgs_py.bag import BagError, BagWriter, message_class, message_definition
 
     defaults = default_parameters()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -130,6 +130,7 @@ def run(args: list[str] | None = None) -> int:
                     self.get_logger().warning(f'{topic} carries several types {types}; recording {type_name}')
                 try:
                     cls = message_class(type_name)
+                    message_definition(type_name)     # the schema must be buildable before the first message
                 except BagError as exc:
                     self.get_logger().error(f'not recording {topic}: {exc}')
                     self._skipped.add(topic)
