@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections import Counter, defaultdict
 from pathlib import Path
 
@@ -159,6 +160,11 @@ def heatmap(rows: list[dict], spec: SweepSpec, metric: str):
     return fig
 
 
+def _safe(name: str) -> str:
+    """A file-name-safe form of a parameter or metric path (start.position[2] -> start.position_2)."""
+    return re.sub(r'_+$', '', re.sub(r'[^A-Za-z0-9_.-]+', '_', name))
+
+
 def make_plots(rows: list[dict], spec: SweepSpec, out_dir: str | Path) -> list[Path]:
     """Write every figure as DIR/plots/*.png; returns their paths."""
     out = Path(out_dir) / 'plots'
@@ -167,12 +173,12 @@ def make_plots(rows: list[dict], spec: SweepSpec, out_dir: str | Path) -> list[P
     for metric in spec.metrics:
         for p in spec.parameters:
             fig = metric_vs_param(rows, spec, metric, p)
-            path = out / f'{metric}_vs_{p.path}.png'
+            path = out / f'{_safe(metric)}_vs_{_safe(p.path)}.png'
             fig.savefig(path, dpi=110)
             paths.append(path)
         fig = heatmap(rows, spec, metric)
         if fig is not None:
-            path = out / f'heatmap_{metric}.png'
+            path = out / f'heatmap_{_safe(metric)}.png'
             fig.savefig(path, dpi=110)
             paths.append(path)
     return paths

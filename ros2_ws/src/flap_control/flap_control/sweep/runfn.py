@@ -105,7 +105,17 @@ def execute_run(run: RunSpec) -> dict:
             raise RuntimeError(f'the runner returned no bag path ({result!r})')
         if keep:
             row['bag'] = str(bag)
-        metrics = analyze_bag(bag)
+        early = bool(end) and end not in _complete_reasons()
+        detail = str(_field(result, 'end_detail', 'detail', default='') or '')
+        why_early = f'ended early: {end}' + (f' ({detail})' if detail else '')
+        try:
+            metrics = analyze_bag(bag)
+        except Exception as exc:  # noqa: BLE001 - a run cut short may leave too little to score
+            if not early:
+                raise
+            row['status'], row['reason'] = STATUS_DIVERGED, f'{why_early}; no metrics: {type(exc).__name__}: {exc}'
+            row['wall_s'] = time.perf_counter() - t0
+            return row  # (the finally clause still removes a temporary folder)
         window = metrics.get('window_s')
         if isinstance(window, (list, tuple)) and len(window) == 2:
             row['window_start_s'], row['window_end_s'] = (float(w) if w is not None else math.nan for w in window)
@@ -124,9 +134,8 @@ def execute_run(run: RunSpec) -> dict:
         if absent:
             raise KeyError(f'analyze_bag gave no {absent} (it gives {sorted(metrics)})')
         bad = [m for m in run.metrics if m not in not_applicable and not math.isfinite(row[m])]
-        if end and end not in _complete_reasons():
-            detail = str(_field(result, 'end_detail', 'detail', default='') or '')
-            row['status'], row['reason'] = STATUS_DIVERGED, f'ended early: {end}' + (f' ({detail})' if detail else '')
+        if early:
+            row['status'], row['reason'] = STATUS_DIVERGED, why_early
         elif bad:
             row['status'], row['reason'] = STATUS_DIVERGED, f'non-finite metric(s): {", ".join(bad)}'
         else:
