@@ -1,0 +1,6 @@
+"""ros2 launch flap_msgs_py sim.launch.py [arg:=value ...] [record:=false] [record_dir:=DIR]: config/graphs/sim.yaml."""
+from flap_msgs_py.launch_graph import generate_graph_launch_description
+
+
+def generate_launch_description():
+    return generate_graph_launch_description('sim')
