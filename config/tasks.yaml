@@ -86,3 +86,9 @@ tasks:
     description: hold the start point
     d_T: [1.0, 0.0, 0.0]
     duration_s: 10.0
+  level:
+    kind: attitude
+    profile: constant_rate
+    description: hold the start attitude (Omega_d = 0); for checks of the attitude loop and its signs
+    omega_d_rad_s: [0.0, 0.0, 0.0]
+    duration_s: 5.0

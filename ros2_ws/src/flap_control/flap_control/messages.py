@@ -3,7 +3,9 @@
 - Setpoints (/flap/setpoint/position, /flap/setpoint/attitude): trajectory_msgs/MultiDOFJointTrajectory
   with one joint (the body frame) and one point: transforms[0] = (p_d m, R_d as quaternion),
   velocities[0] = (linear v_d m/s world, angular Omega_d rad/s body), accelerations[0] =
-  (linear v_d_dot m/s^2 world, angular Omega_d_dot rad/s^2 body). header.stamp = the control tick.
+  (linear v_d_dot m/s^2 world, angular Omega_d_dot rad/s^2 body). header.stamp = the control tick;
+  points[0].time_from_start = how much older than the tick the newest pose the tick acts on is
+  (downstream units wait for odometry/pose at least that new: deterministic under lockstep).
 - Odometry (/flap/odom): nav_msgs/Odometry, pose in world, twist.linear = ESO velocity in WORLD
   (child_frame_id = world says so), orientation passed through from the pose.
 - Vector3Stamped for disturbance z (N, world), thrust u_t (m/s^2, world) and torque tau (N m, body).
@@ -48,14 +50,17 @@ _PARSED: dict = {}
 _PARSED_MAX = 64
 
 
-def setpoint_msg(t_ns: int, p, R, v, w, a, wd):
-    """MultiDOFJointTrajectory setpoint (see module docstring)."""
+def setpoint_msg(t_ns: int, p, R, v, w, a, wd, data_ns: int | None = None):
+    """MultiDOFJointTrajectory setpoint (see module docstring). data_ns: stamp of the newest pose the
+    tick acts on (carried as points[0].time_from_start = t_ns - data_ns; default t_ns)."""
     msg = MultiDOFJointTrajectory()
     msg.header.stamp = stamp(t_ns)
     msg.header.frame_id = FRAME_WORLD
     msg.joint_names = [FRAME_BODY]
     q = rot_to_quat(R)
     pt = MultiDOFJointTrajectoryPoint()
+    age = 0 if data_ns is None else max(0, int(t_ns) - int(data_ns))
+    pt.time_from_start.sec, pt.time_from_start.nanosec = age // NS_PER_S, age % NS_PER_S
     pt.transforms = [Transform(translation=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
                                rotation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))]
     pt.velocities = [Twist(linear=Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2])),
@@ -68,12 +73,13 @@ def setpoint_msg(t_ns: int, p, R, v, w, a, wd):
     if np.all(np.isfinite(vals)) and np.all(np.isfinite(R)):
         if len(_PARSED) >= _PARSED_MAX:
             _PARSED.clear()
-        _PARSED[id(msg)] = (msg, (int(t_ns), vals[0:3], quat_to_rot(q), vals[3:6], vals[6:9], vals[9:12], vals[12:15]))
+        _PARSED[id(msg)] = (msg, (int(t_ns), vals[0:3], quat_to_rot(q), vals[3:6], vals[6:9], vals[9:12], vals[12:15],
+                                  int(t_ns) - age))
     return msg
 
 
 def parse_setpoint(msg):
-    """MultiDOFJointTrajectory -> (t_ns, p, R, v, w, a, wd) numpy arrays; ValueError if malformed/NaN."""
+    """MultiDOFJointTrajectory -> (t_ns, p, R, v, w, a, wd, data_ns); ValueError if malformed/NaN."""
     hit = _PARSED.get(id(msg))
     if hit is not None and hit[0] is msg:
         return hit[1]
@@ -97,7 +103,9 @@ def parse_setpoint(msg):
     if not (np.all(np.isfinite(p)) and finite(*q) and np.all(np.isfinite(v)) and np.all(np.isfinite(w))
             and np.all(np.isfinite(a)) and np.all(np.isfinite(wd))):
         raise ValueError('setpoint holds a non-finite value')
-    return stamp_ns(msg.header), p, quat_to_rot(q), v, w, a, wd
+    t = stamp_ns(msg.header)
+    d = pt.time_from_start
+    return t, p, quat_to_rot(q), v, w, a, wd, t - (int(d.sec) * NS_PER_S + int(d.nanosec))
 
 
 def vector3_stamped(t_ns: int, frame_id: str, v):

@@ -7,21 +7,17 @@ synchronously and in a fixed order. The runner calls, at each 1 ms physics step 
 tick (10 ms):
 
     stack.on_imu(t_ns, imu_msg)    -> [(topic, msg)]   (filtered rates)
-    stack.on_pose(t_ns, pose_msg)  -> [(topic, msg)]   (ESO odometry and disturbance; with
-                                                       tick_on='pose' also the control tick below)
-    stack.on_tick(t_ns)            -> [(topic, msg)]   (tick_on='timer': the control tick: setpoints,
-                                                       thrust, torque, and ONE /flap/actuators/command
-                                                       JointState holding wing_bias_left,
-                                                       wing_bias_right, rudder, flap_frequency)
+    stack.on_pose(t_ns, pose_msg)  -> [(topic, msg)]   (ESO odometry and disturbance)
+    stack.on_tick(t_ns)            -> [(topic, msg)]   (the first call at or after each control
+                                                       period boundary: setpoints, thrust, torque, and
+                                                       ONE /flap/actuators/command JointState holding
+                                                       wing_bias_left, wing_bias_right, rudder and
+                                                       flap_frequency, stamped t_ns)
 
-and publishes (writes to the bag) what comes back and applies the actuator command to the sim,
-whichever call returned it. Messages are standard ROS 2 messages (rclpy message classes; no DDS).
-
-When the tick runs (tick_on): 'pose' (default) is what the ROS graph does: the reference node ticks
-on the first pose stamped at or after each control period boundary (data-driven: mocap at 100 Hz
-with latency closes the tick when it ARRIVES), so the command comes back from on_pose and on_tick
-returns nothing; 'timer' ticks at on_tick(t_ns) on the newest pose instead (for a runner that only
-applies on_tick's output). Either way every setpoint/command is stamped with the pose stamp it acts on.
+and publishes (writes to the bag) what comes back and applies the actuator command to the sim.
+Messages are standard ROS 2 messages (rclpy message classes; no rclpy node, no DDS). The tick runs
+after the step's sensor messages, like the reference node, which ticks on the first sensor message
+stamped at or after each boundary (the IMU sample at t; the mocap pose arrives later, its latency).
 
     stack = ControlStack.from_config(task='v_circle', attitude_controller='tau3',
                                      trajectory_controller='u_t1', robot='xwing')
@@ -43,10 +39,7 @@ from .units import (AttitudeUnit, EsoUnit, FilterUnit, PeriodGate, ReferenceUnit
 class ControlStack:
     """The control graph of config/graphs/closed_loop.yaml without DDS (see module docstring)."""
 
-    def __init__(self, params: dict, task, robot: RobotParams, tick_on: str = 'pose'):
-        if tick_on not in ('pose', 'timer'):
-            raise ValueError(f"tick_on must be 'pose' or 'timer', got {tick_on!r}")
-        self.tick_on = tick_on
+    def __init__(self, params: dict, task, robot: RobotParams):
         self.params = params
         self.robot = robot
         self.task = task
@@ -76,8 +69,7 @@ class ControlStack:
     @classmethod
     def from_config(cls, task: str = 'hover', attitude_controller: str | None = None,
                     trajectory_controller: str | None = None, robot=None, use_rate_filter: bool | None = None,
-                    overrides: dict | None = None, control_config=None, tasks_config=None,
-                    tick_on: str = 'pose') -> 'ControlStack':
+                    overrides: dict | None = None, control_config=None, tasks_config=None) -> 'ControlStack':
         """Build from config/control.yaml + config/tasks.yaml + the robot's config.
 
         task: name in tasks.yaml; attitude_controller: tau1|tau2|tau3; trajectory_controller:
@@ -94,7 +86,7 @@ class ControlStack:
             ov.setdefault('attitude_node', {})['use_rate_filter'] = bool(use_rate_filter)
         ov.setdefault('reference_node', {})['task'] = task
         params = load_all(control_config, ov)
-        return cls(params, make_task(task, path=tasks_config), load_robot_params(robot), tick_on)
+        return cls(params, make_task(task, path=tasks_config), load_robot_params(robot))
 
     # ---------------------------------------------------------------- bus
     def _publish(self, items, out: list) -> None:
@@ -115,18 +107,14 @@ class ControlStack:
         return self._deliver(C.IMU.name, msg)
 
     def on_pose(self, t_ns: int, msg) -> list:
-        """Pose sample (geometry_msgs/PoseStamped, world) -> [(topic, msg)] (+ the tick, tick_on='pose')."""
+        """Pose sample (geometry_msgs/PoseStamped, world) -> [(topic, msg)]."""
         self.reference.observe_pose(msg)
-        out = self._deliver(C.POSE.name, msg)
-        if self.tick_on == 'pose' and self.tick_gate.due(M.stamp_ns(msg.header)):
-            out += self._tick(int(t_ns))
-        return out
+        return self._deliver(C.POSE.name, msg)
 
     def on_tick(self, t_ns: int) -> list:
-        """Control tick (tick_on='timer': the first call at or after each period boundary) -> setpoints,
-        thrust, torque, one merged actuator command; with tick_on='pose' the tick already ran in
-        on_pose and this returns []. Calling it every step or once per period is the same."""
-        if self.tick_on != 'timer' or not self.tick_gate.due(int(t_ns)):
+        """Control tick: the first call at or after each period boundary computes (calling it every
+        step or once per period is the same) -> setpoints, thrust, torque, one merged actuator command."""
+        if not self.tick_gate.due(int(t_ns)):
             return []
         return self._tick(int(t_ns))
 
@@ -142,8 +130,7 @@ class ControlStack:
             else:
                 rest.append((topic, msg))
         if merged:
-            stamp = self.reference.pose_ns if self.reference.pose_ns is not None else t_ns
-            rest.append((C.ACTUATOR_COMMAND.name, M.joint_command(stamp, merged)))
+            rest.append((C.ACTUATOR_COMMAND.name, M.joint_command(t_ns, merged)))
         return rest
 
     # ---------------------------------------------------------------- introspection

@@ -6,11 +6,13 @@ runner and replay compute the same thing. A unit declares its inputs ({topic: ha
 outputs; a handler returns the [(topic, msg)] it publishes in answer.
 
 Data-driven ticks: a unit that computes once per control tick does so when the message that closes
-the tick has arrived: the reference on the first pose at or after each tick time (ReferenceUnit.tick),
-the trajectory unit once it holds the tick's position setpoint AND odometry/disturbance stamped at or
-after it, the attitude unit once it holds the tick's attitude setpoint AND a pose and rates stamped at
-or after it. Under lockstep, sim time and on the robot this gives the same result regardless of the
-order in which DDS delivers the messages.
+the tick has arrived: the reference on the first sensor message (IMU or pose) stamped at or after
+each period boundary (ReferenceUnit.tick, stamped with that time t); the trajectory unit once it
+holds the tick's position setpoint AND odometry/disturbance at least as new as the pose the setpoint
+names (data_ns, carried in the setpoint); the attitude unit once it holds the tick's attitude
+setpoint AND rates stamped at or after t AND that pose. Mocap arrives late (latency), so the pose a
+tick acts on is older than t; naming it makes the result independent of the order in which DDS
+delivers the messages (lockstep, sim time and the robot alike). Commands are stamped t.
 
 Guards: a NaN input is dropped (the last good value stays) and a tick whose inputs are older than
 input_timeout_s (or missing) publishes safe outputs instead (trajectory: the last good attitude
@@ -179,7 +181,10 @@ class ReferenceUnit(Unit):
 
     Attitude tasks: /flap/setpoint/attitude and the constant hover frequency on /flap/actuators/command
     (MODEL.md 5: attitude tasks fly at f_hover with position uncontrolled). Position tasks:
-    /flap/setpoint/position. tick(t_ns) computes; the node calls it on the first pose of each tick.
+    /flap/setpoint/position. tick(t_ns) computes at the tick time t_ns (the task clock starts at the
+    first valid pose's stamp); each setpoint carries the stamp of the newest pose seen (data_ns).
+    The node calls tick on the first sensor message (IMU or pose) stamped at or after each period
+    boundary; the embedded stack calls it from on_tick.
     """
 
     node_name = 'reference_node'
@@ -218,38 +223,74 @@ class ReferenceUnit(Unit):
         return self.t0_ns is not None
 
     def tick(self, t_ns: int) -> list:
-        """Setpoints for the control tick at t_ns, stamped with the newest valid pose's stamp (the data
-        the tick acts on; downstream units wait for inputs at least that new) and evaluated at that time."""
+        """Setpoints for the control tick at t_ns (ns)."""
         if self.t0_ns is None:
             return self.health.report(t_ns, WARN, 'no valid pose yet: task not started')
-        ts = self.pose_ns
-        if t_ns - ts > self.timeout_ns:
-            out = self.health.report(t_ns, WARN, 'pose older than input_timeout_s: setpoint from the tick time')
-            ts = t_ns
+        if t_ns - self.pose_ns > self.timeout_ns:
+            out = self.health.report(t_ns, WARN, 'pose older than input_timeout_s')
         else:
-            out = self.health.report(ts, OK, 'ok') if self.health.state[0] else []
-        t_s = max(0.0, (ts - self.t0_ns - self.start_delay_ns) * 1e-9)
+            out = self.health.report(t_ns, OK, 'ok') if self.health.state[0] else []
+        t_s = max(0.0, (t_ns - self.t0_ns - self.start_delay_ns) * 1e-9)
         z3 = (0.0, 0.0, 0.0)
+        d = min(self.pose_ns, t_ns)
         if self.task.kind == 'attitude':
             sp = self.task.attitude(t_s)
             out.append((C.SETPOINT_ATTITUDE.name,
-                        M.setpoint_msg(ts, self.task.p0, sp.R_d, z3, sp.Omega_d, z3, sp.Omega_d_dot)))
-            out.append((C.ACTUATOR_COMMAND.name, M.Command(ts, {C.JOINT_FLAP_FREQUENCY: self.f_hover_hz})))
+                        M.setpoint_msg(t_ns, self.task.p0, sp.R_d, z3, sp.Omega_d, z3, sp.Omega_d_dot, d)))
+            out.append((C.ACTUATOR_COMMAND.name, M.Command(t_ns, {C.JOINT_FLAP_FREQUENCY: self.f_hover_hz})))
         else:
             sp = self.task.position(t_s)
-            out.append((C.SETPOINT_POSITION.name, M.setpoint_msg(ts, sp.p_d, np.eye(3), sp.v_d, z3, sp.v_d_dot, z3)))
+            out.append((C.SETPOINT_POSITION.name,
+                        M.setpoint_msg(t_ns, sp.p_d, np.eye(3), sp.v_d, z3, sp.v_d_dot, z3, d)))
         return out
 
 
+class _TickUnit(Unit):
+    """A unit that computes once per setpoint, when its other inputs are new enough (see module doc).
+
+    The setpoint for tick t waits (pending) until every gate in `_ready` holds; a newer setpoint
+    forces the pending one out with whatever is there (the staleness check then decides)."""
+
+    def __init__(self, p: dict):
+        super().__init__()
+        self.period_ns = int(round(p['control_period_s'] * 1e9))
+        self.timeout_ns = int(round(p['input_timeout_s'] * 1e9))
+        self.pending = None
+        self.last_tick_ns = None
+
+    def on_setpoint(self, msg) -> list:
+        out = []
+        if self.pending is not None:
+            out += self._fire()
+        try:
+            self.pending = M.parse_setpoint(msg)
+        except ValueError as exc:
+            self.pending = None
+            return out + self._safe(M.stamp_ns(msg.header), f'setpoint dropped: {exc}')
+        return out + self._try_fire()
+
+    def _try_fire(self) -> list:
+        if self.pending is not None and self._ready(self.pending):
+            return self._fire()
+        return []
+
+    def _dt_s(self, t: int) -> float:
+        dt_ns = self.period_ns if self.last_tick_ns is None else max(0, t - self.last_tick_ns)
+        self.last_tick_ns = t
+        return dt_ns * 1e-9
+
+
 # ---------------------------------------------------------------- trajectory
-class TrajectoryUnit(Unit):
+class TrajectoryUnit(_TickUnit):
     """odom + disturbance + position setpoint -> u_t (/flap/control/thrust), the attitude setpoint
-    (R_d, Omega_d, Omega_d_dot from the differential tracker at 1 kHz) and flap_frequency (MODEL.md 4.5-4.6)."""
+    (R_d, Omega_d, Omega_d_dot from the differential tracker at 1 kHz) and flap_frequency (MODEL.md 4.5-4.6).
+    Fires once it holds the tick's setpoint and odometry/disturbance at least as new as the pose the
+    setpoint names (data_ns)."""
 
     node_name = 'trajectory_node'
 
     def __init__(self, p: dict, robot: RobotParams, d_T):
-        super().__init__()
+        super().__init__(p)
         name = p['controller']
         self.controller = make_trajectory_controller(name, p[name], robot.mass_kg, robot.g_m_s2)
         da = p['desired_attitude']
@@ -258,21 +299,17 @@ class TrajectoryUnit(Unit):
         self.tracker = DifferentialTracker(tr['K_wf'], tr['k_Rf'], tr['G_f'], tr['dt_s'])
         self.tracker_dt_ns = int(round(tr['dt_s'] * 1e9))
         self.thrust = ThrustToFrequency(robot.f_hover_hz, robot.f_min_hz, robot.f_max_hz, robot.g_m_s2)
-        self.period_ns = int(round(p['control_period_s'] * 1e9))
-        self.timeout_ns = int(round(p['input_timeout_s'] * 1e9))
-        self.g = robot.g_m_s2
         self.odom = None
         self.odom_ns = -1
         self.dist = np.zeros(3)
         self.dist_ns = -1
-        self.pending = None
-        self.last_tick_ns = None
-        self.last_good = None      # (R_f, Omega_f, Omega_f_dot, f_hz)
+        self.last_good = None      # (R_f, f_hz)
         self.hover_hz = robot.f_hover_hz
+        self.tracker_started = False
 
     def inputs(self):
         return {C.ODOM.name: self.on_odom, C.ESO_DISTURBANCE.name: self.on_disturbance,
-                C.SETPOINT_POSITION.name: self.on_position_setpoint}
+                C.SETPOINT_POSITION.name: self.on_setpoint}
 
     def outputs(self):
         return [C.THRUST_COMMAND.name, C.SETPOINT_ATTITUDE.name, C.ACTUATOR_COMMAND.name, C.CONTROL_STATUS.name]
@@ -292,89 +329,68 @@ class TrajectoryUnit(Unit):
             self.dist_ns = M.stamp_ns(msg.header)
         return self._try_fire()
 
-    def on_position_setpoint(self, msg) -> list:
-        out = []
-        if self.pending is not None:             # the previous tick never got its inputs
-            out += self._fire(force=True)
-        try:
-            self.pending = M.parse_setpoint(msg)
-        except ValueError as exc:
-            self.pending = None
-            return out + self.health.report(M.stamp_ns(msg.header), WARN, f'setpoint dropped: {exc}')
-        return out + self._try_fire()
+    def _ready(self, pending) -> bool:
+        d = pending[7]
+        return self.odom_ns >= d and self.dist_ns >= d
 
-    def _try_fire(self) -> list:
-        if self.pending is None:
-            return []
-        t = self.pending[0]
-        if self.odom_ns >= t and self.dist_ns >= t:
-            return self._fire()
-        return []
-
-    def _fire(self, force: bool = False) -> list:
-        t, p_d, _, v_d, _, a_d, _ = self.pending
+    def _fire(self) -> list:
+        t, p_d, _, v_d, _, a_d, _, d = self.pending
         self.pending = None
-        fresh = self.odom is not None and t - self.odom_ns <= self.timeout_ns and t - self.dist_ns <= self.timeout_ns
-        if not fresh:
+        if self.odom is None or t - self.odom_ns > self.timeout_ns or t - self.dist_ns > self.timeout_ns:
             return self._safe(t, 'odometry/disturbance missing or older than input_timeout_s: holding')
         out = self.health.report(t, OK, 'ok') if self.health.state[0] else []
         o = self.odom
         p_o, v_o = np.array(o[0:3]), np.array(o[3:6])
         R = quat_to_rot(o[6:10])
-        dt_ns = self.period_ns if self.last_tick_ns is None else max(0, t - self.last_tick_ns)
-        u = self.controller.u_t(p_o, v_o, self.dist, p_d, v_d, a_d, R, dt_ns * 1e-9)
+        dt_s = self._dt_s(t)
+        u = self.controller.u_t(p_o, v_o, self.dist, p_d, v_d, a_d, R, dt_s)
         if not np.all(np.isfinite(u)):
             return out + self._safe(t, 'controller produced a non-finite u_t: holding')
         R_raw = self.desired(u, v_d)
-        if self.last_tick_ns is None:
+        if not self.tracker_started:
             self.tracker.reset(R_raw)
-            Rf, wf, wfd = self.tracker.R_f, self.tracker.Omega_f, self.tracker.Omega_f_dot
+            self.tracker_started = True
+            Rf, wf, wfd = self.tracker.R_f.copy(), np.zeros(3), np.zeros(3)
         else:
-            n = max(1, int(round(dt_ns / self.tracker_dt_ns)))
+            n = max(1, int(round(dt_s * 1e9 / self.tracker_dt_ns)))
             Rf, wf, wfd = self.tracker.step(R_raw, n)
-        self.last_tick_ns = t
         f = self.thrust(u)
-        self.last_good = (Rf, wf, wfd, f)
+        self.last_good = (Rf, f)
         out.append((C.THRUST_COMMAND.name, M.vector3_stamped(t, C.FRAME_WORLD, u)))
-        out.append((C.SETPOINT_ATTITUDE.name, M.setpoint_msg(t, p_d, Rf, v_d, wf, a_d, wfd)))
+        out.append((C.SETPOINT_ATTITUDE.name, M.setpoint_msg(t, p_d, Rf, v_d, wf, a_d, wfd, d)))
         out.append((C.ACTUATOR_COMMAND.name, M.Command(t, {C.JOINT_FLAP_FREQUENCY: f})))
         return out
 
     def _safe(self, t: int, why: str) -> list:
         out = self.health.report(t, WARN, why)
         z3 = (0.0, 0.0, 0.0)
-        if self.last_good is not None:
-            Rf, f = self.last_good[0], self.last_good[3]
-        else:
-            Rf, f = np.eye(3), self.hover_hz
+        Rf, f = self.last_good if self.last_good is not None else (np.eye(3), self.hover_hz)
         p = self.odom[0:3] if self.odom is not None else z3
-        out.append((C.SETPOINT_ATTITUDE.name, M.setpoint_msg(t, p, Rf, z3, z3, z3, z3)))
+        out.append((C.SETPOINT_ATTITUDE.name, M.setpoint_msg(t, p, Rf, z3, z3, z3, z3, min(self.odom_ns, t))))
         out.append((C.ACTUATOR_COMMAND.name, M.Command(t, {C.JOINT_FLAP_FREQUENCY: f})))
         return out
 
 
 # ---------------------------------------------------------------- attitude
-class AttitudeUnit(Unit):
+class AttitudeUnit(_TickUnit):
     """pose (attitude) + (filtered) rates + attitude setpoint -> torque (/flap/control/torque) and
-    wing_bias_left/right + rudder on /flap/actuators/command (MODEL.md 4.3, 4.7)."""
+    wing_bias_left/right + rudder on /flap/actuators/command (MODEL.md 4.3, 4.7). Fires once it holds
+    the tick's setpoint, rates stamped at or after the tick and a pose at least as new as the one the
+    setpoint names."""
 
     node_name = 'attitude_node'
 
     def __init__(self, p: dict):
-        super().__init__()
+        super().__init__(p)
         self.controller = make_attitude_controller(p['controller'], attitude_gains(p))
         self.allocation = Allocation(allocation_gains(p))
         self.use_rate_filter = p['use_rate_filter']
-        self.period_ns = int(round(p['control_period_s'] * 1e9))
-        self.timeout_ns = int(round(p['input_timeout_s'] * 1e9))
         self.q = None
         self.pose_ns = -1
         self.pose_msg = None
         self.rates = None
         self.rates_ns = -1
         self.rates_msg = None
-        self.pending = None
-        self.last_tick_ns = None
         self.last_psi = float('nan')
 
     @property
@@ -383,23 +399,19 @@ class AttitudeUnit(Unit):
 
     def inputs(self):
         return {C.POSE.name: self.on_pose, self.rates_topic: self.on_rates,
-                C.SETPOINT_ATTITUDE.name: self.on_attitude_setpoint}
+                C.SETPOINT_ATTITUDE.name: self.on_setpoint}
 
     def outputs(self):
         return [C.TORQUE_COMMAND.name, C.ACTUATOR_COMMAND.name, C.CONTROL_STATUS.name]
 
     def on_pose(self, msg) -> list:
-        # kept as is and read at the tick (1 kHz input; parsing it every time would cost more than the law)
+        # kept as is and read at the tick (a 1 kHz input: parsing each would cost more than the law)
         self.pose_msg = msg
-        if self.pending is not None:
-            return self._try_fire()
-        return []
+        return self._try_fire() if self.pending is not None else []
 
     def on_rates(self, msg) -> list:
         self.rates_msg = msg
-        if self.pending is not None:
-            return self._try_fire()
-        return []
+        return self._try_fire() if self.pending is not None else []
 
     def _read_inputs(self) -> None:
         """Parse the newest pose/rates messages; a non-finite one leaves the last good value."""
@@ -418,35 +430,19 @@ class AttitudeUnit(Unit):
                 self.rates = v
                 self.rates_ns = M.stamp_ns(msg.header)
 
-    def on_attitude_setpoint(self, msg) -> list:
-        out = []
-        if self.pending is not None:
-            out += self._fire()
-        try:
-            self.pending = M.parse_setpoint(msg)
-        except ValueError as exc:
-            self.pending = None
-            return out + self._safe(M.stamp_ns(msg.header), f'attitude setpoint dropped: {exc}')
-        return out + self._try_fire()
-
-    def _try_fire(self) -> list:
+    def _ready(self, pending) -> bool:
         self._read_inputs()
-        t = self.pending[0]
-        if self.pose_ns >= t and self.rates_ns >= t:
-            return self._fire()
-        return []
+        return self.rates_ns >= pending[0] and self.pose_ns >= pending[7]
 
     def _fire(self) -> list:
         self._read_inputs()
-        t, _, R_d, _, w_d, _, wd_d = self.pending
+        t, _, R_d, _, w_d, _, wd_d, _ = self.pending
         self.pending = None
         if self.q is None or self.rates is None or t - self.pose_ns > self.timeout_ns or t - self.rates_ns > self.timeout_ns:
             return self._safe(t, 'pose/rates missing or older than input_timeout_s: neutral actuators')
         out = self.health.report(t, OK, 'ok') if self.health.state[0] else []
         R = quat_to_rot(self.q)
-        dt_ns = self.period_ns if self.last_tick_ns is None else max(0, t - self.last_tick_ns)
-        self.last_tick_ns = t
-        tau = self.controller.torque(R, np.array(self.rates), R_d, w_d, wd_d, dt_ns * 1e-9)
+        tau = self.controller.torque(R, np.array(self.rates), R_d, w_d, wd_d, self._dt_s(t))
         if not np.all(np.isfinite(tau)):
             self.controller.reset()
             return out + self._safe(t, 'controller produced a non-finite torque: neutral actuators (controller reset)')

@@ -102,10 +102,13 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
                         from geometry_msgs.msg import Twist
                         msg.points[0].velocities = [Twist()]
                         msg.points[0].accelerations = [Twist()]
-                    emit(stack.attitude.on_attitude_setpoint(msg), t_ns)
+                    emit(stack.attitude.inputs()[C.SETPOINT_ATTITUDE.name](msg), t_ns)
             else:
                 # the runner's order per physics step: on_imu, on_pose, then on_tick (gated by the stack's
-                # own period; a no-op when the stack ticks on pose)
+                # own period; a no-op when the stack ticks on pose). The runner logs the initial state
+                # (t = 0, before its first step) without giving it to the controller.
+                if t_ns == 0:
+                    continue
                 if t_cur is not None and t_ns != t_cur:
                     emit(stack.on_tick(t_cur), t_cur)
                 t_cur = t_ns

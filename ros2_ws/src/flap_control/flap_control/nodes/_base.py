@@ -31,11 +31,11 @@ def _has_nan(msg) -> bool:
     return False
 
 
-def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None, ticker: Callable | None = None) -> int:
+def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None, hooks: dict | None = None) -> int:
     """Start rclpy, declare parameters, build the unit with build(params, extra_values), wire it, spin.
 
-    ticker(unit, msg) -> list, if given, is called on every /flap/pose message instead of the unit's
-    pose handler (the reference node's data-driven tick).
+    hooks: {topic: handler(unit, msg) -> list} replacing (or adding) subscriptions: the reference
+    node's data-driven tick on /flap/pose and /flap/imu.
     """
     ensure_local_dds()
     import rclpy
@@ -91,14 +91,16 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
                         log.info(f'health: {st.message}')
                 pubs[topic].publish(msg)
 
-        for topic, handler in unit.inputs().items():
+        handlers = {topic: (lambda m, _h=h: publish(_h(m))) for topic, h in unit.inputs().items()}
+        for topic, hook in (hooks or {}).items():
+            handlers[topic] = (lambda m, _k=hook, _u=unit: publish(_k(_u, m)))
+        bad = sorted(set(handlers) & set(C.SIM_ONLY_TOPICS))
+        if bad:
+            raise RuntimeError(f'{node_name} would subscribe to sim-only topics {bad}')
+        for topic, cb in handlers.items():
             t = C.TOPICS_BY_NAME[topic]
-            if ticker is not None and topic == C.POSE.name:
-                cb = (lambda m, _u=unit: publish(ticker(_u, m)))
-            else:
-                cb = (lambda m, _h=handler: publish(_h(m)))
             node.create_subscription(_msg_class(t.type), topic, cb, C.topic_qos(t))
-        log.info(f'{node_name} up: in {sorted(unit.inputs())} out {unit.outputs()}')
+        log.info(f'{node_name} up: in {sorted(handlers)} out {unit.outputs()}')
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -1,5 +1,6 @@
-"""reference_node: task of config/tasks.yaml -> setpoints, computed on the first /flap/pose of each
-control tick (data-driven). Parameters: control.yaml reference_node (task, control_period_s), `robot`."""
+"""reference_node: task of config/tasks.yaml -> setpoints, computed on the first sensor message
+(/flap/imu or /flap/pose) stamped at or after each control period boundary (data-driven), stamped
+with that message's stamp. Parameters: control.yaml reference_node (task, control_period_s), `robot`."""
 from __future__ import annotations
 
 import sys
@@ -8,6 +9,8 @@ from ._base import run_unit_node
 
 
 def main(argv=None) -> int:
+    from flap_msgs_py import contract as C
+
     from .. import messages as M
     from ..robot_params import load_robot_params
     from ..tasks import make_task
@@ -19,12 +22,16 @@ def main(argv=None) -> int:
         gate['g'] = PeriodGate(p['control_period_s'])
         return ReferenceUnit(p, make_task(p['task']), load_robot_params(e['robot']))
 
-    def ticker(unit, msg):
+    def on_pose(unit, msg):
         unit.observe_pose(msg)
+        return on_sensor(unit, msg)
+
+    def on_sensor(unit, msg):
         t = M.stamp_ns(msg.header)
         return unit.tick(t) if gate['g'].due(t) else []
 
-    return run_unit_node('reference_node', build, extra=('robot',), argv=argv, ticker=ticker)
+    return run_unit_node('reference_node', build, extra=('robot',), argv=argv,
+                         hooks={C.POSE.name: on_pose, C.IMU.name: on_sensor})
 
 
 if __name__ == '__main__':
