@@ -11,7 +11,8 @@ Subscribes /flap/actuators/command (JointState, merged by name; unknown names an
 with a warning, the last good value kept). Publishes /clock and every topic of messages.SimOutputs.
 Lockstep: after publishing the state of a control tick t, the node waits until commands stamped t
 arrived for every required name, then steps on; on timeout it holds the last commands (warning) or
-aborts. Exits 0 when the scenario's duration is reached, 1 on any other end.
+aborts. In lockstep a command takes effect at the step its stamp names (not when it happens to
+arrive), so runs are repeatable; in realtime and free pacing it takes effect at once. Exits 0 when the scenario's duration is reached, 1 on any other end.
 """
 from __future__ import annotations
 
@@ -68,6 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         publisher(t.name)
     required = [n for n in p['lockstep_required'] if n]
     answered: dict = {}          # tick stamp -> set of names seen
+    pending: list = []           # lockstep: (stamp, arrival, values) not yet due
 
     def on_command(msg: JointState):
         try:
@@ -75,9 +77,23 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as exc:
             log.warning(f'/flap/actuators/command rejected: {exc}')
             return
+        stamp = stamp_to_ns(msg.header.stamp)
+        if pacing == 'lockstep':
+            pending.append((stamp, len(pending), values))     # applied when sim time reaches the stamp
+        else:
+            apply(values)
+        answered.setdefault(stamp, set()).update(values)
+
+    def apply(values):
         for name, why in sim.set_commands(values).items():
             log.warning(f'/flap/actuators/command: {why}')
-        answered.setdefault(stamp_to_ns(msg.header.stamp), set()).update(values)
+
+    def apply_pending():
+        if not pending:
+            return
+        pending.sort()
+        while pending and pending[0][0] <= sim.time_ns:
+            apply(pending.pop(0)[2])
 
     node.create_subscription(JointState, contract.ACTUATOR_COMMAND.name, on_command,
                              contract.topic_qos(contract.ACTUATOR_COMMAND))
@@ -124,6 +140,7 @@ def main(argv: list[str] | None = None) -> int:
                     log.warning(msg + '; holding the last commands')
             else:
                 rclpy.spin_once(node, timeout_sec=0.0)
+            apply_pending()
             outputs.prepare()
             sim.step()
             publish_due()
