@@ -113,10 +113,14 @@ def test_numba_equals_numpy(strip_velocity, model, mirror):
         scale = max(np.abs(y).max(), 1e-300)
         assert np.abs(x - y).max() <= 1e-12 * scale, key
     assert np.all(ra.alpha >= 0) and np.all(ra.alpha <= math.pi)
-    # totals-only path gives the same totals
+    # totals-only path (a separately compiled, vectorised loop) gives the same totals
     fa, ma = a.force_and_moment(kin, point, flow, sflow)
-    np.testing.assert_array_equal(fa, ra.force_total)
-    np.testing.assert_array_equal(ma, ra.moment_point)
+    np.testing.assert_allclose(fa, ra.force_total, rtol=1e-12, atol=1e-12 * np.abs(ra.force_total).max())
+    np.testing.assert_allclose(ma, ra.moment_point, rtol=1e-12, atol=1e-12 * np.abs(ra.moment_point).max())
+    fb, mb = a.force_and_moment(kin, point, flow)   # no strip flow: another specialised loop
+    rb2 = b.evaluate(kin, flow, None, point)
+    np.testing.assert_allclose(fb, rb2.force_total, rtol=1e-12, atol=1e-12 * np.abs(rb2.force_total).max())
+    np.testing.assert_allclose(mb, rb2.moment_point, rtol=1e-12, atol=1e-12 * np.abs(rb2.moment_point).max())
     np.testing.assert_allclose(ra.moment_about(point), ra.moment_point, rtol=1e-12, atol=1e-15)
 
 
@@ -310,3 +314,33 @@ def test_bad_shapes_are_reported(params):
     k = stroke_kinematics(0.0, 80.0, 0.0, 0.0)
     with pytest.raises(ValueError, match=r'origin has shape .*expected'):
         system.evaluate(k)
+
+
+@pytest.mark.parametrize('batch', [None, 3])
+def test_packed_kinematics_and_reused_buffers(params, batch):
+    """Kinematics filled in place (new_kinematics) give the same result as plain arrays; with
+    reuse_buffers the next call overwrites the result unless it was copied."""
+    rng = np.random.default_rng(4)
+    surfs = [load_authors_surface('wing'), load_authors_surface('tail_vertical')]
+    system = AeroSystem(surfs, params, reuse_buffers=True)
+    plain = AeroSystem(surfs, params)
+    B = 1 if batch is None else batch
+    kin = random_kinematics(rng, B, 2)
+    if batch is None:
+        kin = SurfaceKinematics(*[None if a is None else a[0] for a in kin])
+    packed = system.new_kinematics(batch)
+    for name in ('origin', 'R', 'v', 'omega', 'acc', 'omega_dot'):
+        getattr(packed, name)[...] = getattr(kin, name)
+    flow = rng.normal(size=packed.free_flow.shape)
+    packed.free_flow[...] = flow
+    packed.point[...] = packed.origin
+    first = system.evaluate(packed)
+    ref = plain.evaluate(kin, free_flow=flow)
+    for key in AeroResult.PER_STRIP + AeroResult.PER_SURFACE:
+        np.testing.assert_allclose(getattr(first, key), getattr(ref, key), rtol=1e-12, atol=1e-15)
+    kept = first.copy()
+    packed.v[...] += 1.0
+    second = system.evaluate(packed)
+    assert second is first                                   # same buffers, overwritten
+    assert not np.allclose(kept.force_total, second.force_total)
+    np.testing.assert_allclose(kept.force_total, ref.force_total, rtol=1e-12, atol=1e-15)

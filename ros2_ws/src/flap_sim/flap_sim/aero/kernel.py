@@ -25,8 +25,27 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 _PI = math.pi
+_TAN_PI_8 = math.tan(math.pi / 8)
+
+
+def _atan_coefficients(degree: int = 10) -> np.ndarray:
+    """Monomial coefficients in u = t^2 of atan(t)/t on |t| <= tan(pi/8), from a Chebyshev
+    interpolant (max error ~7e-16 rad): a branch-free atan the compiler can vectorise (no SVML)."""
+    from numpy.polynomial import Chebyshev, Polynomial
+    u_max = _TAN_PI_8 ** 2
+
+    def f(u):
+        r = np.sqrt(np.maximum(u, 1e-300))
+        return np.where(u > 0, np.arctan(r) / r, 1.0)
+    cheb = Chebyshev.interpolate(f, degree, domain=[0.0, u_max])
+    return np.ascontiguousarray(cheb.convert(kind=Polynomial, domain=[-1, 1], window=[-1, 1]).coef)
+
+
+ATAN_COEFFS = _atan_coefficients()
+
 
 # kinematics columns
 K_ORIGIN, K_R, K_V, K_OMEGA, K_ACC, K_OMEGA_DOT, K_COM, K_V_COM, K_FLOW, K_POINT = 0, 3, 12, 15, 18, 21, 24, 27, 30, 33
@@ -42,14 +61,144 @@ P_RHO, P_C_R, P_HARM, P_COP_R, P_COP_A, P_MIN_SPEED = 0, 1, 2, 10, 11, 12
 PARAM_COLS = 13
 
 
-@numba.njit(cache=True, nogil=True, error_model='numpy')
-def blade_elements(pb, chord, width, start, axes, prm, lee_form, mirror_angle, authors,
+def _make_surface_strips(has_strip_flow, per_strip, lee_form):
+    """A compiled loop over the strips lo:hi of one surface of one robot, specialised for the given
+    flags (compile-time constants, so LLVM vectorises the Lee-form loops): per-strip outputs into o
+    (STRIP_COLS, M) if per_strip, and returns the sums (force c/n, lift c/n, moment in the surface
+    basis). sc: the surface's scalars (see blade_elements). The loop body is written out in full
+    (no helper calls) so that LLVM sees one straight-line body of selects it can vectorise."""
+
+    @numba.njit(error_model='numpy', fastmath={'reassoc', 'contract'})
+    def surface_strips(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co):
+        (U0, U1, U2, w0, w1, w2, a1, a2, K10, K11, K12, K20, K21, K22, sx, sy, sz, cx, cy, cz,
+         nx, ny, nz, ox, oy, oz, rho, c_r, cop_r, cop_a, min2, l0, l1, l2, l3, d0, d1, d2, d3) = sc
+        tfc = 0.0; tfn = 0.0; tlc = 0.0; tln = 0.0
+        tm0 = 0.0; tm1 = 0.0; tm2 = 0.0
+        for i in range(lo, hi):
+            p0 = pbT[0, i]; p1 = pbT[1, i]; p2 = pbT[2, i]
+            if has_strip_flow:
+                fx = fm[i, 0]; fy = fm[i, 1]; fz = fm[i, 2]
+                f0 = fx * sx + fy * sy + fz * sz
+                f1 = fx * cx + fy * cy + fz * cz
+                f2 = fx * nx + fy * ny + fz * nz
+            else:
+                f0 = 0.0; f1 = 0.0; f2 = 0.0
+            # relative flow at the strip point d = (p0, p1, p2) (surface basis) and its rate
+            z = U0 - (w1 * p2 - w2 * p1) + f0
+            x = U1 - (w2 * p0 - w0 * p2) + f1
+            y = U2 - (w0 * p1 - w1 * p0) + f2
+            pa1 = a1 + K10 * p0 + K11 * p1 + K12 * p2
+            pa2 = a2 + K20 * p0 + K21 * p1 + K22 * p2
+            xd = -pa1 - w2 * z + w0 * y
+            yd = -pa2 + w1 * z - w0 * x
+            c = chord[i]
+            dr = width[i]
+            u2 = x * x + y * y
+            moving = u2 > min2
+            u2s = u2 if moving else 1.0
+            u = math.sqrt(u2s)
+            inv = 1.0 / u2s
+            ay = abs(y)
+            sg = 1.0 if y >= 0.0 else -1.0
+            # alpha = atan2(|y|, x) in [0, pi], branch-free (selects only, so the loop vectorises)
+            ax = abs(x)
+            big = max(ay, ax)
+            small = min(ay, ax)
+            t = small / (big if big > 0.0 else 1.0)
+            red = t > _TAN_PI_8
+            tr = (t - 1.0) / (t + 1.0)
+            t2 = tr if red else t
+            uu = t2 * t2
+            h = co[10]
+            h = h * uu + co[9]
+            h = h * uu + co[8]
+            h = h * uu + co[7]
+            h = h * uu + co[6]
+            h = h * uu + co[5]
+            h = h * uu + co[4]
+            h = h * uu + co[3]
+            h = h * uu + co[2]
+            h = h * uu + co[1]
+            h = h * uu + co[0]
+            r = t2 * h + (0.25 * _PI if red else 0.0)
+            r_swap = 0.5 * _PI - r
+            r = r_swap if ay > ax else r
+            r_neg = _PI - r
+            alpha = r_neg if x < 0.0 else r
+            if lee_form:
+                # C_L = l1 sin 2alpha, C_D = d0 - d1 cos 2alpha from x, y (symmetric about pi/2 already)
+                c_l = l1 * 2.0 * ay * x * inv
+                c_d = d0 - d1 * (x * x - y * y) * inv
+            else:
+                mirrored = alpha > 0.5 * _PI
+                am_ = _PI - alpha if mirrored else alpha
+                c_l = l0 + l1 * math.sin(l2 * am_ + l3)
+                c_l = -c_l if mirrored else c_l
+                c_d = d0 - d1 * math.cos(d2 * am_ + d3)
+            td = (x * yd - y * xd) * inv
+            q = 0.5 * rho * c * dr * u
+            kl = q * c_l * sg
+            kd = q * c_d
+            fmv = 1.0 if moving else 0.0
+            flc = -kl * y * fmv
+            fln = kl * x * fmv
+            fdc = kd * x * fmv
+            fdn = kd * y * fmv
+            frn = rho * c * c * c_r * u * td * dr * fmv
+            am = 0.25 * _PI * rho * c * c * dr * yd
+            alpha = alpha if moving else 0.0
+            td = td if moving else 0.0
+            ad = sg * td
+            flip = mirror_angle & (alpha > 0.5 * _PI)       # bitwise: a select, not a branch
+            d_t = ((_PI - alpha) if flip else alpha) * (1.0 / _PI)
+            f_c = flc + fdc
+            f_n = fln + fdn + frn + am
+            m0 = p1 * f_n - p2 * f_c + c * (d_t * (fln + fdn) + cop_r * frn + cop_a * am)
+            m1 = -p0 * f_n
+            m2 = p0 * f_c
+            tfc += f_c; tfn += f_n; tlc += flc; tln += fln
+            tm0 += m0; tm1 += m1; tm2 += m2
+            if per_strip:
+                dx = p0 * sx + p1 * cx + p2 * nx
+                dy = p0 * sy + p1 * cy + p2 * ny
+                dz = p0 * sz + p1 * cz + p2 * nz
+                o[0, i] = ox + dx; o[1, i] = oy + dy; o[2, i] = oz + dz
+                o[3, i] = x * cx + y * nx; o[4, i] = x * cy + y * ny; o[5, i] = x * cz + y * nz
+                o[6, i] = alpha
+                o[7, i] = ad
+                o[8, i] = d_t
+                o[9, i] = flc * cx + fln * nx; o[10, i] = flc * cy + fln * ny; o[11, i] = flc * cz + fln * nz
+                o[12, i] = fdc * cx + fdn * nx; o[13, i] = fdc * cy + fdn * ny; o[14, i] = fdc * cz + fdn * nz
+                o[15, i] = frn * nx; o[16, i] = frn * ny; o[17, i] = frn * nz
+                o[18, i] = am * nx; o[19, i] = am * ny; o[20, i] = am * nz
+                o[21, i] = m0 * sx + m1 * cx + m2 * nx
+                o[22, i] = m0 * sy + m1 * cy + m2 * ny
+                o[23, i] = m0 * sz + m1 * cz + m2 * nz
+        return tfc, tfn, tlc, tln, tm0, tm1, tm2
+
+    return surface_strips
+
+
+# (lee_form, per_strip, has_strip_flow) -> specialised loop
+_S_LEE_PS_NF = _make_surface_strips(False, True, True)
+_S_LEE_PS_SF = _make_surface_strips(True, True, True)
+_S_LEE_TO_NF = _make_surface_strips(False, False, True)
+_S_LEE_TO_SF = _make_surface_strips(True, False, True)
+_S_GEN_PS_NF = _make_surface_strips(False, True, False)
+_S_GEN_PS_SF = _make_surface_strips(True, True, False)
+_S_GEN_TO_NF = _make_surface_strips(False, False, False)
+_S_GEN_TO_SF = _make_surface_strips(True, False, False)
+
+
+@numba.njit(cache=True, nogil=True, error_model='numpy', fastmath={'reassoc', 'contract'})
+def blade_elements(pbT, chord, width, start, axes, prm, co, lee_form, mirror_angle, authors,
                    kin, flow_m, has_strip_flow, point_given, out_strip, out_surf, per_strip):
-    """pb (M, 3): strip points in their surface basis (span, chord, normal components); chord, width
+    """pbT (3, M): strip points in their surface basis (span, chord, normal components); chord, width
     (M,); start (S + 1,); axes (S, 3, 3): rows = span, chord, normal axis in the surface frame;
-    prm (PARAM_COLS,); kin (B, S, KIN_COLS); flow_m (B, M, 3) used if has_strip_flow; point column
-    used if point_given (else the origin); out_strip (B, M, STRIP_COLS) written if per_strip;
-    out_surf (B, S, SURF_COLS)."""
+    prm (PARAM_COLS,); co: atan coefficients; kin (B, S, KIN_COLS); flow_m (B, M, 3) used if
+    has_strip_flow; point column used if point_given (else the origin); out_strip
+    (B, STRIP_COLS, M) written if per_strip; out_surf (B, S, SURF_COLS).
+    fastmath: only reassociation (vectorised sums over strips) and fused multiply-add."""
     n_b = kin.shape[0]
     n_s = kin.shape[1]
     rho = prm[P_RHO]
@@ -59,12 +208,12 @@ def blade_elements(pb, chord, width, start, axes, prm, lee_form, mirror_angle, a
     cop_r = prm[P_COP_R]
     cop_a = prm[P_COP_A]
     min2 = prm[P_MIN_SPEED] * prm[P_MIN_SPEED]
-    half_pi = 0.5 * _PI
-    inv_pi = 1.0 / _PI
     for b in range(n_b):
+        fm = flow_m[b if has_strip_flow else 0]
+        o = out_strip[b if per_strip else 0]
         for s in range(n_s):
             k = kin[b, s]
-            # world basis vectors e0 = n_S, e1 = c_hat, e2 = n (columns of R times surface axes)
+            # world basis vectors e0 = n_S, e1 = c_hat, e2 = n (R times the surface axes)
             e = axes[s]
             sx = k[3] * e[0, 0] + k[4] * e[0, 1] + k[5] * e[0, 2]
             sy = k[6] * e[0, 0] + k[7] * e[0, 1] + k[8] * e[0, 2]
@@ -98,83 +247,32 @@ def blade_elements(pb, chord, width, start, axes, prm, lee_form, mirror_angle, a
                 q0 = ex * sx + ey * sy + ez * sz; q1 = ex * cx + ey * cy + ez * cz; q2 = ex * nx + ey * ny + ez * nz
                 a1 += K10 * q0 + K11 * q1 + K12 * q2
                 a2 += K20 * q0 + K21 * q1 + K22 * q2
-            tfc = 0.0; tfn = 0.0; tlc = 0.0; tln = 0.0
-            tm0 = 0.0; tm1 = 0.0; tm2 = 0.0
-            for i in range(start[s], start[s + 1]):
-                p0 = pb[i, 0]; p1 = pb[i, 1]; p2 = pb[i, 2]
-                z = U0 - (w1 * p2 - w2 * p1)
-                x = U1 - (w2 * p0 - w0 * p2)
-                y = U2 - (w0 * p1 - w1 * p0)
-                if has_strip_flow:
-                    fx = flow_m[b, i, 0]; fy = flow_m[b, i, 1]; fz = flow_m[b, i, 2]
-                    z += fx * sx + fy * sy + fz * sz
-                    x += fx * cx + fy * cy + fz * cz
-                    y += fx * nx + fy * ny + fz * nz
-                pa1 = a1 + K10 * p0 + K11 * p1 + K12 * p2
-                pa2 = a2 + K20 * p0 + K21 * p1 + K22 * p2
-                xd = -pa1 - w2 * z + w0 * y
-                yd = -pa2 + w1 * z - w0 * x
-                c = chord[i]
-                dr = width[i]
-                sg = 1.0 if y >= 0.0 else -1.0
-                u2 = x * x + y * y
-                am = 0.25 * _PI * rho * c * c * dr * yd
-                if u2 > min2:
-                    u = math.sqrt(u2)
-                    inv_u2 = 1.0 / u2
-                    ay = abs(y)
-                    alpha = math.atan2(ay, x)
-                    td = (x * yd - y * xd) * inv_u2
-                    if lee_form:
-                        # sin 2alpha = 2|y|x/u^2, cos 2alpha = (x^2 - y^2)/u^2 (already symmetric about pi/2)
-                        c_l = l1 * 2.0 * ay * x * inv_u2
-                        c_d = d0 - d1 * (x * x - y * y) * inv_u2
-                    elif alpha > half_pi:
-                        am_ = _PI - alpha
-                        c_l = -(l0 + l1 * math.sin(l2 * am_ + l3))
-                        c_d = d0 - d1 * math.cos(d2 * am_ + d3)
-                    else:
-                        c_l = l0 + l1 * math.sin(l2 * alpha + l3)
-                        c_d = d0 - d1 * math.cos(d2 * alpha + d3)
-                    q = 0.5 * rho * c * dr * u
-                    kl = q * c_l * sg
-                    kd = q * c_d
-                    flc = -kl * y; fln = kl * x        # lift in (c_hat, n)
-                    fdc = kd * x; fdn = kd * y         # drag in (c_hat, n)
-                    frn = rho * c * c * c_r * u * td * dr
-                    if mirror_angle and alpha > half_pi:
-                        d_t = (_PI - alpha) * inv_pi
-                    else:
-                        d_t = alpha * inv_pi
-                else:
-                    alpha = 0.0
-                    td = 0.0
-                    flc = 0.0; fln = 0.0; fdc = 0.0; fdn = 0.0; frn = 0.0
-                    d_t = 0.0
-                f_c = flc + fdc
-                f_n = fln + fdn + frn + am
-                m0 = p1 * f_n - p2 * f_c + c * (d_t * (fln + fdn) + cop_r * frn + cop_a * am)
-                m1 = -p0 * f_n
-                m2 = p0 * f_c
-                tfc += f_c; tfn += f_n; tlc += flc; tln += fln
-                tm0 += m0; tm1 += m1; tm2 += m2
+            lo = start[s]
+            hi = start[s + 1]
+            # (a tuple: CPython passes calls with more than 30 arguments as *args, which numba cannot inline)
+            sc = (U0, U1, U2, w0, w1, w2, a1, a2, K10, K11, K12, K20, K21, K22, sx, sy, sz, cx, cy, cz,
+                  nx, ny, nz, ox, oy, oz, rho, c_r, cop_r, cop_a, min2, l0, l1, l2, l3, d0, d1, d2, d3)
+            # one specialised loop per case
+            if lee_form:
                 if per_strip:
-                    o = out_strip[b, i]
-                    dx = p0 * sx + p1 * cx + p2 * nx
-                    dy = p0 * sy + p1 * cy + p2 * ny
-                    dz = p0 * sz + p1 * cz + p2 * nz
-                    o[0] = ox + dx; o[1] = oy + dy; o[2] = oz + dz
-                    o[3] = x * cx + y * nx; o[4] = x * cy + y * ny; o[5] = x * cz + y * nz
-                    o[6] = alpha
-                    o[7] = sg * td
-                    o[8] = d_t
-                    o[9] = flc * cx + fln * nx; o[10] = flc * cy + fln * ny; o[11] = flc * cz + fln * nz
-                    o[12] = fdc * cx + fdn * nx; o[13] = fdc * cy + fdn * ny; o[14] = fdc * cz + fdn * nz
-                    o[15] = frn * nx; o[16] = frn * ny; o[17] = frn * nz
-                    o[18] = am * nx; o[19] = am * ny; o[20] = am * nz
-                    o[21] = m0 * sx + m1 * cx + m2 * nx
-                    o[22] = m0 * sy + m1 * cy + m2 * ny
-                    o[23] = m0 * sz + m1 * cz + m2 * nz
+                    if has_strip_flow:
+                        t = _S_LEE_PS_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                    else:
+                        t = _S_LEE_PS_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                elif has_strip_flow:
+                    t = _S_LEE_TO_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                else:
+                    t = _S_LEE_TO_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+            elif per_strip:
+                if has_strip_flow:
+                    t = _S_GEN_PS_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                else:
+                    t = _S_GEN_PS_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+            elif has_strip_flow:
+                t = _S_GEN_TO_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+            else:
+                t = _S_GEN_TO_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+            tfc, tfn, tlc, tln, tm0, tm1, tm2 = t
             r = out_surf[b, s]
             Fx = tfc * cx + tfn * nx; Fy = tfc * cy + tfn * ny; Fz = tfc * cz + tfn * nz
             Mx = tm0 * sx + tm1 * cx + tm2 * nx

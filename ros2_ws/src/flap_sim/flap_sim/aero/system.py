@@ -61,6 +61,15 @@ class SystemGeometry:
     axes: np.ndarray            # (S, 3, 3) rows: span, chord, normal axis (surface frame)
     point_basis: np.ndarray     # (M, 3) strip points' components along span, chord, normal axis
 
+    @property
+    def point_basis_t(self) -> np.ndarray:
+        """(3, M) C-contiguous copy of point_basis (the kernel's layout)."""
+        t = self.__dict__.get('_pbt')
+        if t is None:
+            t = np.ascontiguousarray(self.point_basis.T)
+            object.__setattr__(self, '_pbt', t)
+        return t
+
     @classmethod
     def from_surfaces(cls, surfaces: Sequence[StripGeometry]) -> 'SystemGeometry':
         counts = [g.n_strips for g in surfaces]
@@ -151,7 +160,7 @@ class AeroResult:
         self._system = system
         self.batched = batched
         self._origin = origin
-        self._strip = strip          # packed (B, M, STRIP_COLS) or None
+        self._strip = strip          # packed (B, STRIP_COLS, M) or None
         self._surf = surf            # packed (B, S, SURF_COLS)
         self._arrays = {} if arrays is None else dict(arrays)
         self._derived: dict = {}
@@ -165,8 +174,8 @@ class AeroResult:
         if self._strip is None:
             return None
         if name in _FIELD_INDEX:
-            col, n = _FIELD_INDEX[name]
-            return self._strip[..., col] if n == 0 else self._strip[..., col:col + n]
+            col, n = _FIELD_INDEX[name]       # packed (B, STRIP_COLS, M)
+            return self._strip[:, col, :] if n == 0 else self._strip[:, col:col + n, :].transpose(0, 2, 1)
         return self._derive(name)
 
     def _derive(self, name):
@@ -345,11 +354,12 @@ class AeroSystem:
         if cached is not None:
             out_strip, out_surf, result = cached
         else:
-            out_strip = np.empty((B, M, K.STRIP_COLS) if per_strip else (1, 1, K.STRIP_COLS))
+            out_strip = np.empty((B, K.STRIP_COLS, M) if per_strip else (1, K.STRIP_COLS, 1))
             out_surf = np.empty((B, S, K.SURF_COLS))
             result = None
         g, p = self.geometry, self.kparams
-        K.blade_elements(g.point_basis, g.chord, g.width, g.start, g.axes, p.packed, p.lee_form, p.cop_mirror_angle,
+        K.blade_elements(g.point_basis_t, g.chord, g.width, g.start, g.axes, p.packed, K.ATAN_COEFFS, p.lee_form,
+                         p.cop_mirror_angle,
                          p.authors_velocity, packed, fm, strip_flow is not None, point_given, out_strip, out_surf,
                          per_strip)
         if result is None:
