@@ -17,6 +17,7 @@ def render(bag, out, *extra):
                           capture_output=True, text=True, timeout=240, env=env)
 
 
+@pytest.mark.slow
 def test_render_of_a_real_flight_gives_non_blank_frames(imported_tau3, tmp_path):
     r = render(imported_tau3, tmp_path / 'r', '--start', '8', '--duration', '0.4', '--fps', '5')
     assert r.returncode == 0, r.stderr

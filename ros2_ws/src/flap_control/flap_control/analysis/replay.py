@@ -78,6 +78,8 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
 
     def emit(items, t_ns):
         for topic, msg in items:
+            if hasattr(msg, 'to_msg'):       # flap_control's in-process command -> its JointState
+                msg = msg.to_msg()
             replayed.append((t_ns, topic, msg))
 
     with BagWriter(out_dir, name=out_dir.name, overwrite=True) as bag:
