@@ -11,7 +11,8 @@ sweep:
       task: a
       attitude_controller: tau3
       ground: {enabled: false}
-      publish: {aero_elements: 0 Hz, aero_markers: 0 Hz}
+      # Topics the metrics do not read are off: writing them costs more than the physics.
+      publish: {aero_elements: 0 Hz, aero_markers: 0 Hz, clock: 0 Hz, joint_states: 0 Hz, induced_velocity: 0 Hz, status: 0 Hz}
   draws: 8
   parameters:
     control.attitude_node.k_R: {distribution: uniform, low: 1.0, high: 3.0}

@@ -16,7 +16,8 @@ sweep:
       attitude_controller: tau3
       ground: {enabled: false}
       sensor_noise: true
-      publish: {aero_elements: 0 Hz, aero_markers: 0 Hz}   # per-strip clouds are not scored here
+      # Topics the metrics do not read are off: writing them costs more than the physics.
+      publish: {aero_elements: 0 Hz, aero_markers: 0 Hz, clock: 0 Hz, joint_states: 0 Hz, induced_velocity: 0 Hz, status: 0 Hz}
   design: grid
   draws: 1
   parameters:

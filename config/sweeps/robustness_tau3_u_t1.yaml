@@ -18,7 +18,8 @@ sweep:
       trajectory_controller: u_t1
       ground: {enabled: true, end_on_contact: true}
       sensor_noise: true
-      publish: {aero_elements: 0 Hz, aero_markers: 0 Hz}
+      # Topics the metrics do not read are off: writing them costs more than the physics.
+      publish: {aero_elements: 0 Hz, aero_markers: 0 Hz, clock: 0 Hz, joint_states: 0 Hz, induced_velocity: 0 Hz, status: 0 Hz}
   draws: 200
   parameters:
     wind_speed_m_s: {distribution: uniform, low: 0.0, high: 1.0, to_scenario: false}
