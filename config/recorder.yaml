@@ -11,3 +11,4 @@ recorder:
     chunk_period_s: 0.5         # s (wall), longest a chunk stays open: bounds the loss on SIGKILL
     chunk_size_bytes: 1048576   # bytes (uncompressed), a chunk closes at this size
     drain_s: 0.3                # s (wall) spent receiving in-flight messages after SIGINT/SIGTERM
+    presubscribe_contract: true # subscribe to the contract's topics at start (their first messages are kept)

@@ -228,6 +228,7 @@ def test_kill9_of_the_recorder_loses_about_a_second_at_most(tmp_path):
     assert len(a['/chatter']) == len(b['/chatter']) == n
 
 
+@pytest.mark.slow
 def test_kill9_of_the_launcher_takes_the_nodes_with_it(tmp_path):
     g = graph(tmp_path, """\
   - {name: forever, package: flap_msgs_py, executable: talker, parameters: [{count: 0, rate_hz: 20.0}]}
@@ -295,6 +296,7 @@ time.sleep(600)
 '''
 
 
+@pytest.mark.slow
 def test_stubborn_node_and_its_children_are_killed(tmp_path, monkeypatch):
     """SIGINT -> SIGTERM -> SIGKILL escalation, and the node's own children go with its process group."""
     prefix = tmp_path / 'prefix'
@@ -321,6 +323,7 @@ def test_stubborn_node_and_its_children_are_killed(tmp_path, monkeypatch):
     assert_all_gone(list(run.pids().values()) + [grandchild])
 
 
+@pytest.mark.slow
 def test_recorder_follows_a_best_effort_publisher_that_appears_later(tmp_path):
     g = graph(tmp_path, """\
   - {name: rel, package: flap_msgs_py, executable: talker,
@@ -343,6 +346,7 @@ def test_recorder_follows_a_best_effort_publisher_that_appears_later(tmp_path):
     assert any(d.startswith('rel ') for d in data)
 
 
+@pytest.mark.slow
 def test_recorder_logs_simulation_time_under_use_sim_time(tmp_path):
     """With use_sim_time the log time is the /clock time at receipt (the embedded runner's time base)."""
     from mcap.reader import make_reader

@@ -6,6 +6,9 @@
 Every `discovery_period_s` it lists the graph's topics and subscribes to each new one (matching
 include_regex, not exclude_regex) as raw CDR bytes, with a QoS every publisher can serve: best effort
 if any publisher offers best effort (else reliable), durability volatile, keep last `queue_depth`.
+With presubscribe_contract it subscribes to the contract's topics (flap_msgs_py.contract, with their
+QoS class) at start, so their first messages are not lost to discovery; a later best-effort
+publisher or a different type on such a topic makes it resubscribe.
 Messages go through `flap_msgs_py.bag.BagWriter` unchanged, with the publishers' offered QoS
 profiles in the channel metadata.
 
@@ -29,6 +32,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from flap_msgs_py.config import ConfigError, Field, config_path, ros_parameters, validate
+from flap_msgs_py.contract import ALL_TOPICS
 from flap_msgs_py.env import ensure_local_dds
 
 NODE_NAME = 'recorder'
@@ -44,6 +48,7 @@ SCHEMA = {
     'chunk_period_s': Field(float, unit='s', range=(0.01, 60.0)),
     'chunk_size_bytes': Field(int, range=(1024, 1 << 30)),
     'drain_s': Field(float, unit='s', range=(0.0, 10.0)),
+    'presubscribe_contract': Field(bool),
 }
 
 
@@ -100,15 +105,24 @@ def run(args: list[str] | None = None) -> int:
             self._subs: dict[str, object] = {}
             self._skipped: set[str] = set()
             self._reliable: dict[str, bool] = {}
+            self._types: dict[str, str] = {}
             self.drain_s = p['drain_s']
             self.create_timer(p['discovery_period_s'], self.discover)
             self.create_timer(min(p['chunk_period_s'], 0.5) / 2.0, self.writer.flush_if_due)
+            if p['presubscribe_contract']:
+                self.presubscribe()
             self.discover()
 
         def _wanted(self, topic: str) -> bool:
             if self._include is not None and not self._include.search(topic):
                 return False
             return not (self._exclude is not None and self._exclude.search(topic))
+
+        def presubscribe(self) -> None:
+            """Subscribe to the contract's topics before they are discovered (no first messages lost)."""
+            for t in ALL_TOPICS:
+                if self._wanted(t.name) and t.name not in self._subs:
+                    self._subscribe(t.name, t.type, best_effort=t.qos == 'sensor', why='contract topic')
 
         def discover(self) -> None:
             for topic, types in self.get_topic_names_and_types():
@@ -117,42 +131,47 @@ def run(args: list[str] | None = None) -> int:
                 pubs = self.get_publishers_info_by_topic(topic)
                 if not pubs:
                     continue  # known only from subscribers: wait for a publisher
+                best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in pubs)
                 if topic in self._subs:
-                    # a best-effort publisher that came later cannot serve a reliable subscription
-                    if (self._reliable[topic] and any(
-                            i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in pubs)):
-                        self.destroy_subscription(self._subs.pop(topic))
+                    if self._types[topic] not in types and topic not in self.writer.topic_counts():
+                        self.get_logger().warning(f'{topic} carries {types}, not {self._types[topic]}: resubscribing')
+                    elif self._reliable[topic] and best_effort:
+                        # a best-effort publisher cannot serve a reliable subscription
                         self.get_logger().info(f'{topic}: a best-effort publisher appeared; resubscribing best effort')
                     else:
                         continue
-                type_name = types[0]
+                    self.destroy_subscription(self._subs.pop(topic))
                 if len(types) > 1:
-                    self.get_logger().warning(f'{topic} carries several types {types}; recording {type_name}')
-                try:
-                    cls = message_class(type_name)
-                    message_definition(type_name)     # the schema must be buildable before the first message
-                except BagError as exc:
-                    self.get_logger().error(f'not recording {topic}: {exc}')
-                    self._skipped.add(topic)
-                    continue
-                offered = [i.qos_profile for i in pubs]
-                best_effort = any(q.reliability == ReliabilityPolicy.BEST_EFFORT for q in offered)
-                qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self._depth,
-                                 reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.VOLATILE)
-                self._reliable[topic] = not best_effort
-                self._subs[topic] = self.create_subscription(
-                    cls, topic, self._callback(topic, type_name, offered), qos, raw=True)
-                self.get_logger().info(f'recording {topic} [{type_name}] '
-                                       f'({"best effort" if best_effort else "reliable"})')
+                    self.get_logger().warning(f'{topic} carries several types {types}; recording {types[0]}')
+                self._subscribe(topic, types[0], best_effort)
 
-        def _callback(self, topic: str, type_name: str, offered: list):
+        def _subscribe(self, topic: str, type_name: str, best_effort: bool, why: str = '') -> None:
+            try:
+                cls = message_class(type_name)
+                message_definition(type_name)     # the schema must be buildable before the first message
+            except BagError as exc:
+                self.get_logger().error(f'not recording {topic}: {exc}')
+                self._skipped.add(topic)
+                return
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self._depth,
+                             reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+            self._reliable[topic] = not best_effort
+            self._types[topic] = type_name
+            self._subs[topic] = self.create_subscription(cls, topic, self._callback(topic, type_name), qos, raw=True)
+            self.get_logger().info(f'recording {topic} [{type_name}] ({"best effort" if best_effort else "reliable"})'
+                                   + (f' ({why})' if why else ''))
+
+        def _callback(self, topic: str, type_name: str):
             write = self.writer.write_serialized
             clock = self.get_clock()
+            offered: list = []
 
             def on_message(data: bytes, info) -> None:
+                if not offered:   # the publishers' QoS, looked up once, for the channel metadata
+                    offered.extend(i.qos_profile for i in self.get_publishers_info_by_topic(topic))
                 source = info.get('source_timestamp') if isinstance(info, dict) else None
-                write(topic, type_name, data, clock.now().nanoseconds, offered_qos=offered,
+                write(topic, type_name, data, clock.now().nanoseconds, offered_qos=offered or None,
                       publish_time_ns=source)
             return on_message
 
