@@ -201,7 +201,7 @@ def plot_stroke_forces(phase_cycles: np.ndarray, clouds: Sequence[np.ndarray], t
         if all(comp in c for c in comps) and comps:
             tot = np.array([c[comp].sum(axis=0) for c in comps])
             for k, a in enumerate('xyz'):
-                ax.plot(ph, tot[:, k], lw=1.0, label=f'{a}')
+                ax.plot(ph, tot[:, k], lw=1.0, marker='.', ms=3, label=f'{a}')
             ax.plot(ph, np.linalg.norm(tot, axis=1), lw=1.2, color='k', ls='--', label='|F|')
             ax.legend(fontsize=8, ncol=4)
         else:

@@ -67,7 +67,18 @@ def build_figures(run: RunData, result: dict) -> dict:
             figs['stroke_forces'] = P.plot_stroke_forces(M.stroke_phase(tt, freq.t_s, freq['value']),
                                                          [c[1] for c in clouds], title=label)
         else:
-            figs['stroke_forces'] = 'no whole stroke cycle covered by element messages'
+            # elements published slower than the stroke: fold every message of the window onto one
+            # cycle by its stroke phase (mod 1)
+            inw = (t_el >= win[0]) & (t_el <= win[1])
+            if inw.sum() >= 3:
+                clouds = read_elements(run.path, span_s=(win[0], win[1]), t0_ns=run.t0_ns)
+                tt = np.array([c[0] for c in clouds])
+                ph_f = np.mod(M.stroke_phase(tt, freq.t_s, freq['value']), 1.0)
+                order = np.argsort(ph_f)
+                figs['stroke_forces'] = P.plot_stroke_forces(ph_f[order], [clouds[i][1] for i in order],
+                                                             title=f'{label} (phase-folded over {len(clouds)} messages)')
+            else:
+                figs['stroke_forces'] = 'fewer than 3 element messages in the window'
     else:
         figs['stroke_forces'] = f'no {C.JOINT_FLAP_FREQUENCY} command: stroke phase unknown'
     fr = cfg['plots']['span_instants_fraction']
@@ -76,9 +87,23 @@ def build_figures(run: RunData, result: dict) -> dict:
     else:                          # else at fractions of the window
         instants = [win[0] + f * (win[1] - win[0]) for f in fr]
     clouds = read_elements(run.path, times_s=instants, t0_ns=run.t0_ns)
-    figs['span_distribution'] = (P.plot_span_distribution(clouds, title=label) if clouds
+    figs['span_distribution'] = (P.plot_span_distribution(clouds, surface_names(clouds), title=label) if clouds
                                  else 'no element messages near the chosen instants')
     return figs
+
+
+def surface_names(clouds) -> dict | None:
+    """{surface index: name} from the default robot description when its surface count matches the
+    cloud's (the simulator numbers surfaces in the robot's order); None otherwise."""
+    if not clouds:
+        return None
+    n = len(np.unique(P.element_surface(clouds[0][1])))
+    try:
+        from flap_sim.robot import load_robot
+        names = [s.name for s in load_robot(None).surfaces]
+    except Exception:   # noqa: BLE001 - labels only
+        return None
+    return dict(enumerate(names)) if len(names) == n else None
 
 
 def whole_cycle_near(phase_cycles: np.ndarray, t_s: np.ndarray, at_s: float, min_samples: int = 3):
