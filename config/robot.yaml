@@ -163,8 +163,8 @@ robot:
   # IMU at the torso origin (body frame = IMU frame, contract FRAME_IMU).
   imu_site: {body: torso, pos: [0.0, 0.0, 0.0]}
   flight:
-    # PLACEHOLDER until the trim study (flap study trim) writes the value back: MODEL.md section 1
-    # estimates that this wing table lifts the robot near 19 Hz with strip-point velocities (not the
-    # paper's ~11 Hz; see the hover-frequency warning there). Band = f_hover - 2 .. f_hover + 4 Hz.
-    f_hover: 19.0 Hz
-    frequency_band: [17.0, 23.0]     # Hz
+    # Found by the trim study (flap study trim --robot xwing --strip-velocity strip_point, 2026-12-13T14:45Z): mean thrust = weight
+    # (0.264723 N) at zero bias, body fixed, strip velocity strip_point.
+    # Band = f_hover - 2 .. f_hover + 4 Hz (MODEL.md section 1).
+    f_hover: 11.688 Hz
+    frequency_band: [9.688, 15.688]     # Hz

@@ -39,5 +39,6 @@ studies:
     freq_min_hz: 5.0               # Hz: thrust-vs-weight report from 5 ...
     freq_max_hz: 25.0              # Hz: ... to 25 Hz
     freq_step_hz: 1.0              # Hz
+    search_max_hz: 60.0            # Hz: if thrust stays below the weight, the grid extends up to here
     band_below_hz: 2.0             # Hz: controller band = f_hover - band_below ...
     band_above_hz: 4.0             # Hz: ... f_hover + band_above (MODEL.md section 1)

@@ -6,14 +6,15 @@
 #
 # THE NUMBERS ARE ILLUSTRATIVE (published-like, not any robot's measured data): 12.0 g total,
 # wing length 70 mm, max chord 25 mm (mean 21.9 mm, area 1.53e-3 m^2 per wing, aspect ratio 3.2),
-# stroke 150 deg peak-to-peak, flapping near 30 Hz. Chosen so that quasi-steady lift
-# 0.5 rho C_L mean(phi_dot^2) sum(c r^2 dr) for two wings is of the order of the weight near 30 Hz.
+# stroke 120 deg peak-to-peak, flapping near 25-30 Hz, chosen so that the mean lift of the two
+# wings is of the order of the weight at the nominal frequency (the trim study measures it).
 # Body frame FLU (X ventral, Y left, Z up): hovering upright, the stroke plane is horizontal.
 robot:
   name: hummingbird
   description: "tailless two-wing hummingbird-style robot: each wing on its own direct-drive stroke actuator, passive pitch, no tail"
   physics:
-    timestep: 1 ms
+    timestep: 0.5 ms               # the light wing's passive pitch (natural frequency sqrt(k/I) ~ 100 Hz)
+                                   # is unstable at 1 ms (it runs through its stoppers); 0.5 ms is stable
     integrator: implicitfast
     gravity: [0.0, 0.0, -9.81]
   multibody:
@@ -63,10 +64,11 @@ robot:
         mesh: robots/hummingbird_wing.obj
         rgba: [0.85, 0.85, 0.95, 0.6]
   # Passive pitch: a torsional spring at each wing root about a fixed (unservoed) equilibrium, the
-  # wing plane vertical; stoppers at +-stop.
+  # wing plane vertical; stoppers at +-stop (60 deg: such wings rotate further than the X-wing's 45).
+  # k chosen so the pitch stays within the stoppers up to ~30 Hz (illustrative, not measured).
   passive_hinges:
-    - {joint: pitch_L, stiffness: 0.0030 N m/rad, stop: 0.7853981634 rad}
-    - {joint: pitch_R, stiffness: 0.0030 N m/rad, stop: 0.7853981634 rad}
+    - {joint: pitch_L, stiffness: 0.012 N m/rad, stop: 1.0471975512 rad}
+    - {joint: pitch_R, stiffness: 0.012 N m/rad, stop: 1.0471975512 rad}
   drives:
     cranks:
       # One direct drive per wing (each its own actuator and phase; independently commanded):
@@ -74,7 +76,7 @@ robot:
       # PD servo. The right wing mirrors the left (sign -1), so both sweep ventrally together.
       - name: stroke_left
         command: flap_frequency_left
-        amplitude: 1.3089969390 rad   # 75 deg: 150 deg peak-to-peak
+        amplitude: 1.0471975512 rad   # 60 deg: 120 deg peak-to-peak
         mean: 0.0 rad
         frequency_range: [0.0, 60.0]
         frequency_slew: 200.0         # Hz/s
@@ -84,7 +86,7 @@ robot:
           - {joint: stroke_L, sign: -1.0}
       - name: stroke_right
         command: flap_frequency_right
-        amplitude: 1.3089969390 rad
+        amplitude: 1.0471975512 rad
         mean: 0.0 rad
         frequency_range: [0.0, 60.0]
         frequency_slew: 200.0
@@ -100,6 +102,8 @@ robot:
        span_axis: [1.0, 0.0, 0.0], chord_axis: [0.0, -1.0, 0.0], induced: none}
   imu_site: {body: torso, pos: [0.0, 0.0, 0.0]}
   flight:
-    # PLACEHOLDER until `flap study trim --robot hummingbird` writes the value back.
-    f_hover: 30.0 Hz
-    frequency_band: [28.0, 34.0]     # Hz
+    # Found by the trim study (flap study trim --robot hummingbird --out /tmp/st/hb --quiet, 2026-12-13T14:43Z): mean thrust = weight
+    # (0.11772 N) at zero bias, body fixed, strip velocity strip_point.
+    # Band = f_hover - 2 .. f_hover + 4 Hz (MODEL.md section 1).
+    f_hover: 26.318 Hz
+    frequency_band: [24.318, 30.318]     # Hz

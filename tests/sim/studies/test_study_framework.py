@@ -61,14 +61,14 @@ def test_pitch_lag_detects_delay_and_sign():
     f = 12.0
     t = np.arange(0, 3 / f, 1e-4)
     w = 2 * math.pi * f
-    stroke = 0.4 * np.sin(w * t)
-    for lag_deg, sign in ((20.0, -1.0), (35.0, 1.0), (-10.0, -1.0)):
-        # deviation follows sign * stroke velocity, delayed by lag
-        dev = sign * 0.6 * np.cos(w * t - math.radians(lag_deg))
+    stroke = 0.4 * np.sin(w * t) + 0.4
+    for lag_deg, sign in ((20.0, -1.0), (60.0, 1.0), (-10.0, -1.0)):
+        dev = sign * 0.6 * np.sin(w * t - math.radians(lag_deg))
         r = pitch_lag(stroke, dev, t, f)
         assert math.degrees(r['lag_rad']) == pytest.approx(lag_deg, abs=0.1)
         assert r['sign'] == sign
         assert r['amplitude_rad'] == pytest.approx(0.6, rel=1e-3)
+        assert r['lag_s'] == pytest.approx(math.radians(lag_deg) / w, rel=1e-3)
 
 
 def test_dominant_harmonic_and_fundamental():
@@ -91,3 +91,22 @@ def test_csv_roundtrip_has_header_and_units(tmp_path):
     path = write_csv(tmp_path / 'x.csv', ['freq_hz', 'force_z_N'], [{'freq_hz': 5.0, 'force_z_N': 0.125}])
     rows = read_csv(path)
     assert list(rows[0]) == ['freq_hz', 'force_z_N'] and float(rows[0]['force_z_N']) == 0.125
+
+
+def test_flight_block_written_in_place_and_rest_kept(tmp_path, repo_root):
+    from flap_sim.robot import load_robot
+    from flap_sim.studies.trim import write_flight_block
+    src = repo_root / 'config' / 'robots' / 'hummingbird.yaml'
+    cfg = tmp_path / 'hb.yaml'
+    cfg.write_text(src.read_text())
+    snippet = {'trim': {'f_hover': 27.345, 'frequency_band': [25.345, 31.345], 'band_below': 2.0, 'band_above': 4.0,
+                        'weight': 0.1177, 'strip_velocity': 'strip_point', 'found_by': 'flap study trim',
+                        'date_utc': '2026-01-01T00:00Z'}}
+    write_flight_block(cfg, snippet)
+    r = load_robot(cfg)
+    assert r.f_hover_hz == pytest.approx(27.345) and r.frequency_band_hz == pytest.approx((25.345, 31.345))
+    src_lines = src.read_text().splitlines()
+    before = src_lines[:src_lines.index('  flight:') + 1]      # everything up to the flight block
+    after = cfg.read_text().splitlines()
+    assert after[:len(before)] == before
+    assert any('f_hover: 27.345 Hz' in ln for ln in after[len(before):])

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import shlex
 import sys
 import time
 from dataclasses import dataclass
@@ -45,7 +44,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--robot', default=None, help='robot name or config path (default: config/studies.yaml robot)')
     p.add_argument('--config', default=None, help='study parameter file (default: config/studies.yaml)')
     p.add_argument('--no-write-config', action='store_true',
-                   help="trim: don't store f_hover in the robot's trim file (snippet only)")
+                   help="trim: don't store f_hover and the band in the robot config's flight block (DIR/trim.yaml only)")
     p.add_argument('--no-bag', action='store_true', help="don't write the study's MCAP")
     p.add_argument('--quiet', action='store_true', help='no progress bar')
     return p
@@ -60,7 +59,7 @@ def make_context(name: str, params: dict, robot: str | None = None, strip_veloci
                         out_dir=Path(out_dir), jobs=jobs, progress=progress)
 
 
-def run_study(ctx: StudyContext, write_config: bool = True, bag: bool = True, command: str = '') -> StudyOutput:
+def run_study(ctx: StudyContext, write_config: bool = True, bag: bool = True) -> StudyOutput:
     """Run one study end to end; returns what it wrote."""
     t0 = time.perf_counter()
     name = ctx.name
@@ -83,6 +82,8 @@ def run_study(ctx: StudyContext, write_config: bool = True, bag: bool = True, co
     else:
         raise ValueError(f'unknown study {name!r}; choose one of {STUDIES}')
     results = run_cases(specs, jobs=ctx.jobs, progress=ctx.progress, desc=name)
+    if name == 'trim':
+        results += trim.extend_until_weight(ctx, results)
     failed = [r for r in results if isinstance(r, CaseFailure)]
     results = [r for r in results if not isinstance(r, CaseFailure)]
     for f in failed:
@@ -105,7 +106,7 @@ def run_study(ctx: StudyContext, write_config: bool = True, bag: bool = True, co
         by_case = {r.spec.label: row for r, row in zip(results, rows)}
     elif name == 'trim':
         cols, rows = trim.reduce(ctx, results)
-        cmd = command or f'flap study trim --strip-velocity {ctx.strip_velocity}'
+        cmd = f'flap study trim --robot {ctx.robot.name} --strip-velocity {ctx.strip_velocity}'
         snippet = trim.trim_snippet(ctx, rows, cmd)
         (ctx.out_dir / 'trim.yaml').write_text(
             __import__('yaml').safe_dump(snippet or {'trim': None}, sort_keys=False))
@@ -113,7 +114,7 @@ def run_study(ctx: StudyContext, write_config: bool = True, bag: bool = True, co
         summary['snippet'] = snippet
         summary['table'] = trim.thrust_table(rows, ctx.robot.weight_N)
         if snippet and write_config and ctx.strip_velocity == 'strip_point':
-            summary['trim_file'] = trim.write_trim(trim.trim_file_for(ctx.robot.config_path), snippet)
+            summary['trim_file'] = trim.write_flight_block(Path(ctx.robot.config_path), snippet)
         by_case = {r.spec.label: row for r, row in zip(results, rows)}
     else:
         extra = {'averaged_wrench': ['pitch_cmd_rad', 'yaw_cmd_rad', 'bias_left_rad', 'bias_right_rad'],
@@ -135,11 +136,10 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     params = load_study_params(args.config)
     names = (['trim'] + [s for s in STUDIES if s != 'trim']) if args.name == 'all' else [args.name]
-    command = 'flap study ' + shlex.join(list(argv) if argv is not None else sys.argv[1:])
     for name in names:
         ctx = make_context(name, params, args.robot, args.strip_velocity, args.out, args.jobs, not args.quiet)
         try:
-            out = run_study(ctx, write_config=not args.no_write_config, bag=not args.no_bag, command=command)
+            out = run_study(ctx, write_config=not args.no_write_config, bag=not args.no_bag)
         except StudyError as exc:
             print(exc, file=sys.stderr)
             return 1

@@ -69,7 +69,7 @@ def write_study_bag(out_dir: Path, name: str, results: list, rows_by_case: dict)
 
     folder = Path(out_dir) / name
     t_base = 0
-    with BagWriter(folder, name=name) as w:
+    with BagWriter(folder, name=name, overwrite=True) as w:  # a rerun replaces the study's outputs
         for res in results:
             rec = res.record
             t_rel = np.asarray(rec.get('t_s', []), dtype=float)

@@ -54,6 +54,8 @@ SCHEMA = {
         'freq_min_hz': _FREQ,
         'freq_max_hz': _FREQ,
         'freq_step_hz': _STEP,
+        'search_max_hz': Field(float, unit='Hz', range=(0.5, 1000.0),
+                               doc='extend the grid (same step) up to here until thrust reaches the weight'),
         'band_below_hz': Field(float, unit='Hz', range=(0.0, 100.0)),
         'band_above_hz': Field(float, unit='Hz', range=(0.0, 100.0)),
     },

@@ -3,7 +3,7 @@
 The paper's cases (k = 0.025 N m/rad): 10 Hz, 15 Hz, and 15 Hz with a 3 m/s wind along world z
 (+z, i.e. the air moving up past the upright robot), plus the same at the robot's hover frequency.
 Per case: the time series of the last `cycles_shown` cycles (CSV), and a summary (pitch amplitude,
-its lag behind the stroke, see signals.pitch_lag) in NAME_summary.csv.
+its lag behind the stroke angle, see signals.pitch_lag) in NAME_summary.csv.
 """
 from __future__ import annotations
 
@@ -52,14 +52,13 @@ def summarize(res) -> list[dict]:
                      'pitch_fundamental_rad': lag['fundamental_rad'],
                      'stroke_amplitude_rad': lag['stroke_amplitude_rad'],
                      'pitch_lag_rad': lag['lag_rad'], 'pitch_lag_deg': math.degrees(lag['lag_rad']),
-                     'pitch_lag_s': lag['lag_s'],
-                     'phase_to_stroke_deg': math.degrees(lag['phase_to_stroke_rad'])})
+                     'pitch_lag_s': lag['lag_s'], 'pitch_sign': lag['sign']})
     return rows
 
 
 SUMMARY_COLUMNS = ['case', 'freq_hz', 'wind_z_mps', 'wing', 'pitch_amplitude_rad', 'pitch_amplitude_deg',
                    'pitch_fundamental_rad', 'stroke_amplitude_rad', 'pitch_lag_rad', 'pitch_lag_deg',
-                   'pitch_lag_s', 'phase_to_stroke_deg']
+                   'pitch_lag_s', 'pitch_sign']
 
 
 def reduce(ctx: StudyContext, results):

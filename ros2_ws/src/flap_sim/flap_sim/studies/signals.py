@@ -52,22 +52,22 @@ def dominant_harmonic(x: np.ndarray, t_s: np.ndarray, freq_hz: float, n_harmonic
 
 
 def pitch_lag(stroke_rad: np.ndarray, pitch_dev_rad: np.ndarray, t_s: np.ndarray, freq_hz: float) -> dict:
-    """How the passive pitch deviation (pitch minus its bias) follows the stroke.
+    """How the passive pitch deviation (pitch minus its bias) follows the stroke angle.
 
-    Quasi-statically a passively pitching wing deflects in phase with the stroke velocity (it turns
-    its trailing edge back against the motion and flips at stroke reversal); a lag means the flip
-    comes after stroke reversal (delayed rotation). The sign of the deflection relative to the stroke
-    velocity depends on the hinge axis, so it is taken from the data (the sign s in {+1, -1} that
-    puts s * pitch within 90 deg of the stroke velocity).
+    Both signals are fitted with their fundamental at freq_hz (whole cycles). The sign of a pitch
+    deflection relative to the stroke depends on the hinge axis (left and right wings are mirrored),
+    so it is taken from the data: s in {+1, -1} puts s * pitch within 90 deg of the stroke. The lag
+    is the phase by which s * pitch trails the stroke angle (> 0: the pitch peaks after the stroke
+    does). Two limits bracket it: 0 deg, a deflection in phase with the stroke angle (driven by the
+    wing's inertia against the stroke acceleration), and 90 deg, in phase with the stroke velocity
+    (driven by the quasi-steady aerodynamic load; the wing flips exactly at stroke reversal).
 
-    Returns amplitude_rad (half peak-to-peak of the deviation), fundamental_rad, lag_rad (phase by
-    which the deviation trails the stroke velocity; > 0 = delayed), lag_s, phase_to_stroke_rad (phase
-    of the deviation's fundamental minus the stroke's, after the sign), sign.
+    Returns amplitude_rad (half peak-to-peak of the deviation), fundamental_rad (its fundamental's
+    amplitude), stroke_amplitude_rad, lag_rad, lag_s (lag as time), sign.
     """
     amp_s, ph_s = fundamental(stroke_rad, t_s, freq_hz)
     amp_p, ph_p = fundamental(pitch_dev_rad, t_s, freq_hz)
-    ph_vel = ph_s + math.pi / 2.0  # d/dt sin(wt + p) = w sin(wt + p + pi/2)
-    d = wrap_pi(ph_p - ph_vel)
+    d = wrap_pi(ph_p - ph_s)
     sign = 1.0
     if abs(d) > math.pi / 2.0:
         sign = -1.0
@@ -79,6 +79,5 @@ def pitch_lag(stroke_rad: np.ndarray, pitch_dev_rad: np.ndarray, t_s: np.ndarray
         'stroke_amplitude_rad': amp_s,
         'lag_rad': lag,
         'lag_s': lag / (2.0 * math.pi * freq_hz),
-        'phase_to_stroke_rad': wrap_pi(ph_p + (math.pi if sign < 0 else 0.0) - ph_s),
         'sign': sign,
     }

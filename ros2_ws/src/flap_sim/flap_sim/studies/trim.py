@@ -2,10 +2,10 @@
 thrust (body-Z aerodynamic force) equals the weight, and the controller band around it
 (f_hover - band_below .. f_hover + band_above, MODEL.md section 1), written back as a config snippet.
 
-The snippet (DIR/trim.yaml) has the robot config's `trim:` shape; `--write-config` (the default for
-the default strip velocity) also stores it in the robot's trim file config/robots/<robot>_trim.yaml,
-which the robot description reads. The authors' `wing_com_plus_offset` convention never overwrites
-the robot's trim (it is for comparison with the published figures only).
+The snippet is written to DIR/trim.yaml and (unless --no-write-config) stored in the robot
+config's `flight:` block (f_hover, frequency_band), which the controllers read. Only the default
+strip velocity (strip_point) writes the robot config: the authors' `wing_com_plus_offset`
+convention is for comparison with the published figures only.
 """
 from __future__ import annotations
 
@@ -24,6 +24,29 @@ def build(ctx: StudyContext):
     p = ctx.params['trim']
     freqs = frequency_grid(p['freq_min_hz'], p['freq_max_hz'], p['freq_step_hz'])
     return [ctx.spec(i, f'{f:g}Hz', f, params={'case': 'zero_bias'}) for i, f in enumerate(freqs)]
+
+
+def extend_until_weight(ctx: StudyContext, results) -> list:
+    """More cases above the grid (same step, up to search_max_hz) while the thrust stays below the
+    weight, so robots that hover above the report range (e.g. the hummingbird) still get f_hover."""
+    from .core import CaseResult, run_cases
+    p = ctx.params['trim']
+    done = [r for r in results if isinstance(r, CaseResult)]
+    if not done or any(float(np.mean(r.force_N[:, 2])) >= ctx.robot.weight_N for r in done):
+        return []
+    top = max(r.spec.freq_hz for r in results)
+    freqs = frequency_grid(top + p['freq_step_hz'], p['search_max_hz'], p['freq_step_hz']) \
+        if top + p['freq_step_hz'] <= p['search_max_hz'] else []
+    extra = []
+    batch = max(1, ctx.jobs or 2)
+    for k in range(0, len(freqs), batch):
+        specs = [ctx.spec(len(results) + len(extra) + i, f'{f:g}Hz', f, params={'case': 'zero_bias'})
+                 for i, f in enumerate(freqs[k:k + batch])]
+        got = run_cases(specs, jobs=ctx.jobs, progress=ctx.progress, desc='trim (extending)')
+        extra += got
+        if any(isinstance(r, CaseResult) and float(np.mean(r.force_N[:, 2])) >= ctx.robot.weight_N for r in got):
+            break
+    return extra
 
 
 def reduce(ctx: StudyContext, results):
@@ -59,6 +82,8 @@ def trim_snippet(ctx: StudyContext, rows, command: str) -> dict:
     return {'trim': {
         'f_hover': round(f_hover, 3),
         'frequency_band': band,
+        'band_below': p['band_below_hz'],
+        'band_above': p['band_above_hz'],
         'weight': round(ctx.robot.weight_N, 6),
         'strip_velocity': ctx.strip_velocity,
         'found_by': command,
@@ -66,18 +91,52 @@ def trim_snippet(ctx: StudyContext, rows, command: str) -> dict:
     }}
 
 
-def trim_file_for(robot_config_path: str) -> Path:
-    """config/robots/<robot>.yaml -> config/robots/<robot>_trim.yaml."""
-    p = Path(robot_config_path)
-    return p.with_name(p.stem + '_trim.yaml')
+def write_flight_block(robot_config: Path, snippet: dict) -> Path:
+    """Store f_hover and the band in the robot config's `flight:` block (robot.flight), in place.
 
+    Only that block is rewritten (its lines, with a comment saying how it was found); every other
+    line of the file, comments included, is kept. The result is read back through the robot schema,
+    and the file is restored if it no longer loads.
+    """
+    import re
 
-def write_trim(path: Path, snippet: dict) -> Path:
-    header = ('# Written by `flap study trim` (flap_sim.studies.trim): the hover frequency where the mean\n'
-              '# thrust equals the weight at zero bias, body fixed, and the controller band\n'
-              '# f_hover - 2 .. f_hover + 4 Hz (MODEL.md section 1). Units: f_hover Hz, frequency_band Hz,\n'
-              '# weight N. Rerun the study instead of editing by hand.\n')
-    path.write_text(header + yaml.safe_dump(snippet, sort_keys=False))
+    from ..robot import load_robot
+
+    path = Path(robot_config)
+    text = path.read_text()
+    lines = text.splitlines(keepends=True)
+    start = next((i for i, ln in enumerate(lines) if re.match(r'^(\s+)flight:\s*(#.*)?$', ln)), None)
+    if start is None:
+        raise ValueError(f'{path}: no robot.flight block to store the trim in. Fix: add flight: with f_hover '
+                         'and frequency_band (see config/robot.yaml)')
+    indent = len(lines[start]) - len(lines[start].lstrip())
+    end = start + 1
+    while end < len(lines):
+        ln = lines[end]
+        if ln.strip() and (len(ln) - len(ln.lstrip())) <= indent:
+            break
+        end += 1
+    # keep trailing blank lines / comments that belong to what follows
+    while end > start + 1 and not lines[end - 1].strip():
+        end -= 1
+    t = snippet['trim']
+    pad = ' ' * (indent + 2)
+    block = [
+        f"{pad}# Found by the trim study ({t['found_by']}, {t['date_utc']}): mean thrust = weight\n",
+        f"{pad}# ({t['weight']:.6g} N) at zero bias, body fixed, strip velocity {t['strip_velocity']}.\n",
+        f"{pad}# Band = f_hover - {t['band_below']:g} .. f_hover + {t['band_above']:g} Hz (MODEL.md section 1).\n",
+        f"{pad}f_hover: {t['f_hover']:.3f} Hz\n",
+        f"{pad}frequency_band: [{t['frequency_band'][0]:.3f}, {t['frequency_band'][1]:.3f}]     # Hz\n",
+    ]
+    new_text = ''.join(lines[:start + 1] + block + lines[end:])
+    path.write_text(new_text)
+    try:
+        r = load_robot(path)
+        if abs(r.f_hover_hz - t['f_hover']) > 1e-6:
+            raise ValueError(f'{path}: f_hover reads back as {r.f_hover_hz}, expected {t["f_hover"]}')
+    except Exception:
+        path.write_text(text)
+        raise
     return path
 
 
@@ -131,5 +190,4 @@ def thrust_table(rows, weight_N: float) -> str:
     return '\n'.join(lines)
 
 
-__all__ = ['build', 'reduce', 'plot', 'hover_frequency', 'trim_snippet', 'write_trim', 'trim_file_for',
-           'thrust_table']
+__all__ = ['build', 'reduce', 'plot', 'hover_frequency', 'trim_snippet', 'write_flight_block', 'thrust_table']
