@@ -80,8 +80,13 @@ attitude_node:
     J0: 1.0e-4                      # kg m^2, Jbar(0) = J0 I
     k_v: 0.15
     rho_v: 0.5
-    allocation:                     # MODEL.md 4.7 (authors' gains and limits)
-      k_pitch: -1.0
+    allocation:                     # MODEL.md 4.7 (authors' gains and limits; pitch sign checked, below)
+      # Sign check in simulation (fixed body, cycle-averaged aero moment at f_hover): both biases
+      # +0.2 rad (dorsal) give +5.0 mN m about body Y, -0.2 give -5.7; so a positive pitch torque
+      # command needs a dorsal (positive) pitch command: k_pitch = +1. The authors' -1 pitches this
+      # model the wrong way (their bias sign convention differs). Yaw (+0.3: left -, right + gives
+      # +6.3 mN m about Z) and roll (-0.5: rudder +0.3 gives -0.24 mN m about X) keep the authors' signs.
+      k_pitch: 1.0
       pitch_limit: 0.7              # rad
       k_yaw: 0.3
       yaw_limit: 0.3                # rad

@@ -1,6 +1,8 @@
 # The closed loop over real DDS: simulator + rate filter + ESO + reference + trajectory + attitude
-# (+ the recorder, added by `flap launch`). Every control node reads config/control.yaml (its
-# `<node>: ros__parameters` block) and the inline overrides below.
+# (+ the recorder, added by `flap launch`). Every control node declares its parameters with
+# config/control.yaml's values as defaults (its `<node>: ros__parameters` block); the inline
+# mappings below override them. (control.yaml is not passed as a parameter file: its node-named
+# blocks would win over the launcher's inline `/**` overrides.)
 #   flap launch closed_loop task:=v_circle attitude_controller:=tau3 trajectory_controller:=u_t1 \
 #       scenario:=v_circle pacing:=lockstep --record runs/closed_loop
 graph:
@@ -20,24 +22,30 @@ nodes:
     executable: sim_node
     end_of_run: true            # the run ends when the scenario's duration is over
     parameters:
-      - {scenario: $(arg scenario), pacing: $(arg pacing)}
+      # lockstep: each tick waits for every actuator name (attitude node: biases + rudder; reference
+      # or trajectory node: flap_frequency), all stamped with the tick. A tick not answered within
+      # 2 s (the very first one, while DDS discovery is still matching the control nodes to the
+      # best-effort sensor topics) is stepped over holding the last commands, with a warning.
+      - {scenario: $(arg scenario), pacing: $(arg pacing), control_period_s: 0.01,
+         lockstep_required: [wing_bias_left, wing_bias_right, rudder, flap_frequency],
+         lockstep_timeout_s: 2.0, lockstep_on_timeout: hold, wait_for_subscribers: 1, wait_timeout_s: 20.0}
   - name: filter_node
     package: flap_control
     executable: filter_node
-    parameters: [control.yaml]
+    parameters: []
   - name: eso_node
     package: flap_control
     executable: eso_node
-    parameters: [control.yaml, {robot: $(arg robot)}]
+    parameters: [{robot: $(arg robot)}]
   - name: reference_node
     package: flap_control
     executable: reference_node
-    parameters: [control.yaml, {task: $(arg task), robot: $(arg robot)}]
+    parameters: [{task: $(arg task), robot: $(arg robot)}]
   - name: trajectory_node
     package: flap_control
     executable: trajectory_node
-    parameters: [control.yaml, {task: $(arg task), controller: $(arg trajectory_controller), robot: $(arg robot)}]
+    parameters: [{task: $(arg task), controller: $(arg trajectory_controller), robot: $(arg robot)}]
   - name: attitude_node
     package: flap_control
     executable: attitude_node
-    parameters: [control.yaml, {controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}]
+    parameters: [{controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}]

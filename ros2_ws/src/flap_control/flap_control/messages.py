@@ -59,7 +59,8 @@ def setpoint_msg(t_ns: int, p, R, v, w, a, wd, data_ns: int | None = None):
     msg.joint_names = [FRAME_BODY]
     q = rot_to_quat(R)
     pt = MultiDOFJointTrajectoryPoint()
-    age = 0 if data_ns is None else max(0, int(t_ns) - int(data_ns))
+    # data_ns < 0: no pose yet; the age then reaches back before t = 0 so no input can be waited for
+    age = 0 if data_ns is None else (int(t_ns) + 1 if data_ns < 0 else max(0, int(t_ns) - int(data_ns)))
     pt.time_from_start.sec, pt.time_from_start.nanosec = age // NS_PER_S, age % NS_PER_S
     pt.transforms = [Transform(translation=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
                                rotation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))]

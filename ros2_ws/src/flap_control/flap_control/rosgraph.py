@@ -75,8 +75,13 @@ def run_graph(scenario, out_dir: str | os.PathLike, task: str = 'hover', attitud
     if isinstance(scenario, dict):
         scenario = str(write_scenario(scenario, out.parent / f'{out.name}_scenario.yaml').resolve())
     cmd = launch_command(scenario, out, task, attitude_controller, trajectory_controller, pacing, use_rate_filter)
+    env = local_dds_env()
+    if not env.get('ROS_DOMAIN_ID'):
+        # a graph of its own: another graph on this machine (same default domain 0) would cross-talk
+        import random
+        env['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 101))
     t0 = time.monotonic()
-    proc = subprocess.Popen(cmd, env=local_dds_env(), start_new_session=True, text=True,
+    proc = subprocess.Popen(cmd, env=env, start_new_session=True, text=True,
                             stdout=subprocess.PIPE if quiet else None, stderr=subprocess.STDOUT if quiet else None)
     try:
         output, _ = proc.communicate(timeout=timeout_s)
@@ -93,6 +98,6 @@ def run_graph(scenario, out_dir: str | os.PathLike, task: str = 'hover', attitud
         sim_s, wall_s = clock_timing(out)
     except (FileNotFoundError, OSError, ValueError):
         pass
-    return {'scenario': scenario, 'exit_code': proc.returncode, 'bag': str(out), 'sim_time_s': sim_s,
+    return {'scenario': scenario, 'domain_id': env['ROS_DOMAIN_ID'], 'exit_code': proc.returncode, 'bag': str(out), 'sim_time_s': sim_s,
             'wall_s': wall_s, 'rtf': sim_s / wall_s if wall_s > 0 else 0.0, 'startup_s': max(0.0, total - wall_s),
             'total_wall_s': total, 'output': output or ''}

@@ -99,7 +99,23 @@ class ControlStack:
         out: list = []
         for handler in self._subs.get(topic, ()):
             self._publish(handler(msg), out)
-        return out
+        return self._finish(out) if out else out
+
+    @staticmethod
+    def _finish(out: list, t_ns: int | None = None) -> list:
+        """Merge the actuator Commands among out into one JointState (last), stamped t_ns or the newest."""
+        merged: dict = {}
+        rest = []
+        stamp = -1
+        for topic, msg in out:
+            if topic == C.ACTUATOR_COMMAND.name and isinstance(msg, M.Command):
+                merged.update(msg.values)
+                stamp = max(stamp, msg.t_ns)
+            else:
+                rest.append((topic, msg))
+        if merged:
+            rest.append((C.ACTUATOR_COMMAND.name, M.joint_command(stamp if t_ns is None else t_ns, merged)))
+        return rest
 
     # ---------------------------------------------------------------- runner interface
     def on_imu(self, t_ns: int, msg) -> list:
@@ -122,16 +138,7 @@ class ControlStack:
         self.ticks += 1
         out: list = []
         self._publish(self.reference.tick(t_ns), out)
-        merged: dict = {}
-        rest = []
-        for topic, msg in out:
-            if topic == C.ACTUATOR_COMMAND.name:
-                merged.update(msg.values)
-            else:
-                rest.append((topic, msg))
-        if merged:
-            rest.append((C.ACTUATOR_COMMAND.name, M.joint_command(t_ns, merged)))
-        return rest
+        return self._finish(out, t_ns)
 
     # ---------------------------------------------------------------- introspection
     @property

@@ -223,16 +223,20 @@ class ReferenceUnit(Unit):
         return self.t0_ns is not None
 
     def tick(self, t_ns: int) -> list:
-        """Setpoints for the control tick at t_ns (ns)."""
+        """Setpoints for the control tick at t_ns (ns). Before the first pose (mocap latency) the
+        task's start setpoint is published with no pose named, so every tick is answered (the
+        downstream units then hold their safe outputs)."""
         if self.t0_ns is None:
-            return self.health.report(t_ns, WARN, 'no valid pose yet: task not started')
-        if t_ns - self.pose_ns > self.timeout_ns:
+            out = self.health.report(t_ns, WARN, 'no valid pose yet: task not started')
+            t_s, d = 0.0, -1
+        elif t_ns - self.pose_ns > self.timeout_ns:
             out = self.health.report(t_ns, WARN, 'pose older than input_timeout_s')
         else:
             out = self.health.report(t_ns, OK, 'ok') if self.health.state[0] else []
-        t_s = max(0.0, (t_ns - self.t0_ns - self.start_delay_ns) * 1e-9)
+        if self.t0_ns is not None:
+            t_s = max(0.0, (t_ns - self.t0_ns - self.start_delay_ns) * 1e-9)
+            d = min(self.pose_ns, t_ns)
         z3 = (0.0, 0.0, 0.0)
-        d = min(self.pose_ns, t_ns)
         if self.task.kind == 'attitude':
             sp = self.task.attitude(t_s)
             out.append((C.SETPOINT_ATTITUDE.name,
