@@ -46,7 +46,7 @@ analysis:
     duration_max_s: 10.0
     snapshots: 4
     # Length of a force arrow per newton of strip force.
-    arrow_m_per_n: 20.0        # m/N: a 1 mN strip force draws a 2 cm arrow
+    arrow_m_per_n: 5.0         # m/N: a 10 mN strip force draws a 5 cm arrow
     arrow_width_m: 0.0015
     headlight_ambient: 0.35   # grey level of the camera headlight (0..1)
     headlight_diffuse: 0.75

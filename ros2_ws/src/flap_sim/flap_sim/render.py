@@ -103,11 +103,15 @@ def render_run(path, out_dir=None, forces: bool = False, robot_name=None, fps: f
     if root not in jid:
         raise ValueError(f'robot {robot.name!r}: no free joint {root!r} in the model')
     root_adr = model.jnt_qposadr[jid[root]]
-    fps = fps or cfg['fps']
+    fps = cfg['fps'] if fps is None else float(fps)
+    if not fps > 0:
+        raise ValueError(f'--fps {fps}: give a positive frame rate')
     t0 = st.t_s[0] if start_s is None else float(start_s)
-    times = frame_times(t0, float(st.t_s[-1]), fps, duration_s or cfg['duration_max_s'])
+    times = frame_times(t0, float(st.t_s[-1]), fps, cfg['duration_max_s'] if duration_s is None else duration_s)
     out = Path(out_dir) if out_dir is not None else run.folder / 'render'
     out.mkdir(parents=True, exist_ok=True)
+    for old in out.glob('frame_*.png'):        # snapshots of an earlier render of this run
+        old.unlink()
     clouds = []
     if forces and C.AERO_ELEMENTS.name in run.topics:
         clouds = read_elements(run.path, times_s=list(times), t0_ns=run.t0_ns)
