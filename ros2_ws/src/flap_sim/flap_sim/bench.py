@@ -7,12 +7,16 @@ robots per call. Baseline measured in the same run: the plain numpy reference ke
 peak-to-peak, passive-like pitch, X-wing pairs mirrored) sampled at 1 ms, tails at rest, body still.
 The last line is machine-readable:
     aero_us_per_robot_step=<float> batched64_us_per_robot_step=<float>
-(both with every per-strip output computed, the full observable evaluation).
+for the per-step coupling the simulator runs (AeroSystem.force_and_moment: every strip evaluated,
+per-surface force and moment returned, per-strip arrays not stored); the line before it gives the
+same with every per-strip output stored (the observation path). Times are medians of repeats; the
+load average is printed because this machine is shared.
 """
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import sys
 import time
@@ -133,10 +137,14 @@ def aero_main(argv: list[str] | None = None) -> int:
             (f'numba, {B} robots/call, totals only', 'batched_totals')]
     for label, key in rows:
         print(f'{label:<46} {res[key]:>14.2f} {res[key] * 1e3 / n_strips:>9.1f}')
-    print(f'speed-up numba vs numpy reference: single {res["numpy_single"] / res["single"]:.0f}x, '
-          f'batched {res["numpy_batched"] / res["batched"]:.0f}x; batched/single per robot: '
-          f'{res["single"] / res["batched"]:.2f}x less (totals only {res["single_totals"] / res["batched_totals"]:.2f}x)')
-    print(f'aero_us_per_robot_step={res["single"]:.3f} batched{B}_us_per_robot_step={res["batched"]:.3f}')
+    print(f'speed-up numba vs numpy reference (same inputs, all outputs): single {res["numpy_single"] / res["single"]:.0f}x, '
+          f'batched {res["numpy_batched"] / res["batched"]:.0f}x')
+    print(f'batched x{B} vs single, per robot: totals {res["single_totals"] / res["batched_totals"]:.2f}x less, '
+          f'with per-strip outputs {res["single"] / res["batched"]:.2f}x less')
+    print(f'machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} (1 min) during the run')
+    print(f'with per-strip outputs: aero_us_per_robot_step={res["single"]:.3f} '
+          f'batched{B}_us_per_robot_step={res["batched"]:.3f}')
+    print(f'aero_us_per_robot_step={res["single_totals"]:.3f} batched{B}_us_per_robot_step={res["batched_totals"]:.3f}')
     return 0
 
 
@@ -171,11 +179,15 @@ def sim_main(argv: list[str] | None = None) -> int:
     for _ in range(n):
         mujoco.mj_step(m, d)
     mj_us = (time.perf_counter() - t0) / sim.n_steps * 1e6     # per simulator step (all substeps)
-    # the simulator alone (physics + aero + sensors), no messages
+    # the simulator alone (physics + aero + sensors), no messages; then the same with the split timed
     sim = Simulator(scenario=sc)
     t0 = time.perf_counter()
     sim.run(sim.n_steps)
     core_us = (time.perf_counter() - t0) / max(sim.step_count, 1) * 1e6
+    timed = Simulator(scenario=sc)
+    split = timed.enable_timing()
+    timed.run(timed.n_steps)
+    nst = max(split['steps'], 1)
     # the embedded runner with messages and the bag
     import tempfile
     with tempfile.TemporaryDirectory() as tmp:
@@ -188,7 +200,10 @@ def sim_main(argv: list[str] | None = None) -> int:
           f'end {res.end_reason}, {res.messages} messages')
     print(f'bare mj_step (same model, no aero), per simulator step: {mj_us:8.1f} us')
     print(f'simulator step (physics + aero + sensors):           {core_us:8.1f} us')
+    print('  split of a timed simulator step (us): ' + ', '.join(
+        f'{k} {split[k] / nst * 1e6:.1f}' for k in ('mujoco', 'aero', 'drives', 'wake', 'sensors')))
     print(f'runner step (+ messages, bag{", controllers" if args.closed_loop else ""}):            {step_us:8.1f} us')
+    print(f'  messages + bag (+ controllers) per step: {step_us - core_us:.1f} us')
     print(f'ratio runner / bare mj_step: {step_us / mj_us:.1f}')
     if args.closed_loop:
         print(f'rtf_closed_loop={res.rtf:.3f}')

@@ -163,7 +163,8 @@ class AeroResult:
         self._strip = strip          # packed (B, STRIP_COLS, M) or None
         self._surf = surf            # packed (B, S, SURF_COLS)
         self._arrays = {} if arrays is None else dict(arrays)
-        self._derived: dict = {}
+        self._derived: dict = {}     # computed from the packed output (cleared when it is overwritten)
+        self._cache: dict = {}       # views (stay valid while the buffers are reused)
 
     def _raw(self, name):
         if name in self._arrays:
@@ -195,8 +196,15 @@ class AeroResult:
 
     def __getattr__(self, name):
         if name in AeroResult.PER_STRIP or name in AeroResult.PER_SURFACE:
-            a = self._raw(name)
-            return a if (a is None or self.batched) else a[0]
+            cache = self._cache
+            a = cache.get(name)
+            if a is None:
+                a = self._raw(name)
+                if a is not None and not self.batched:
+                    a = a[0]
+                if name not in self._derived:
+                    cache[name] = a
+            return a
         raise AttributeError(name)
 
     def moment_about(self, point) -> np.ndarray:
@@ -367,7 +375,9 @@ class AeroSystem:
                                 out_strip if per_strip else None, out_surf)
             if self.reuse_buffers:
                 self._outputs[key] = (out_strip, out_surf, result)
-        else:
+        elif result._derived:
+            for name in result._derived:
+                result._cache.pop(name, None)
             result._derived.clear()
         return result
 
