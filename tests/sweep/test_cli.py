@@ -45,3 +45,15 @@ def test_flap_sweep_console_entry():
                        timeout=120)
     assert r.returncode == 0, r.stderr
     assert len(r.stdout.splitlines()) == 3
+
+
+def test_set_overrides_every_run(capsys):
+    from flap_control.sweep.spec import load_spec
+
+    s = load_spec(GAIN, {'duration': 3.0, 'start.position[2]': 2.0})
+    r = s.run(7)
+    assert r.scenario['duration'] == 3.0 and r.scenario['start']['position'][2] == 2.0
+    assert s.digest != load_spec(GAIN).digest
+    assert main([str(GAIN), '--list', '--limit', '1', '--set', 'duration=3']) == 0
+    assert main([str(GAIN), '--list', '--set', 'wind.bogus=1']) == 2
+    assert "wind.bogus" in capsys.readouterr().err

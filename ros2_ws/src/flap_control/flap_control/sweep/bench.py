@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         items = [spec.run(i % spec.n_runs) for i in range(n)]
         items = [replace(r, index=i) for i, r in enumerate(items)]
         what = f'embedded runner, spec {spec.source} (scenario {spec.scenario_name}, ' \
-               f'duration_s={items[0].scenario.get("duration_s")})'
+               f'duration={items[0].scenario.get("duration")} s)'
     else:
         fn = cpu_task
         iters = _calibrate_cpu(args.cpu_ms)

@@ -5,6 +5,7 @@
     flap sweep SPEC --out DIR --executor dask --address tcp://127.0.0.1:8786
     flap sweep SPEC --out DIR --only 17                                     # re-run run 17 alone
     flap sweep SPEC --list                                                  # the runs, not run
+    flap sweep SPEC --out DIR --set duration=4                              # shorter runs, same draws
 
 Writes DIR/results.parquet (DIR/results.csv without pyarrow), DIR/results.jsonl (journal),
 DIR/plots/*.png, DIR/summary.md, optionally DIR/runs/run_NNNNN/ bags (--keep-bags). The last line
@@ -42,6 +43,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--only', type=int, metavar='INDEX', help='run this one run here, print its row and '
                                                                'compare it with DIR\'s recorded row')
     ap.add_argument('--limit', type=int, metavar='N', help='run only indices < N (finish later with --resume)')
+    ap.add_argument('--set', action='append', default=[], metavar='PATH=VALUE',
+                    help='override a dotted path for every run (YAML value), e.g. --set duration=4; '
+                         'changes the spec digest, so use a new --out')
     ap.add_argument('--list', action='store_true', help='print the runs (index, seed, parameters) and exit')
     ap.add_argument('--format', choices=('parquet', 'csv'), default=None,
                     help='results file format (default: parquet when pyarrow is installed)')
@@ -81,11 +85,23 @@ def _only(spec, args) -> int:
     return 0
 
 
+def _overrides(items: list[str]) -> dict:
+    import yaml
+
+    out = {}
+    for item in items:
+        path, eq, value = item.partition('=')
+        if not eq or not path:
+            raise SystemExit(f'flap sweep: --set {item!r}: expected PATH=VALUE, e.g. --set duration=4')
+        out[path.strip()] = yaml.safe_load(value)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     ensure_local_dds()
     try:
-        spec = load_spec(args.spec)
+        spec = load_spec(args.spec, _overrides(args.set))
     except ConfigError as exc:
         print(f'flap sweep: {exc}', file=sys.stderr)
         return 2

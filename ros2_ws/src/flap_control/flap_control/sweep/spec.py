@@ -478,15 +478,24 @@ def scenario_file(name: str) -> Path:
     return cand
 
 
-def load_spec(path: str | os.PathLike) -> SweepSpec:
-    """Read and check a sweep spec; raises ConfigError naming the key and the fix."""
+def load_spec(path: str | os.PathLike, overrides: Mapping[str, Any] | None = None) -> SweepSpec:
+    """Read and check a sweep spec; raises ConfigError naming the key and the fix.
+
+    overrides: extra {dotted path: value} for every run, after the spec's own base.override
+    (`flap sweep --set duration=4`); they are part of the spec's digest.
+    """
     p = Path(path)
     data = read_yaml(p)
     source = str(p)
     if not isinstance(data, Mapping) or 'sweep' not in data:
         raise ConfigError(f'{source}: key \'sweep\': missing required section. Fix: put the spec under a '
                           f'top-level sweep: mapping')
-    return spec_from_dict(data['sweep'], source, default_name=p.stem)
+    raw = copy.deepcopy(data['sweep'])
+    if overrides:
+        if not isinstance(raw, dict) or not isinstance(raw.get('base'), dict):
+            raise ConfigError(f'{source}: key \'sweep.base\': missing required section. Fix: add a base: mapping')
+        raw['base']['override'] = dict(raw['base'].get('override') or {}, **overrides)
+    return spec_from_dict(raw, source, default_name=p.stem)
 
 
 def spec_from_dict(raw: Mapping, source: str = '<spec>', default_name: str = 'sweep',
