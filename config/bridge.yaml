@@ -7,7 +7,6 @@ bridge:
     tx_rate_hz: 50.0              # frames per second (the module drops the link after 70 ms without one)
     max_gap_s: 0.070              # the module's own signal-loss limit; the TX loop warns on a longer gap
     reconnect_period_s: 0.5       # retry opening the port this often after an error or an unplug
-    write_timeout_s: 0.02         # a write blocked this long counts as a write error
     multiprotocol:
       protocol: 3                 # FrSky D (the authors' receiver)
       sub_protocol: 0
@@ -47,8 +46,8 @@ bridge:
         value_max: 0.7853982
       flap_frequency:
         # Frequency -> throttle: linear from 0 Hz = stop (2100 us) to full throttle (900 us) at
-        # f_full_hz = 1200 us / us_per_unit. Default 50 us/Hz: f_full_hz = 24 Hz, just above the
-        # robot's band (17..23 Hz); a real robot replaces it with its measured frequency-vs-throttle
+        # f_full_hz = 1200 us / us_per_unit. Default 50 us/Hz: f_full_hz = 24 Hz, above the top of
+        # the robot's band (robot config flight.frequency_band); a real robot replaces it with its measured frequency-vs-throttle
         # calibration. Commanded frequencies are limited to the robot's controller band
         # (band_from_robot; value_min/value_max when that is ''); the stop (0 Hz) is only sent as
         # failsafe / disarmed.

@@ -32,7 +32,9 @@ def test_default_map_is_the_authors(cmap):
 
 
 def test_limits_and_round_trip(cmap):
-    vals = {'rudder': 0.3, 'wing_bias_left': -0.5, 'wing_bias_right': 0.2, 'flap_frequency': 19.5}
+    f = cmap.specs['flap_frequency']
+    vals = {'rudder': 0.3, 'wing_bias_left': -0.5, 'wing_bias_right': 0.2,
+            'flap_frequency': 0.5 * (f.value_min + f.value_max)}
     back = cmap.from_us(cmap.to_us(vals))
     for k, v in vals.items():
         assert back[k] == pytest.approx(v, abs=1e-9)
@@ -127,3 +129,51 @@ def test_rearm_refused_outside_geofence():
     s.on_pose(0.0, (0, 0, 2.5))
     ok, why = s.arm(0.0)
     assert not ok and 'geofence' in why
+
+
+def test_safety_runs_on_the_core_clock(bridge_cfg):
+    """Under use_sim_time the node gives BridgeCore the ROS clock: staleness is judged in that time,
+    not in wall time (a simulator slower than real time is not 'stale')."""
+    import time
+
+    import numpy as np
+
+    from flap_bridge.core import BridgeCore
+    t = [100.0]
+    core = BridgeCore(bridge_cfg, clock=lambda: t[0])
+    core.on_command({'rudder': 0.2})
+    core.on_mocap(0, [0, 0, 1.5], np.eye(3))
+    assert core.arm()[0]
+    time.sleep(0.3)                              # wall time passes, the clock does not
+    assert core.pulses()[0] == pytest.approx(1500 + 0.2 * 763.9437)
+    t[0] += core.cfg['safety']['pose_timeout_s'] + 0.01
+    assert core.pulses() == core.channel_map.failsafe_us()
+    assert core.safety.state == State.FAILSAFE
+
+
+def test_tx_loop_survives_an_exception(tmp_path):
+    import os
+    import time
+
+    from flap_bridge.protocols import get_protocol
+    from flap_bridge.serial_tx import SerialTx
+    master, slave = os.openpty()
+    calls = {'n': 0}
+    faults = []
+
+    def frame(_now):
+        calls['n'] += 1
+        if calls['n'] == 3:
+            raise RuntimeError('boom')
+        return b'\x55' * 27
+
+    tx = SerialTx(os.ttyname(slave), get_protocol('multiprotocol'), 100.0, frame, 0.05, 0.07,
+                  on_fault=lambda t, r: faults.append(r)).start()
+    try:
+        time.sleep(0.4)
+    finally:
+        tx.stop()
+        os.close(master)
+        os.close(slave)
+    assert faults and 'boom' in faults[0]
+    assert calls['n'] > 20 and tx.reconnects >= 1 and tx.tx.count > 10

@@ -15,7 +15,10 @@ from flap_bridge.channel_map import ChannelMap
 from flap_bridge.core import BridgeCore
 from flap_bridge.rc_receiver import RcReceiver
 
-CMD = {'wing_bias_left': 0.25, 'wing_bias_right': -0.15, 'rudder': -0.3, 'flap_frequency': 20.0}
+_F = ChannelMap.from_config().specs['flap_frequency']
+# a frequency inside the robot's band (the band comes from the robot config's trim result)
+CMD = {'wing_bias_left': 0.25, 'wing_bias_right': -0.15, 'rudder': -0.3,
+       'flap_frequency': round(0.5 * (_F.value_min + _F.value_max), 2)}
 
 
 class Collect:

@@ -30,7 +30,7 @@ def test_pty_line_settings_100000_8e2():
     proto = get_protocol('multiprotocol')
     master, slave = os.openpty()
     try:
-        port = open_port(os.ttyname(slave), proto, write_timeout_s=0.02)
+        port = open_port(os.ttyname(slave), proto)
         assert (port.baudrate, port.bytesize, port.parity, port.stopbits) == (100000, 8, 'E', 2)
         buf = array.array('I', [0] * 11)
         fcntl.ioctl(port.fileno(), TCGETS2, buf, True)

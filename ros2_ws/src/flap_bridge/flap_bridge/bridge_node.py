@@ -92,7 +92,10 @@ def main(args: list[str] | None = None) -> int:
         rclpy.shutdown()
         return 2
 
-    core = BridgeCore(cfg, log=lambda msg: log.info(msg))
+    # Safety time: the node clock under use_sim_time (HIL: the simulator's time), else monotonic.
+    sim_time = bool(node.get_parameter('use_sim_time').value)
+    clock = (lambda: node.get_clock().now().nanoseconds * 1e-9) if sim_time else None
+    core = BridgeCore(cfg, log=lambda msg: log.info(msg), clock=clock)
     pose_pub = node.create_publisher(PoseStamped, POSE.name, topic_qos(POSE))
     imu_pub = node.create_publisher(Imu, IMU.name, topic_qos(IMU))
     status_pub = node.create_publisher(DiagnosticArray, BRIDGE_STATUS.name, topic_qos(BRIDGE_STATUS))
@@ -156,8 +159,8 @@ def main(args: list[str] | None = None) -> int:
     else:
         q = m['qualisys']
 
-        def on_qtm(t_src_ns, pos, R, now_s):
-            publish_sample(node.get_clock().now().nanoseconds, core.on_mocap(t_src_ns, pos, R, now_s))
+        def on_qtm(t_src_ns, pos, R, _arrival_monotonic_s):
+            publish_sample(node.get_clock().now().nanoseconds, core.on_mocap(t_src_ns, pos, R))
 
         qtm = QualisysClient(q['host'], q['port'], q['body'], on_qtm, version=q['version'], frames=q['frames'],
                              reconnect_period_s=q['reconnect_period_s'], log=lambda msg: log.info(msg))
@@ -166,7 +169,7 @@ def main(args: list[str] | None = None) -> int:
 
     def on_auto_arm_timer() -> None:
         if auto_arm['pending']:
-            ok, _ = core.safety.arm(time.monotonic())
+            ok, _ = core.safety.arm(core.clock())
             if ok:
                 auto_arm['pending'] = False
                 log.info('armed (arm_on_ready)')

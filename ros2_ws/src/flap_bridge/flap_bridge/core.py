@@ -1,6 +1,10 @@
 """BridgeCore: everything the bridge does, without ROS (bridge_node is a thin rclpy wrapper around it).
 
-Inputs (any thread; `now_s` is time.monotonic()):
+Time: the safety logic (staleness, arming) runs on `clock()` (default time.monotonic; bridge_node
+passes the ROS clock under use_sim_time, so a simulator slower than real time in hardware-in-the-loop
+runs is judged in its own time); measured rates are wall rates (time.monotonic).
+
+Inputs (any thread; `now_s` is a `clock()` reading, taken when omitted):
   on_command(values, now_s)           actuator joint values by name (merged with the last ones)
   on_mocap(t_ns, p_m, R, now_s)       a mocap frame (source stamp, world position m, R body->world)
   arm(now_s) / disarm(now_s)
@@ -40,8 +44,10 @@ def protocol_from_config(serial_cfg: Mapping) -> Protocol:
 class BridgeCore:
     """Channel map + safety + protocol + TX loop + mocap processing. cfg: validated bridge.yaml section."""
 
-    def __init__(self, cfg: Mapping | None = None, log: Callable[[str], None] | None = None):
+    def __init__(self, cfg: Mapping | None = None, log: Callable[[str], None] | None = None,
+                 clock: Callable[[], float] | None = None):
         self.cfg = cfg if cfg is not None else load_bridge_config()
+        self.clock = clock or time.monotonic
         s, m = self.cfg['serial'], self.cfg['mocap']
         self.log = log or (lambda msg: None)
         self.channel_map = ChannelMap.from_dict(self.cfg['channels'])
@@ -57,7 +63,7 @@ class BridgeCore:
         self._lock = threading.Lock()
         self._last_state = self.safety.state
         self.tx = SerialTx(s['port'], self.protocol, s['tx_rate_hz'], self.frame, s['reconnect_period_s'],
-                           s['write_timeout_s'], s['max_gap_s'], on_fault=self.safety.on_fault, log=self.log)
+                           s['max_gap_s'], on_fault=self._on_fault, log=self.log)
 
     # ---------------------------------------------------------------- lifecycle
     def start(self) -> 'BridgeCore':
@@ -70,45 +76,45 @@ class BridgeCore:
     # ---------------------------------------------------------------- inputs
     def on_command(self, values: Mapping[str, float], now_s: float | None = None) -> dict[str, str]:
         """Merge joint values by name; returns {name: reason} of rejected entries (unknown / non-finite)."""
-        now_s = time.monotonic() if now_s is None else now_s
+        now_s = self.clock() if now_s is None else now_s
         with self._lock:
             self.values, rejected = merge_joint_values(self.values, values, allowed=self.channel_map.joints)
             if rejected:
                 self.rejected = rejected
         if len(rejected) < len(values):
             self.safety.on_command(now_s)
-            self.commands.tick(now_s)
+            self.commands.tick(time.monotonic())
         return rejected
 
     def on_mocap(self, t_ns: int, position_m, R, now_s: float | None = None) -> MocapSample:
         """Process one mocap frame (NaN entries = untracked) and feed the safety logic."""
-        now_s = time.monotonic() if now_s is None else now_s
+        now_s = self.clock() if now_s is None else now_s
         sample = self.processor.update(t_ns, position_m, R)
-        self.mocap.tick(now_s)
+        self.mocap.tick(time.monotonic())
         self.safety.on_pose(now_s, sample.position_m if sample.valid else None, sample.valid)
         self.last_sample = sample
         return sample
 
     def arm(self, now_s: float | None = None) -> tuple[bool, str]:
-        ok, why = self.safety.arm(time.monotonic() if now_s is None else now_s)
+        ok, why = self.safety.arm(self.clock() if now_s is None else now_s)
         self.log(why)
         return ok, why
 
     def disarm(self, now_s: float | None = None, reason: str = 'disarmed by request') -> None:
-        self.safety.disarm(time.monotonic() if now_s is None else now_s, reason)
+        self.safety.disarm(self.clock() if now_s is None else now_s, reason)
         self.log(reason)
 
     # ---------------------------------------------------------------- output
-    def pulses(self, now_s: float) -> list[float]:
-        """Pulse widths (us) to send at now_s."""
-        if self.safety.output(now_s):
+    def pulses(self, now_s: float | None = None) -> list[float]:
+        """Pulse widths (us) to send at now_s (a clock() reading)."""
+        if self.safety.output(self.clock() if now_s is None else now_s):
             with self._lock:
                 return self.channel_map.to_us(self.values)
         return self.channel_map.failsafe_us()
 
-    def frame(self, now_s: float) -> bytes:
-        """The frame the TX loop writes at now_s."""
-        us = self.pulses(now_s)
+    def frame(self, _tx_now_s: float | None = None) -> bytes:
+        """The frame the TX loop writes now (its monotonic time is not used: safety runs on clock())."""
+        us = self.pulses()
         self.last_us = us
         state = self.safety.state
         if state != self._last_state:
@@ -116,8 +122,12 @@ class BridgeCore:
             self.log(f'bridge {state.value}: {self.safety.reason}')
         return self.protocol.encode_us(us)
 
+    def _on_fault(self, _tx_now_s: float, reason: str) -> None:
+        self.safety.on_fault(self.clock(), reason)
+
     # ---------------------------------------------------------------- status
     def status(self, now_s: float | None = None) -> dict[str, str]:
+        """Flat status; now_s: monotonic time for the measured rates."""
         now_s = time.monotonic() if now_s is None else now_s
         p = self.processor
         sample = self.last_sample

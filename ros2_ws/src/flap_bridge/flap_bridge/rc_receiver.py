@@ -45,7 +45,7 @@ class RcReceiver:
         """Create the pty (and its link) or open the device; returns the path the bridge should open."""
         if self.device:
             from .serial_tx import open_port
-            self._serial = open_port(self.device, self.protocol, write_timeout_s=0.1)
+            self._serial = open_port(self.device, self.protocol)
             self._fd = self._serial.fileno()
             return self.device
         master, slave = os.openpty()

@@ -3,13 +3,17 @@
 A daemon thread owns the port. Each tick it calls `frame_fn(now_s)` (which asks the safety logic
 and the channel map what to send: commands when armed, failsafe pulses otherwise), writes the frame,
 and sleeps until the next slot of a fixed monotonic schedule (t_k = t_0 + k / rate; a slot missed by
-more than one period is dropped, never bursted). A write error, a blocked write or an unplugged port
-closes the port and reports the fault (`on_fault(now_s, reason)`: the bridge latches failsafe), then
+more than one period is dropped, never bursted). Writes are non-blocking (a frame that does not
+fit the OS output buffer at once is a fault: the link is blocked; a timed blocking write would also
+fail spuriously whenever the thread is descheduled mid-write). A write error, a blocked line or an
+unplugged port closes the port and reports the fault (`on_fault(now_s, reason)`: the bridge latches failsafe), then
 the loop tries to reopen the port every reconnect_period_s; frames resume at once after a reopen (as
 failsafe pulses until re-armed).
 """
 from __future__ import annotations
 
+import os
+import termios
 import threading
 import time
 from typing import Callable
@@ -20,10 +24,34 @@ from .protocols import Protocol
 from .rates import RateMeter
 
 
-def open_port(port: str, protocol: Protocol, write_timeout_s: float, timeout_s: float = 0.0) -> serial.Serial:
-    """Open a serial port with the protocol's line settings (e.g. 100000 baud 8E2)."""
-    return serial.Serial(port, baudrate=protocol.baudrate, bytesize=protocol.bytesize, parity=protocol.parity,
-                         stopbits=protocol.stopbits, timeout=timeout_s, write_timeout=write_timeout_s)
+PORT_ERRORS = (serial.SerialException, OSError, ValueError, termios.error)
+
+
+def reset_custom_speed(port: str) -> None:
+    """Put a port left at a custom speed (Linux BOTHER, e.g. 100000 baud from a previous open) back to
+    a standard speed. pyserial's open reads the current termios and writes it back, and the C
+    library rejects the BOTHER speed code with EINVAL, so a port cannot be reopened without this."""
+    fd = os.open(port, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    try:
+        attrs = termios.tcgetattr(fd)
+        attrs[2] = (attrs[2] & ~termios.CBAUD) | termios.B9600
+        attrs[4] = attrs[5] = termios.B9600
+        termios.tcsetattr(fd, termios.TCSANOW, attrs)
+    finally:
+        os.close(fd)
+
+
+def open_port(port: str, protocol: Protocol, write_timeout_s: float | None = 0.0, timeout_s: float = 0.0) -> serial.Serial:
+    """Open a serial port with the protocol's line settings (e.g. 100000 baud 8E2); writes
+    non-blocking by default (write_timeout_s 0). A port left at a custom speed is reset first."""
+    def _open():
+        return serial.Serial(port, baudrate=protocol.baudrate, bytesize=protocol.bytesize, parity=protocol.parity,
+                             stopbits=protocol.stopbits, timeout=timeout_s, write_timeout=write_timeout_s)
+    try:
+        return _open()
+    except termios.error:
+        reset_custom_speed(port)
+        return _open()
 
 
 class SerialTx:
@@ -31,14 +59,13 @@ class SerialTx:
     late_ticks (gaps between writes over max_gap_s)."""
 
     def __init__(self, port: str, protocol: Protocol, rate_hz: float, frame_fn: Callable[[float], bytes],
-                 reconnect_period_s: float, write_timeout_s: float, max_gap_s: float,
+                 reconnect_period_s: float, max_gap_s: float,
                  on_fault: Callable[[float, str], None] | None = None, log: Callable[[str], None] | None = None):
         self.port_name = port
         self.protocol = protocol
         self.period_s = 1.0 / float(rate_hz)
         self.frame_fn = frame_fn
         self.reconnect_period_s = float(reconnect_period_s)
-        self.write_timeout_s = float(write_timeout_s)
         self.max_gap_s = float(max_gap_s)
         self.on_fault = on_fault
         self.log = log or (lambda msg: None)
@@ -74,11 +101,16 @@ class SerialTx:
         next_s = time.monotonic()
         while not self._stop.is_set():
             now = time.monotonic()
-            if self._port is None and now >= self._next_open_s:
-                self._try_open(now)
-            frame = self.frame_fn(now)
-            if self._port is not None:
-                self._write(now, frame)
+            try:
+                if self._port is None and now >= self._next_open_s:
+                    self._try_open(now)
+                frame = self.frame_fn(now)
+                if self._port is not None:
+                    self._write(now, frame)
+            except Exception as exc:  # noqa: BLE001 - the TX thread must never die: fault, then go on
+                self._close()
+                self._next_open_s = now + self.reconnect_period_s
+                self._fault(now, f'TX loop error: {type(exc).__name__}: {exc}')
             next_s += self.period_s
             now = time.monotonic()
             if next_s < now - self.period_s:
@@ -87,12 +119,12 @@ class SerialTx:
 
     def _try_open(self, now: float) -> None:
         try:
-            self._port = open_port(self.port_name, self.protocol, self.write_timeout_s)
+            self._port = open_port(self.port_name, self.protocol)
             if self.errors:
                 self.reconnects += 1
             self.log(f'serial port {self.port_name} open ({self.protocol.name}, {self.protocol.baudrate} baud '
                      f'{self.protocol.bytesize}{self.protocol.parity}{self.protocol.stopbits})')
-        except (serial.SerialException, OSError, ValueError) as exc:
+        except PORT_ERRORS as exc:
             self._fault(now, f'cannot open {self.port_name}: {exc}')
             self._next_open_s = now + self.reconnect_period_s
 
@@ -100,8 +132,8 @@ class SerialTx:
         try:
             n = self._port.write(frame)
             if n != len(frame):
-                raise serial.SerialTimeoutException(f'wrote {n} of {len(frame)} bytes')
-        except (serial.SerialException, OSError) as exc:
+                raise serial.SerialTimeoutException(f'output blocked: wrote {n} of {len(frame)} bytes')
+        except PORT_ERRORS as exc:
             self._close()
             self._next_open_s = now + self.reconnect_period_s
             self._fault(now, f'serial write error on {self.port_name}: {exc}')
