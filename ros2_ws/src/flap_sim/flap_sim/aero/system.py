@@ -272,6 +272,7 @@ class AeroSystem:
         self._packed_kins: dict = {}             # id(kin) -> (kin, packed buffer) for new_kinematics()
         self._scratch: dict = {}
         self._outputs: dict = {}
+        self._fast: dict = {}                   # (id(kin), per_strip) -> (kin, kernel args, result)
         self._no_flow = np.zeros((1, 1, 3))
 
     # -- inputs -----------------------------------------------------------------------------------
@@ -331,6 +332,16 @@ class AeroSystem:
         (B, M, 3) / (M, 3) extra flow per strip (e.g. delayed induced flow), summed with the free flow;
         point: (B, S, 3) / (S, 3) moment reference per surface (overrides kin.point; default origin);
         per_strip=False skips the per-strip outputs (totals only)."""
+        fast = self._fast.get((id(kin), per_strip))
+        if fast is not None and fast[0] is kin and free_flow is None and strip_flow is None and point is None:
+            # packed kinematics + reused buffers: everything but the kernel call is prepared
+            result = fast[2]
+            K.blade_elements(*fast[1])
+            if result._derived:
+                for name in result._derived:
+                    result._cache.pop(name, None)
+                result._derived.clear()
+            return result
         packed = self._packed_of(kin)
         if packed is not None:
             batched = kin.origin.ndim == 3
@@ -366,15 +377,17 @@ class AeroSystem:
             out_surf = np.empty((B, S, K.SURF_COLS))
             result = None
         g, p = self.geometry, self.kparams
-        K.blade_elements(g.point_basis_t, g.chord, g.width, g.start, g.axes, p.packed, K.ATAN_COEFFS, p.lee_form,
-                         p.cop_mirror_angle,
-                         p.authors_velocity, packed, fm, strip_flow is not None, point_given, out_strip, out_surf,
-                         per_strip)
+        args = (g.point_basis_t, g.chord, g.width, g.start, g.axes, p.packed, K.ATAN_COEFFS, p.lee_form,
+                p.cop_mirror_angle, p.authors_velocity, packed, fm, strip_flow is not None, point_given, out_strip,
+                out_surf, per_strip)
+        K.blade_elements(*args)
         if result is None:
             result = AeroResult(self, batched, packed[..., K.K_ORIGIN:K.K_ORIGIN + 3],
                                 out_strip if per_strip else None, out_surf)
             if self.reuse_buffers:
                 self._outputs[key] = (out_strip, out_surf, result)
+        if self.reuse_buffers and strip_flow is None and self._packed_of(kin) is not None:
+            self._fast[(id(kin), per_strip)] = (kin, args, result)
         elif result._derived:
             for name in result._derived:
                 result._cache.pop(name, None)
