@@ -57,3 +57,28 @@ def test_set_overrides_every_run(capsys):
     assert main([str(GAIN), '--list', '--limit', '1', '--set', 'duration=3']) == 0
     assert main([str(GAIN), '--list', '--set', 'wind.bogus=1']) == 2
     assert "wind.bogus" in capsys.readouterr().err
+
+
+def test_ray_executor_says_how_to_get_ray(tmp_path, capsys):
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        import pytest
+        pytest.skip('ray is installed here: the message is for machines without it')
+    assert main([str(GAIN), '--out', str(tmp_path / 'o'), '--executor', 'ray']) == 2
+    err = capsys.readouterr().err
+    assert 'cannot start the ray executor' in err and 'pip install' in err and '--executor dask' in err
+    assert not (tmp_path / 'o').exists()
+
+
+def test_unreachable_dask_address_fails_cleanly(tmp_path, capsys):
+    import socket
+
+    with socket.socket() as s:  # a loopback port nobody listens on
+        s.bind(('127.0.0.1', 0))
+        port = s.getsockname()[1]
+    assert main([str(GAIN), '--out', str(tmp_path / 'o'), '--address', f'tcp://127.0.0.1:{port}',
+                 '--connect-timeout-s', '2']) == 2
+    assert 'cannot start the dask executor' in capsys.readouterr().err

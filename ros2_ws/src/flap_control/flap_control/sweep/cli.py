@@ -37,6 +37,8 @@ def _parser() -> argparse.ArgumentParser:
                          'LocalCluster on 127.0.0.1), ray (not installed by this project)')
     ap.add_argument('--address', help='cluster scheduler address (tcp://host:port or scheduler .json '
                                       'file for dask); implies --executor dask unless one is named')
+    ap.add_argument('--connect-timeout-s', type=float, default=30.0,
+                    help='seconds to wait for the cluster at --address (default 30)')
     ap.add_argument('--workers', type=int, default=None, help='workers for local pools (default: all cores)')
     ap.add_argument('--resume', action='store_true', help='keep DIR\'s results and run only what is missing')
     ap.add_argument('--keep-bags', action='store_true', help='keep each run\'s MCAP in DIR/runs/run_NNNNN/')
@@ -127,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
 
     t0 = time.perf_counter()
     try:
-        executor = make_executor(kind, args.address, args.workers)
+        executor = make_executor(kind, args.address, args.workers, args.connect_timeout_s)
     except (RuntimeError, OSError, ValueError) as exc:
         print(f'flap sweep: cannot start the {kind} executor: {exc}', file=sys.stderr)
         return 2

@@ -177,15 +177,16 @@ class DaskExecutor(Executor):
 
     name = 'dask'
 
-    def __init__(self, address: str | None = None, workers: int | None = None):
+    def __init__(self, address: str | None = None, workers: int | None = None, connect_timeout_s: float = 30.0):
         from distributed import Client, LocalCluster
 
         self._cluster = None
+        timeout = f'{connect_timeout_s}s'
         if address:
             if address.endswith('.json'):
-                self.client = Client(scheduler_file=address, timeout='30s')
+                self.client = Client(scheduler_file=address, timeout=timeout)
             else:
-                self.client = Client(address, timeout='30s')
+                self.client = Client(address, timeout=timeout)
         else:
             self._cluster = LocalCluster(n_workers=int(workers or cpu_count()), threads_per_worker=1,
                                          processes=True, host='127.0.0.1', dashboard_address=None,
@@ -256,14 +257,15 @@ class RayExecutor(Executor):
         self._ray.shutdown()
 
 
-def make_executor(kind: str = 'local', address: str | None = None, workers: int | None = None) -> Executor:
-    """The executor named kind (one of EXECUTORS)."""
+def make_executor(kind: str = 'local', address: str | None = None, workers: int | None = None,
+                  connect_timeout_s: float = 30.0) -> Executor:
+    """The executor named kind (one of EXECUTORS); connect_timeout_s: for a cluster at an address."""
     if kind == 'local':
         return LocalPoolExecutor(workers)
     if kind == 'serial':
         return SerialExecutor()
     if kind == 'dask':
-        return DaskExecutor(address, workers)
+        return DaskExecutor(address, workers, connect_timeout_s)
     if kind == 'ray':
         return RayExecutor(address, workers)
     raise ValueError(f'unknown executor {kind!r}; choose one of {", ".join(EXECUTORS)}')
