@@ -36,6 +36,7 @@ from flap_msgs_py.contract import ALL_TOPICS
 from flap_msgs_py.env import ensure_local_dds
 
 NODE_NAME = 'recorder'
+DRAIN_BATCH = 2000        # messages taken before the timers get a turn
 CONFIG_FILE = 'recorder.yaml'
 
 SCHEMA = {
@@ -70,6 +71,7 @@ def run(args: list[str] | None = None) -> int:
     """Spin the recorder until SIGINT/SIGTERM; returns the exit code."""
     ensure_local_dds()
     import rclpy
+    from rclpy.exceptions import InvalidHandle
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -162,6 +164,23 @@ def run(args: list[str] | None = None) -> int:
             self.get_logger().info(f'recording {topic} [{type_name}] ({"best effort" if best_effort else "reliable"})'
                                    + (f' ({why})' if why else ''))
 
+        def drain(self, limit: int) -> int:
+            """Take every waiting message of every subscription directly (the executor's per-callback
+            task machinery costs ~0.5 ms a message; this path keeps up with kHz topics). Returns the count."""
+            taken = 0
+            for sub in list(self._subs.values()):
+                try:
+                    with sub.handle:
+                        while taken < limit:
+                            item = sub.handle.take_message(sub.msg_type, True)
+                            if item is None:
+                                break
+                            sub.callback(*item)
+                            taken += 1
+                except InvalidHandle:     # destroyed while resubscribing
+                    continue
+            return taken
+
         def _callback(self, topic: str, type_name: str):
             write = self.writer.write_serialized
             clock = self.get_clock()
@@ -182,10 +201,13 @@ def run(args: list[str] | None = None) -> int:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while stop['signal'] is None and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)      # timers, and wakes up when a message waits
+            while node.drain(DRAIN_BATCH) == DRAIN_BATCH and stop['signal'] is None:
+                executor.spin_once(timeout_sec=0.0)  # let the timers run between big batches
         deadline = time.monotonic() + node.drain_s
         while time.monotonic() < deadline and rclpy.ok():
             executor.spin_once(timeout_sec=0.02)
+            node.drain(DRAIN_BATCH)
     except (ConfigError, BagError) as exc:
         print(f'recorder_node: {exc}', file=sys.stderr)
         code = 2
