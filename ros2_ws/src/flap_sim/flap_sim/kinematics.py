@@ -7,6 +7,8 @@ classical acceleration of a point p is a + omega_dot x r + omega x v_p + gravity
 """
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -76,3 +78,63 @@ def all_finite(a):
         if not np.isfinite(a[i]):
             return False
     return True
+
+
+@numba.njit(cache=True, nogil=True)
+def induced_velocity(lift, rho, s_d, out):
+    """flap_sim.aero.InducedFlow.velocity compiled: u_i = -L_hat sqrt(|L| / (2 rho S_d)) (m/s, world)."""
+    mag = math.sqrt(lift[0] * lift[0] + lift[1] * lift[1] + lift[2] * lift[2])
+    if mag > 0.0:
+        sp = math.sqrt(mag / (2.0 * rho * s_d))
+        for j in range(3):
+            out[j] = -lift[j] / mag * sp
+    else:
+        out[0] = 0.0; out[1] = 0.0; out[2] = 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def wake_step(u_hist, speed_hist, state, u_i, freq_hz, dt_s, distance_m, capacity_s, out_u):
+    """One step of flap_sim.aero.WakeDelay (push(u_i, freq_hz) then delayed()), compiled for the
+    simulator's hot path; tests/sim/test_wake.py checks it against WakeDelay sample by sample.
+
+    u_hist (n_cap, 3), speed_hist (n_cap,): ring buffers; state (2,) int64: [head, count];
+    out_u (3,): the delayed induced velocity (zero when the delay exceeds the capacity or the
+    recorded history). Returns the delay (s; inf when the cycle-mean induced speed is zero)."""
+    n_cap = u_hist.shape[0]
+    head = (state[0] + 1) % n_cap
+    state[0] = head
+    state[1] += 1
+    count = state[1]
+    u_hist[head, 0] = u_i[0]; u_hist[head, 1] = u_i[1]; u_hist[head, 2] = u_i[2]
+    speed_hist[head] = math.sqrt(u_i[0] * u_i[0] + u_i[1] * u_i[1] + u_i[2] * u_i[2])
+    avail = count if count < n_cap else n_cap
+    if freq_hz > 0.0 and np.isfinite(freq_hz):
+        n = int(np.rint(1.0 / (freq_hz * dt_s)))
+    else:
+        n = 1
+    if n < 1:
+        n = 1
+    if n > avail:
+        n = avail
+    total = 0.0
+    for k in range(n):
+        total += speed_hist[(head - k) % n_cap]
+    mean = total / n
+    out_u[0] = 0.0; out_u[1] = 0.0; out_u[2] = 0.0
+    if not mean > 0.0:
+        return math.inf
+    delay = distance_m / mean
+    recorded_s = (avail - 1) * dt_s
+    if not (np.isfinite(delay) and delay <= capacity_s and delay <= recorded_s):
+        return delay
+    steps = delay / dt_s
+    k0 = int(math.floor(steps))
+    frac = steps - k0
+    k1 = k0 + 1
+    if k1 > avail - 1:
+        k1 = avail - 1
+    i0 = (head - k0) % n_cap
+    i1 = (head - k1) % n_cap
+    for j in range(3):
+        out_u[j] = (1.0 - frac) * u_hist[i0, j] + frac * u_hist[i1, j]
+    return delay

@@ -17,7 +17,9 @@ from __future__ import annotations
 import numpy as np
 
 from flap_msgs_py import contract
-from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp, np_to_vector3
+from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp, np_to_vector3, rot_to_quat
+
+from . import cdr
 
 ELEMENT_FIELDS = ('x', 'y', 'z', 'surface', 'alpha', 'alpha_dot', 'u_w_x', 'u_w_y', 'u_w_z',
                   'lift_x', 'lift_y', 'lift_z', 'drag_x', 'drag_y', 'drag_z', 'rot_x', 'rot_y', 'rot_z',
@@ -39,6 +41,8 @@ class SimOutputs:
         self.periods = {k: _period(v, sim.dt_s) for k, v in rates.items()}
         self.marker_scale = sim.settings['marker_scale']
         self._status_level = 0
+        self._wrench_topics = [contract.aero_wrench_topic(n) for n in sim.surface_names]
+        self._surface_frames = [s.body for s in sim.robot.surfaces]
 
     def strips_due_next(self) -> bool:
         """True when the coming step must produce per-strip aero outputs."""
@@ -49,33 +53,39 @@ class SimOutputs:
         """Call before sim.step(): asks for per-strip outputs when they will be published."""
         self.sim.want_strips(self.strips_due_next())
 
-    def due(self) -> list:
-        """[(topic, t_ns, msg)] due now (after a step), sensor samples first."""
+    def due(self, raw: bool = False) -> list:
+        """[(topic, t_ns, msg)] due now (after a step), sensor samples first. raw=True gives the
+        fixed-layout messages (pose, IMU, clock, wrenches, induced velocity, ground truth) as
+        cdr.Serialized bytes instead of rclpy messages (the embedded runner's fast bag path)."""
         sim = self.sim
         k = sim.step_count
         t = sim.time_ns
         out = []
         for stamp, p, q in sim.mocap.pop_ready(k):
-            out.append((contract.POSE.name, t, self.pose(stamp, p, q)))
+            out.append((contract.POSE.name, t, cdr.pose_stamped(stamp, contract.FRAME_WORLD, p, q) if raw
+                        else self.pose(stamp, p, q)))
         for stamp, gyro, acc, q in sim.imu.pop_ready(k):
-            out.append((contract.IMU.name, t, self.imu(stamp, gyro, acc, q)))
+            out.append((contract.IMU.name, t, cdr.imu(stamp, contract.FRAME_IMU, q, gyro, acc) if raw
+                        else self.imu(stamp, gyro, acc, q)))
         P = self.periods
         aero_t = max(0, t - sim.dt_ns)   # aerodynamics describe the state at the start of the step
         if P['clock'] and k % P['clock'] == 0:
-            out.append((contract.CLOCK.name, t, self.clock(t)))
+            out.append((contract.CLOCK.name, t, cdr.clock(t) if raw else self.clock(t)))
         if P['joint_states'] and k % P['joint_states'] == 0:
             out.append((contract.JOINT_STATES.name, t, self.joint_states(t)))
         if sim.aero is not None:
             if P['aero_wrench'] and k % P['aero_wrench'] == 0:
-                out.extend((topic, t, msg) for topic, msg in self.wrenches(aero_t))
+                out.extend((topic, t, msg) for topic, msg in self.wrenches(aero_t, raw))
             if P['aero_elements'] and k % P['aero_elements'] == 0 and sim.aero.alpha is not None:
                 out.append((contract.AERO_ELEMENTS.name, t, self.elements(aero_t)))
             if P['aero_markers'] and k % P['aero_markers'] == 0 and sim.aero.alpha is not None:
                 out.append((contract.AERO_MARKERS.name, t, self.markers(aero_t)))
         if P['induced_velocity'] and k % P['induced_velocity'] == 0:
-            out.append((contract.INDUCED_VELOCITY.name, t, self.vector(aero_t, sim.induced_velocity, contract.FRAME_WORLD)))
+            out.append((contract.INDUCED_VELOCITY.name, t,
+                        cdr.vector3_stamped(aero_t, contract.FRAME_WORLD, sim.induced_velocity) if raw
+                        else self.vector(aero_t, sim.induced_velocity, contract.FRAME_WORLD)))
         if P['ground_truth'] and k % P['ground_truth'] == 0:
-            out.append((contract.GROUND_TRUTH.name, t, self.ground_truth()))
+            out.append((contract.GROUND_TRUTH.name, t, self.ground_truth(raw)))
         if (P['status'] and k % P['status'] == 0) or sim.done:
             out.append((contract.SIM_STATUS.name, t, self.status()))
         return out
@@ -120,11 +130,13 @@ class SimOutputs:
         msg.velocity = [float(x) for x in v] + [float(kin.phi_dot_rad_s) for (_c, kin, *_r) in self.sim.cranks]
         return msg
 
-    def wrenches(self, t_ns: int) -> list:
+    def wrenches(self, t_ns: int, raw: bool = False) -> list:
         """Total wrench (body frame, about the root com) and one per surface (its body frame, about
         the surface origin)."""
         from geometry_msgs.msg import WrenchStamped
         sim = self.sim
+        if raw:
+            return self._wrenches_raw(t_ns)
         res = sim.aero
         d = sim.data
         out = []
@@ -149,6 +161,23 @@ class SimOutputs:
             w.wrench.force = np_to_vector3(Rb.T @ F[s])
             w.wrench.torque = np_to_vector3(Rb.T @ res.moment_origin[0, s])
             out.append((contract.aero_wrench_topic(name), w))
+        return out
+
+    def _wrenches_raw(self, t_ns: int) -> list:
+        sim = self.sim
+        res, d = sim.aero, sim.data
+        F = res.force_total[0]
+        M0 = res.moment_origin[0]
+        root = sim.root_body
+        R_root = d.xmat[root].reshape(3, 3)
+        origin = sim._k['origin'][0]
+        Ftot = F.sum(axis=0)
+        Mtot = (M0 + np.cross(origin - d.xipos[root], F)).sum(axis=0)
+        out = [(contract.AERO_WRENCH.name, cdr.wrench_stamped(t_ns, contract.FRAME_BODY, R_root.T @ Ftot, R_root.T @ Mtot))]
+        Rs = sim._k['R'][0]
+        for s, name in enumerate(sim.surface_names):
+            Rb = Rs[s]
+            out.append((self._wrench_topics[s], cdr.wrench_stamped(t_ns, self._surface_frames[s], Rb.T @ F[s], Rb.T @ M0[s])))
         return out
 
     def elements(self, t_ns: int):
@@ -211,10 +240,13 @@ class SimOutputs:
         msg.vector = np_to_vector3(v)
         return msg
 
-    def ground_truth(self):
+    def ground_truth(self, raw: bool = False):
         """nav_msgs/Odometry: pose in world; twist in the body frame (child_frame_id), as the standard says."""
         from nav_msgs.msg import Odometry
         st = self.sim.true_state()
+        if raw:
+            return cdr.odometry(st.t_ns, contract.FRAME_WORLD, contract.FRAME_BODY, st.position_m, rot_to_quat(st.R),
+                                st.R.T @ st.velocity_m_s, st.omega_body_rad_s)
         msg = Odometry()
         msg.header.stamp = ns_to_stamp(st.t_ns)
         msg.header.frame_id = contract.FRAME_WORLD

@@ -22,6 +22,7 @@ from pathlib import Path
 from flap_msgs_py import contract
 from flap_msgs_py.conversions import joint_state_to_dict
 
+from .cdr import Serialized
 from .scenario import Scenario, load_scenario
 
 
@@ -44,6 +45,13 @@ class RunResult:
     def rtf(self) -> float:
         """Real-time factor (sim time / wall time)."""
         return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float('inf')
+
+
+def _write(writer, topic, msg, t_ns) -> None:
+    if isinstance(msg, Serialized):
+        writer.write_serialized(topic, msg.type_name, msg.data, t_ns)
+    else:
+        writer.write(topic, msg, t_ns)
 
 
 def make_controller(scenario: Scenario, robot_source):
@@ -85,13 +93,14 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
     rejected_total = 0
     t0 = time.perf_counter()
     try:
-        for topic, t, msg in outputs.due():                  # the initial state (t = 0)
+        raw = controller is None            # no consumer of message objects: CDR bytes straight to the bag
+        for topic, t, msg in outputs.due(raw):               # the initial state (t = 0)
             if writer is not None:
-                writer.write(topic, msg, t)
+                _write(writer, topic, msg, t)
         while not sim.done:
             outputs.prepare()
             sim.step()
-            due = outputs.due()
+            due = outputs.due(raw)
             t = sim.time_ns
             produced = []
             if controller is not None:
@@ -112,7 +121,7 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
                             warn(f'flap run: command rejected at t = {sim.time_s:.3f} s: {why}')
             if writer is not None:
                 for topic, tt, msg in due:
-                    writer.write(topic, msg, tt)
+                    _write(writer, topic, msg, tt)
                 for topic, msg in produced:
                     writer.write(topic, msg, t)
             n_msgs += len(due) + len(produced)

@@ -30,6 +30,7 @@ the time of the state they describe.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import mujoco
@@ -38,7 +39,7 @@ import numpy as np
 from flap_msgs_py.conversions import merge_joint_values, rot_from_euler_zyx
 
 from .drives import CrankKinematics, SlewLimiter
-from .kinematics import all_finite, apply_surface_wrenches, surface_kinematics
+from .kinematics import all_finite, apply_surface_wrenches, induced_velocity, surface_kinematics, wake_step
 from .robot import RobotDescription, build_model, load_robot
 from .scenario import Scenario, load_scenario, load_sim_settings, scenario_from_dict
 from .sensors import ImuSensor, MocapSensor
@@ -82,7 +83,7 @@ class Simulator:
     """
 
     def __init__(self, robot=None, scenario=None, seed: int | None = None, aero_params=None, settings: dict | None = None):
-        from .aero import AeroSystem, InducedFlow, WakeDelay, load_aero_params, load_strip_table
+        from .aero import AeroSystem, load_aero_params, load_strip_table
         if scenario is None:
             sc = _default_scenario(robot.name if isinstance(robot, RobotDescription) else (robot or 'default'))
         else:
@@ -174,38 +175,56 @@ class Simulator:
                                           n_strips=(s.n_strips or None) if len(tbl) > 1 else None, name=s.name,
                                           span_axis=tuple(s.span_axis), chord_axis=tuple(s.chord_axis)))
         self.strip_geometry = geoms
-        self.aero_system = AeroSystem(geoms, params)
+        self.aero_system = AeroSystem(geoms, params, reuse_buffers=True)   # results overwritten each call
         S = len(geoms)
         self.surface_names = [s.name for s in self.robot.surfaces]
         self._surf_body = np.array([m.body(s.body).id for s in self.robot.surfaces], dtype=np.int64)
         self._surf_site = np.array([m.site(f'surface_{s.name}').id for s in self.robot.surfaces], dtype=np.int64)
         self._wrench_bodies = np.unique(self._surf_body)
         z = np.zeros
-        self._k = dict(origin=z((1, S, 3)), R=z((1, S, 3, 3)), v=z((1, S, 3)), omega=z((1, S, 3)),
-                       acc=z((1, S, 3)), omega_dot=z((1, S, 3)), com=z((1, S, 3)), v_com=z((1, S, 3)))
-        self._point = z((1, S, 3))
+        from .aero import SurfaceKinematics
+        if hasattr(self.aero_system, 'new_kinematics'):
+            # arrays are views into the aero system's packed input buffer: filled in place, no copy
+            self._kin = self.aero_system.new_kinematics(batch=1)
+            self._packed = True
+        else:
+            self._packed = False
+            self._kin = SurfaceKinematics(z((1, S, 3)), z((1, S, 3, 3)), z((1, S, 3)), z((1, S, 3)),
+                                          z((1, S, 3)), z((1, S, 3)), z((1, S, 3)), z((1, S, 3)))
+        kin = self._kin
+        self._k = dict(origin=kin.origin, R=kin.R, v=kin.v, omega=kin.omega, acc=kin.acc,
+                       omega_dot=kin.omega_dot, com=kin.com, v_com=kin.v_com)
+        self._point = getattr(kin, 'point', None)
+        if self._point is None:
+            self._point = z((1, S, 3))
+        self._free_flow = getattr(kin, 'free_flow', None)
+        if self._free_flow is None:
+            self._free_flow = z((1, S, 3))
         self._acc_f, self._wd_f = z((1, S, 3)), z((1, S, 3))
         self._acc_k = dict(origin=z((1, S, 3)), R=z((1, S, 3, 3)), v=z((1, S, 3)), omega=z((1, S, 3)),
                            com=z((1, S, 3)), v_com=z((1, S, 3)), point=z((1, S, 3)))   # scratch
         tau = self.settings['accel_filter_tau']
         self._accel_beta = math.exp(-self.sub_dt_s / tau) if tau > 0 else 0.0
-        self._free_flow = z((1, S, 3))
-        from .aero import SurfaceKinematics
-        self._kin = SurfaceKinematics(**self._k)
         self._producers = [i for i, s in enumerate(self.robot.surfaces) if s.produces]
-        self.induced_flow = InducedFlow.from_params(params)
+        self._rho, self._S_d = params.rho_kg_m3, params.S_d_m2
+        self._wake_capacity_s = params.history_capacity_s
         self._wakes = {}
         for i, s in enumerate(self.robot.surfaces):
             if s.receives:
                 wake = self._wakes.get(s.distance_m)
                 if wake is None:
-                    wake = self._wakes[s.distance_m] = [WakeDelay(self.dt_s, s.distance_m, params.history_capacity_s), [],
-                                                       np.zeros(3), math.inf]
-                wake[1].append(i)
+                    # [ring of u_i (n_cap, 3), ring of |u_i|, [head, count], receivers, delayed u, delay,
+                    #  distance]: the compiled WakeDelay (kinematics.wake_step), same capacity rule
+                    n_cap = int(round(params.history_capacity_s / self.dt_s)) + 1
+                    wake = self._wakes[s.distance_m] = [np.zeros((n_cap, 3)), np.zeros(n_cap),
+                                                       np.array([-1, 0], dtype=np.int64), [], np.zeros(3), math.inf,
+                                                       s.distance_m]
+                wake[3].append(i)
         self.induced_velocity = np.zeros(3)         # u_i produced at the last step (world, m/s)
         self.aero = None                            # last AeroResult
         self._want_strips = False
         self.record_strips = False                  # True: per-strip outputs every step (studies)
+        self.timing = None                          # enable_timing(): per-part wall time
 
         # --- wind, sensors
         self.wind_model = WindModel(raw['wind'], r_wind, self.dt_s)
@@ -349,10 +368,13 @@ class Simulator:
             k['omega_dot'][:] = fw
         ff = self._free_flow
         ff[0, :, :] = self.wind
-        for wake, idx, u_tail, _delay in self._wakes.values():
-            ff[0, idx, :] += u_tail
-        res = self.aero_system.evaluate(self._kin, ff, None, self._point,
-                                        per_strip=self._want_strips or self.record_strips)
+        for w in self._wakes.values():
+            ff[0, w[3], :] += w[4]
+        per_strip = self._want_strips or self.record_strips
+        if self._packed:
+            res = self.aero_system.evaluate(self._kin, per_strip=per_strip)
+        else:
+            res = self.aero_system.evaluate(self._kin, ff, None, self._point, per_strip=per_strip)
         self.aero = res
         apply_surface_wrenches(res.force_total, res.moment_point, self._surf_body, self._wrench_bodies, d.xfrc_applied)
 
@@ -361,24 +383,23 @@ class Simulator:
         res = self.aero
         if self._producers and self._wakes and res is not None:
             lift = res.lift_total[0, self._producers].sum(axis=0)
-            self.induced_velocity = self.induced_flow.velocity(lift)
+            induced_velocity(lift, self._rho, self._S_d, self.induced_velocity)
             f = self.crank_frequency_hz
             for w in self._wakes.values():
-                w[0].push(self.induced_velocity, f)
-                w[2], w[3] = w[0].delayed()
+                w[5] = wake_step(w[0], w[1], w[2], self.induced_velocity, f, self.dt_s, w[6], self._wake_capacity_s, w[4])
 
     @property
     def wake_delay_s(self) -> float:
         """Current wake delay (s) of the first receiving group (inf: no induced flow at the tails yet)."""
         for w in self._wakes.values():
-            return float(w[3])
+            return float(w[5])
         return math.inf
 
     @property
     def tail_induced_velocity(self) -> np.ndarray:
         """Delayed induced velocity the receiving surfaces see now (world, m/s)."""
         for w in self._wakes.values():
-            return w[2]
+            return w[4]
         return np.zeros(3)
 
     def _sample_sensors(self) -> None:
@@ -433,9 +454,12 @@ class Simulator:
         self._want_strips = flag
 
     def step(self) -> str | None:
-        """Advance one physics step. Returns the end reason once the run has ended (then no-op)."""
+        """Advance one simulator step (`substeps` MuJoCo steps, each with its aerodynamics). Returns
+        the end reason once the run has ended (then it does nothing)."""
         if self.end_reason is not None:
             return self.end_reason
+        if self.timing is not None:
+            return self._step_timed()
         m, d = self.model, self.data
         while self._next_cmd_step < len(self._steps) and self._steps[self._next_cmd_step][0] <= self.step_count:
             self.set_commands(self._steps[self._next_cmd_step][1])
@@ -458,6 +482,55 @@ class Simulator:
         self.step_count += 1
         self._sample_sensors()
         self._check_end()
+        return self.end_reason
+
+    def enable_timing(self) -> dict:
+        """Accumulate wall time per part of the step (s) in the returned dict (for `flap bench sim`)."""
+        self.timing = {'mujoco': 0.0, 'aero': 0.0, 'drives': 0.0, 'wake': 0.0, 'sensors': 0.0, 'steps': 0}
+        return self.timing
+
+    def _step_timed(self) -> str | None:
+        """step() with the split measured (same operations in the same order)."""
+        pc, T, m, d = time.perf_counter, self.timing, self.model, self.data
+        t0 = pc()
+        while self._next_cmd_step < len(self._steps) and self._steps[self._next_cmd_step][0] <= self.step_count:
+            self.set_commands(self._steps[self._next_cmd_step][1])
+            self._next_cmd_step += 1
+        if not self.wind_model.steady:
+            self.wind = self.wind_model.wind(self.time_s)
+        want = self._want_strips
+        t_loop = pc()
+        for i in range(self.substeps):
+            self._want_strips = want and i == self.substeps - 1
+            t1 = pc()
+            self._apply_drives()
+            if self.fixed_body:
+                self._set_root(self.time_s + i * self.sub_dt_s)
+            t2 = pc()
+            mujoco.mj_step1(m, d)
+            t3 = pc()
+            self._aerodynamics()
+            t4 = pc()
+            mujoco.mj_step2(m, d)
+            t5 = pc()
+            self._advance_drives()
+            t6 = pc()
+            self._accelerations()
+            t7 = pc()
+            T['drives'] += (t2 - t1) + (t6 - t5)
+            T['mujoco'] += (t3 - t2) + (t5 - t4)
+            T['aero'] += (t4 - t3) + (t7 - t6)
+        self._want_strips = want
+        t8 = pc()
+        self._update_wake()
+        t9 = pc()
+        self.step_count += 1
+        self._sample_sensors()
+        self._check_end()
+        t10 = pc()
+        T['wake'] += t9 - t8
+        T['sensors'] += (t10 - t9) + (t_loop - t0)
+        T['steps'] += 1
         return self.end_reason
 
     def run(self, steps: int) -> str | None:

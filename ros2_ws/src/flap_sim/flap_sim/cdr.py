@@ -1,0 +1,97 @@
+"""Fast CDR encoders for the simulator's fixed-layout, high-rate messages (embedded runner's bag path).
+
+Building an rclpy message and serializing it costs tens of microseconds; these struct-based encoders
+write the same bytes (little-endian XCDR1, 4-byte encapsulation header, alignment counted after the
+header, strings as uint32 length incl. NUL + bytes + NUL) in a few. Each returns a `Serialized`
+(type name, bytes) that BagWriter.write_serialized takes. tests/sim/test_cdr.py checks every encoder
+byte for byte against rclpy's serialize_message (cut to flap_msgs_py.cdr.cdr_size).
+
+Types: rosgraph_msgs/Clock, geometry_msgs/PoseStamped, sensor_msgs/Imu (zero covariances),
+geometry_msgs/WrenchStamped, geometry_msgs/Vector3Stamped, nav_msgs/Odometry (zero covariances).
+"""
+from __future__ import annotations
+
+import struct
+from functools import lru_cache
+from typing import NamedTuple
+
+_ENCAP = b'\x00\x01\x00\x00'
+_NS = 1_000_000_000
+_TIME = struct.Struct('<iI')
+_ZERO9 = b'\x00' * 72
+_ZERO36 = b'\x00' * 288
+_D3 = struct.Struct('<3d')
+_D4 = struct.Struct('<4d')
+_D7 = struct.Struct('<7d')
+
+
+class Serialized(NamedTuple):
+    """CDR bytes of one message: type_name 'pkg/msg/Type', data."""
+    type_name: str
+    data: bytes
+
+
+@lru_cache(maxsize=64)
+def _string(s: str, offset: int) -> tuple[bytes, int]:
+    """CDR string at `offset` (after the header), padded so the next field may align to 8: (bytes, new offset)."""
+    raw = s.encode() + b'\x00'
+    pad_len = (-offset) % 4
+    out = b'\x00' * pad_len + struct.pack('<I', len(raw)) + raw
+    return out, offset + len(out)
+
+
+@lru_cache(maxsize=64)
+def _header_tail(frame_id: str) -> bytes:
+    """frame_id of a std_msgs/Header after its 8-byte stamp, padded to the next 8-byte boundary."""
+    s, off = _string(frame_id, 8)
+    return s + b'\x00' * ((-off) % 8)
+
+
+def _header(t_ns: int, frame_id: str) -> bytes:
+    t_ns = int(t_ns)
+    return _TIME.pack(t_ns // _NS, t_ns % _NS) + _header_tail(frame_id)
+
+
+def clock(t_ns: int) -> Serialized:
+    t_ns = int(t_ns)
+    return Serialized('rosgraph_msgs/msg/Clock', _ENCAP + _TIME.pack(t_ns // _NS, t_ns % _NS))
+
+
+def pose_stamped(t_ns: int, frame_id: str, p, q_xyzw) -> Serialized:
+    return Serialized('geometry_msgs/msg/PoseStamped', _ENCAP + _header(t_ns, frame_id) + _D7.pack(
+        float(p[0]), float(p[1]), float(p[2]), float(q_xyzw[0]), float(q_xyzw[1]), float(q_xyzw[2]), float(q_xyzw[3])))
+
+
+def imu(t_ns: int, frame_id: str, q_xyzw, gyro, acc) -> Serialized:
+    return Serialized('sensor_msgs/msg/Imu', b''.join((
+        _ENCAP, _header(t_ns, frame_id),
+        _D4.pack(float(q_xyzw[0]), float(q_xyzw[1]), float(q_xyzw[2]), float(q_xyzw[3])), _ZERO9,
+        _D3.pack(float(gyro[0]), float(gyro[1]), float(gyro[2])), _ZERO9,
+        _D3.pack(float(acc[0]), float(acc[1]), float(acc[2])), _ZERO9)))
+
+
+def wrench_stamped(t_ns: int, frame_id: str, force, torque) -> Serialized:
+    return Serialized('geometry_msgs/msg/WrenchStamped', _ENCAP + _header(t_ns, frame_id) + _D3.pack(
+        float(force[0]), float(force[1]), float(force[2])) + _D3.pack(float(torque[0]), float(torque[1]), float(torque[2])))
+
+
+def vector3_stamped(t_ns: int, frame_id: str, v) -> Serialized:
+    return Serialized('geometry_msgs/msg/Vector3Stamped', _ENCAP + _header(t_ns, frame_id) + _D3.pack(
+        float(v[0]), float(v[1]), float(v[2])))
+
+
+@lru_cache(maxsize=64)
+def _odom_tail(frame_id: str, child: str) -> bytes:
+    head, off = _string(frame_id, 8)
+    ch, off2 = _string(child, off)
+    return head + ch + b'\x00' * ((-off2) % 8)
+
+
+def odometry(t_ns: int, frame_id: str, child_frame_id: str, p, q_xyzw, v_body, w_body) -> Serialized:
+    t_ns = int(t_ns)
+    return Serialized('nav_msgs/msg/Odometry', b''.join((
+        _ENCAP, _TIME.pack(t_ns // _NS, t_ns % _NS), _odom_tail(frame_id, child_frame_id),
+        _D7.pack(float(p[0]), float(p[1]), float(p[2]), float(q_xyzw[0]), float(q_xyzw[1]), float(q_xyzw[2]),
+                 float(q_xyzw[3])), _ZERO36,
+        _D3.pack(float(v_body[0]), float(v_body[1]), float(v_body[2])),
+        _D3.pack(float(w_body[0]), float(w_body[1]), float(w_body[2])), _ZERO36)))

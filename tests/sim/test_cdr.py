@@ -1,0 +1,57 @@
+"""The fast CDR encoders write what rclpy writes: same length as the exact CDR size, and decoding
+gives the same message (rclpy leaves alignment padding uninitialised, so bytes are compared decoded;
+our padding is zero)."""
+import numpy as np
+import pytest
+
+from flap_msgs_py.cdr import cdr_size
+from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp, np_to_vector3, quat_to_rot
+from flap_sim import cdr
+
+
+class _Same:
+    def __init__(self, msg):
+        self.msg = msg
+
+    def __eq__(self, data):
+        from rclpy.serialization import deserialize_message
+        return len(data) == cdr_size(self.msg) and deserialize_message(data, type(self.msg)) == self.msg
+
+
+def _ser(msg):
+    return _Same(msg)
+
+
+@pytest.mark.parametrize('frame', ['world', 'imu_link', 'base_link', 'wing_LU', 'x', 'tail_horizontal'])
+def test_encoders_match_rclpy(frame):
+    from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import Imu
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        t = int(rng.integers(0, 10**12))
+        p, v, w, f = rng.normal(size=(4, 3))
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        assert cdr.clock(t).data == _ser(Clock(clock=ns_to_stamp(t)))
+        pose = make_pose_stamped(t, frame, p, quat_to_rot(q))
+        qq = [pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z, pose.pose.orientation.w]
+        assert cdr.pose_stamped(t, frame, p, qq).data == _ser(pose)
+        m = Imu()
+        m.header.stamp, m.header.frame_id = ns_to_stamp(t), frame
+        m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = q
+        m.angular_velocity, m.linear_acceleration = np_to_vector3(w), np_to_vector3(f)
+        assert cdr.imu(t, frame, q, w, f).data == _ser(m)
+        ws = WrenchStamped()
+        ws.header.stamp, ws.header.frame_id = ns_to_stamp(t), frame
+        ws.wrench.force, ws.wrench.torque = np_to_vector3(f), np_to_vector3(w)
+        assert cdr.wrench_stamped(t, frame, f, w).data == _ser(ws)
+        vs = Vector3Stamped()
+        vs.header.stamp, vs.header.frame_id, vs.vector = ns_to_stamp(t), frame, np_to_vector3(v)
+        assert cdr.vector3_stamped(t, frame, v).data == _ser(vs)
+        od = Odometry()
+        od.header.stamp, od.header.frame_id, od.child_frame_id = ns_to_stamp(t), frame, 'base_link'
+        od.pose.pose = pose.pose
+        od.twist.twist.linear, od.twist.twist.angular = np_to_vector3(v), np_to_vector3(w)
+        assert cdr.odometry(t, frame, 'base_link', p, qq, v, w).data == _ser(od)
