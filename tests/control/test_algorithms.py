@@ -252,12 +252,15 @@ def test_allocation_reproduces_published_table(case, pitch, yaw, left, right):
 
 
 def test_allocation_gains_signs_and_limits_from_config():
-    a = Allocation(allocation_gains(load_all()['attitude_node']))
-    assert a.commands([0.0, 0.1, 0.0]) == (pytest.approx(-0.1), 0.0, 0.0)     # pitch = -1 tau_y
-    assert a.commands([0.0, 10.0, 0.0])[0] == pytest.approx(-0.7)              # limit 0.7
+    g = allocation_gains(load_all()['attitude_node'])
+    a = Allocation(g)
+    # pitch = k_pitch tau_y: +1 here (the simulation's sign check, config/control.yaml), authors' -1
+    assert g.k_pitch in (1.0, -1.0)
+    assert a.commands([0.0, 0.1, 0.0]) == (pytest.approx(0.1 * g.k_pitch), 0.0, 0.0)
+    assert a.commands([0.0, 10.0, 0.0])[0] == pytest.approx(0.7 * g.k_pitch)    # limit 0.7
     assert a.commands([0.0, 0.0, 0.5])[1] == pytest.approx(0.15)               # yaw = 0.3 tau_z
     assert a.commands([0.0, 0.0, 5.0])[1] == pytest.approx(0.3)
     assert a.commands([0.4, 0.0, 0.0])[2] == pytest.approx(-0.2)               # roll = -0.5 tau_x
     assert a.commands([-5.0, 0.0, 0.0])[2] == pytest.approx(math.pi / 4)       # 0.8, then pi/4
-    out = a([0.0, -0.7, 1.0])
+    out = a([0.0, 0.7 * g.k_pitch, 1.0])
     assert out['wing_bias_left'] == pytest.approx(0.7 - 0.3) and out['wing_bias_right'] == pytest.approx(math.pi / 4)

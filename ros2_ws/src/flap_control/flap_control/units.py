@@ -48,7 +48,10 @@ OK, WARN, ERROR = 0, 1, 2
 
 
 class PeriodGate:
-    """True once per period: at the first stamp at or after each multiple of period_ns (0: always)."""
+    """True once per period: at the first stamp at or after each multiple of period_ns (0: always).
+    The first boundary is the first multiple at or after the first stamp seen (a stream starting at
+    t = 0 ticks at 0; one starting at 1 ms first ticks at 10 ms), so the ROS nodes and the embedded
+    stack tick at the same times."""
 
     __slots__ = ('period_ns', 'next_ns')
 
@@ -59,7 +62,9 @@ class PeriodGate:
     def due(self, t_ns: int) -> bool:
         if self.period_ns <= 0:
             return True
-        if self.next_ns is None or t_ns >= self.next_ns:
+        if self.next_ns is None:
+            self.next_ns = -(-t_ns // self.period_ns) * self.period_ns
+        if t_ns >= self.next_ns:
             self.next_ns = (t_ns // self.period_ns + 1) * self.period_ns
             return True
         return False

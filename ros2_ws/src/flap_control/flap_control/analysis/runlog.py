@@ -84,7 +84,13 @@ def _v3(v):
     return (v.x, v.y, v.z)
 
 
-def load_run(path, extra_topics=()) -> RunData:
+DECODED_TOPICS = frozenset((C.POSE.name, C.IMU.name, C.IMU_FILTERED.name, C.SETPOINT_ATTITUDE.name,
+                            C.SETPOINT_POSITION.name, C.TORQUE_COMMAND.name, C.THRUST_COMMAND.name,
+                            C.INDUCED_VELOCITY.name, C.ESO_DISTURBANCE.name, C.AERO_WRENCH.name, C.ODOM.name,
+                            C.GROUND_TRUTH.name, C.ACTUATOR_COMMAND.name, C.JOINT_STATES.name))
+
+
+def load_run(path) -> RunData:
     """Read a bag (folder or .mcap) into a RunData. Raises flap_msgs_py.bag.BagError on a bad file."""
     from flap_msgs_py.bag import open_bag
     reader = open_bag(path)            # a folder through its metadata.yaml, or an .mcap file
@@ -102,11 +108,22 @@ def load_run(path, extra_topics=()) -> RunData:
         acc[name][0].append(t_ns)
         acc[name][1].append(row)
 
-    for topic, t_ns, msg in reader.messages():
+    from rclpy.serialization import deserialize_message
+
+    from flap_msgs_py.bag import BagError, message_class
+    classes: dict = {}
+    for topic, type_name, t_ns, data in reader.raw_messages():
         t_ns = int(t_ns)
         if t0 is None or t_ns < t0:
             t0 = t_ns if t0 is None else min(t0, t_ns)
         times.setdefault(topic, []).append(t_ns)
+        if topic not in DECODED_TOPICS:      # only counted (rates); per-strip clouds: read_elements
+            continue
+        cls = classes.get(type_name) or classes.setdefault(type_name, message_class(type_name))
+        try:
+            msg = deserialize_message(data, cls)
+        except Exception as exc:  # noqa: BLE001 - rclpy raises several types
+            raise BagError(f'{mcap_path}: topic {topic} at {t_ns} ns: cannot decode as {type_name}: {exc}') from None
         if topic == C.POSE.name:
             p = msg.pose.position
             add('pose', t_ns, (p.x, p.y, p.z) + tuple(quaternion_msg_to_rot(msg.pose.orientation).ravel()))
