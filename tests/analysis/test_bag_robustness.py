@@ -37,9 +37,14 @@ def test_not_an_mcap_gives_a_clear_error(tmp_path):
 def test_corrupt_complete_mcap_gives_a_clear_error(synthetic_bag, tmp_path):
     src = next(synthetic_bag.glob('*.mcap'))
     dst = tmp_path / 'corrupt.mcap'
+    from mcap.reader import make_reader
+    with open(src, 'rb') as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert chunks, 'the synthetic bag has chunk indexes'
+    ch = chunks[len(chunks) // 2]
     data = bytearray(src.read_bytes())
-    mid = len(data) // 2
-    data[mid:mid + 64] = bytes(64)          # zero a block inside a chunk; the file keeps its footer
+    mid = ch.chunk_start_offset + ch.chunk_length // 2
+    data[mid:mid + 64] = bytes(64)          # zero a block inside a chunk's data; the file keeps its footer
     dst.write_bytes(bytes(data))
     with pytest.raises(BagError, match='corrupt MCAP'):
         analyze_bag(dst)

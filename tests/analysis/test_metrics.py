@@ -172,3 +172,12 @@ def test_analyze_cli_rejects_a_bad_window(synthetic_bag):
                         '--no-plots'], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert 'T1 must be after T0' in r.stderr
+
+
+def test_analyze_bag_needs_no_matplotlib(synthetic_bag):
+    code = ('import sys; from flap_control.analysis.metrics import analyze_bag, upsilon; '
+            f'm = analyze_bag({str(synthetic_bag)!r}); '
+            'assert "matplotlib" not in sys.modules, "metrics imported matplotlib"; print(m["psi_max"])')
+    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert float(r.stdout) == pytest.approx(1 - math.cos(S.THETA_SS), rel=1e-9)
