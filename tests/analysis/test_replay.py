@@ -76,3 +76,12 @@ def test_real_flight_replays_through_tau3_and_tau1(imported_tau3, tmp_path):
     a = json.loads((tmp_path / 'tau3' / 'replay.json').read_text())
     b = json.loads((tmp_path / 'tau1' / 'replay.json').read_text())
     assert a['joints'][C.JOINT_RUDDER]['rms_diff'] != b['joints'][C.JOINT_RUDDER]['rms_diff']
+
+
+def test_runner_and_replay_bags_decode_independently(runner_bag, tmp_path):
+    from test_decode_independent import check_bag
+    run_replay(runner_bag, 'tau3', tmp_path / 'rep', mode='stack', task='a')
+    for folder in (runner_bag, tmp_path / 'rep'):
+        first = check_bag(folder)
+        assert C.ACTUATOR_COMMAND.name in first
+    assert replay_topic('tau3', C.ACTUATOR_COMMAND.name) in first
