@@ -496,19 +496,18 @@ class Launcher:
                     self.say(f'{signal.Signals(self._signal).name} received: stopping the graph')
                     break
                 ended = self._poll()
-                done = False
-                for p in ended:
-                    if p.returncode != 0:
+                crashed = [p for p in ended if p.returncode != 0]
+                if crashed:        # a crash wins over an end of run seen in the same poll
+                    for p in crashed:
                         self.say(f'node {p.node.name!r} crashed ({_describe_exit(p.returncode)}): stopping the graph')
-                        code = _exit_status(p.returncode)
-                        done = True
-                        break
-                    if p.node.end_of_run:
-                        self.say(f'end of run: node {p.node.name!r} finished (exit code 0)')
-                        done = True
-                        break
-                    self.say(f'node {p.node.name!r} finished (exit code 0)')
-                if done:
+                    code = _exit_status(crashed[0].returncode)
+                    break
+                finished = [p for p in ended if p.node.end_of_run]
+                for p in ended:
+                    if not p.node.end_of_run:
+                        self.say(f'node {p.node.name!r} finished (exit code 0)')
+                if finished:
+                    self.say(f'end of run: node {finished[0].node.name!r} finished (exit code 0)')
                     break
                 if watched and all(p.returncode is not None for p in watched):
                     self.say('every node has finished')
