@@ -59,6 +59,8 @@ SURF_COLS = 22
 # scalar parameters
 P_RHO, P_C_R, P_HARM, P_COP_R, P_COP_A, P_MIN_SPEED = 0, 1, 2, 10, 11, 12
 PARAM_COLS = 13
+# strips per inner block (a surface with more strips is done in blocks)
+CHUNK = 64
 
 
 def _make_surface_strips(has_strip_flow, per_strip, lee_form):
@@ -69,111 +71,120 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
     (no helper calls) so that LLVM sees one straight-line body of selects it can vectorise."""
 
     @numba.njit(error_model='numpy', fastmath={'reassoc', 'contract'})
-    def surface_strips(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co):
+    def surface_strips(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co):
         (U0, U1, U2, w0, w1, w2, a1, a2, K10, K11, K12, K20, K21, K22, sx, sy, sz, cx, cy, cz,
          nx, ny, nz, ox, oy, oz, rho, c_r, cop_r, cop_a, min2, l0, l1, l2, l3, d0, d1, d2, d3) = sc
         tfc = 0.0; tfn = 0.0; tlc = 0.0; tln = 0.0
         tm0 = 0.0; tm1 = 0.0; tm2 = 0.0
-        for i in range(lo, hi):
-            p0 = pbT[0, i]; p1 = pbT[1, i]; p2 = pbT[2, i]
-            if has_strip_flow:
-                fx = fm[i, 0]; fy = fm[i, 1]; fz = fm[i, 2]
-                f0 = fx * sx + fy * sy + fz * sz
-                f1 = fx * cx + fy * cy + fz * cz
-                f2 = fx * nx + fy * ny + fz * nz
-            else:
-                f0 = 0.0; f1 = 0.0; f2 = 0.0
-            # relative flow at the strip point d = (p0, p1, p2) (surface basis) and its rate
-            z = U0 - (w1 * p2 - w2 * p1) + f0
-            x = U1 - (w2 * p0 - w0 * p2) + f1
-            y = U2 - (w0 * p1 - w1 * p0) + f2
-            pa1 = a1 + K10 * p0 + K11 * p1 + K12 * p2
-            pa2 = a2 + K20 * p0 + K21 * p1 + K22 * p2
-            xd = -pa1 - w2 * z + w0 * y
-            yd = -pa2 + w1 * z - w0 * x
-            c = chord[i]
-            dr = width[i]
-            u2 = x * x + y * y
-            moving = u2 > min2
-            u2s = u2 if moving else 1.0
-            u = math.sqrt(u2s)
-            inv = 1.0 / u2s
-            ay = abs(y)
-            sg = 1.0 if y >= 0.0 else -1.0
-            # alpha = atan2(|y|, x) in [0, pi], branch-free (selects only, so the loop vectorises)
-            ax = abs(x)
-            big = max(ay, ax)
-            small = min(ay, ax)
-            t = small / (big if big > 0.0 else 1.0)
-            red = t > _TAN_PI_8
-            tr = (t - 1.0) / (t + 1.0)
-            t2 = tr if red else t
-            uu = t2 * t2
-            h = co[10]
-            h = h * uu + co[9]
-            h = h * uu + co[8]
-            h = h * uu + co[7]
-            h = h * uu + co[6]
-            h = h * uu + co[5]
-            h = h * uu + co[4]
-            h = h * uu + co[3]
-            h = h * uu + co[2]
-            h = h * uu + co[1]
-            h = h * uu + co[0]
-            r = t2 * h + (0.25 * _PI if red else 0.0)
-            r_swap = 0.5 * _PI - r
-            r = r_swap if ay > ax else r
-            r_neg = _PI - r
-            alpha = r_neg if x < 0.0 else r
-            if lee_form:
-                # C_L = l1 sin 2alpha, C_D = d0 - d1 cos 2alpha from x, y (symmetric about pi/2 already)
-                c_l = l1 * 2.0 * ay * x * inv
-                c_d = d0 - d1 * (x * x - y * y) * inv
-            else:
-                mirrored = alpha > 0.5 * _PI
-                am_ = _PI - alpha if mirrored else alpha
-                c_l = l0 + l1 * math.sin(l2 * am_ + l3)
-                c_l = -c_l if mirrored else c_l
-                c_d = d0 - d1 * math.cos(d2 * am_ + d3)
-            td = (x * yd - y * xd) * inv
-            q = 0.5 * rho * c * dr * u
-            kl = q * c_l * sg
-            kd = q * c_d
-            fmv = 1.0 if moving else 0.0
-            flc = -kl * y * fmv
-            fln = kl * x * fmv
-            fdc = kd * x * fmv
-            fdn = kd * y * fmv
-            frn = rho * c * c * c_r * u * td * dr * fmv
-            am = 0.25 * _PI * rho * c * c * dr * yd
-            alpha = alpha if moving else 0.0
-            td = td if moving else 0.0
-            ad = sg * td
-            flip = mirror_angle & (alpha > 0.5 * _PI)       # bitwise: a select, not a branch
-            d_t = ((_PI - alpha) if flip else alpha) * (1.0 / _PI)
-            f_c = flc + fdc
-            f_n = fln + fdn + frn + am
-            m0 = p1 * f_n - p2 * f_c + c * (d_t * (fln + fdn) + cop_r * frn + cop_a * am)
-            m1 = -p0 * f_n
-            m2 = p0 * f_c
-            tfc += f_c; tfn += f_n; tlc += flc; tln += fln
-            tm0 += m0; tm1 += m1; tm2 += m2
+        for c0 in range(lo, hi, CHUNK):
+            c1 = min(c0 + CHUNK, hi)
+            for i in range(c0, c1):
+                j = i - c0
+                p0 = pbT[0, i]; p1 = pbT[1, i]; p2 = pbT[2, i]
+                if has_strip_flow:
+                    fx = fm[i, 0]; fy = fm[i, 1]; fz = fm[i, 2]
+                    f0 = fx * sx + fy * sy + fz * sz
+                    f1 = fx * cx + fy * cy + fz * cz
+                    f2 = fx * nx + fy * ny + fz * nz
+                else:
+                    f0 = 0.0; f1 = 0.0; f2 = 0.0
+                # relative flow at the strip point d = (p0, p1, p2) (surface basis) and its rate
+                z = U0 - (w1 * p2 - w2 * p1) + f0
+                x = U1 - (w2 * p0 - w0 * p2) + f1
+                y = U2 - (w0 * p1 - w1 * p0) + f2
+                pa1 = a1 + K10 * p0 + K11 * p1 + K12 * p2
+                pa2 = a2 + K20 * p0 + K21 * p1 + K22 * p2
+                xd = -pa1 - w2 * z + w0 * y
+                yd = -pa2 + w1 * z - w0 * x
+                c = chord[i]
+                dr = width[i]
+                u2 = x * x + y * y
+                moving = u2 > min2
+                u2s = u2 if moving else 1.0
+                u = math.sqrt(u2s)
+                inv = 1.0 / u2s
+                ay = abs(y)
+                sg = 1.0 if y >= 0.0 else -1.0
+                # alpha = atan2(|y|, x) in [0, pi], branch-free (selects only, so the loop vectorises)
+                ax = abs(x)
+                big = max(ay, ax)
+                small = min(ay, ax)
+                t = small / (big if big > 0.0 else 1.0)
+                red = t > _TAN_PI_8
+                tr = (t - 1.0) / (t + 1.0)
+                t2 = tr if red else t
+                uu = t2 * t2
+                h = co[10]
+                h = h * uu + co[9]
+                h = h * uu + co[8]
+                h = h * uu + co[7]
+                h = h * uu + co[6]
+                h = h * uu + co[5]
+                h = h * uu + co[4]
+                h = h * uu + co[3]
+                h = h * uu + co[2]
+                h = h * uu + co[1]
+                h = h * uu + co[0]
+                r = t2 * h + (0.25 * _PI if red else 0.0)
+                r_swap = 0.5 * _PI - r
+                r = r_swap if ay > ax else r
+                r_neg = _PI - r
+                alpha = r_neg if x < 0.0 else r
+                if lee_form:
+                    # C_L = l1 sin 2alpha, C_D = d0 - d1 cos 2alpha from x, y (symmetric about pi/2 already)
+                    c_l = l1 * 2.0 * ay * x * inv
+                    c_d = d0 - d1 * (x * x - y * y) * inv
+                else:
+                    mirrored = alpha > 0.5 * _PI
+                    am_ = _PI - alpha if mirrored else alpha
+                    c_l = l0 + l1 * math.sin(l2 * am_ + l3)
+                    c_l = -c_l if mirrored else c_l
+                    c_d = d0 - d1 * math.cos(d2 * am_ + d3)
+                td = (x * yd - y * xd) * inv
+                q = 0.5 * rho * c * dr * u
+                kl = q * c_l * sg
+                kd = q * c_d
+                fmv = 1.0 if moving else 0.0
+                flc = -kl * y * fmv
+                fln = kl * x * fmv
+                fdc = kd * x * fmv
+                fdn = kd * y * fmv
+                frn = rho * c * c * c_r * u * td * dr * fmv
+                am = 0.25 * _PI * rho * c * c * dr * yd
+                alpha = alpha if moving else 0.0
+                td = td if moving else 0.0
+                ad = sg * td
+                flip = mirror_angle & (alpha > 0.5 * _PI)       # bitwise: a select, not a branch
+                d_t = ((_PI - alpha) if flip else alpha) * (1.0 / _PI)
+                f_c = flc + fdc
+                f_n = fln + fdn + frn + am
+                m0 = p1 * f_n - p2 * f_c + c * (d_t * (fln + fdn) + cop_r * frn + cop_a * am)
+                m1 = -p0 * f_n
+                m2 = p0 * f_c
+                tfc += f_c; tfn += f_n; tlc += flc; tln += fln
+                tm0 += m0; tm1 += m1; tm2 += m2
+                if per_strip:
+                    dx = p0 * sx + p1 * cx + p2 * nx
+                    dy = p0 * sy + p1 * cy + p2 * ny
+                    dz = p0 * sz + p1 * cz + p2 * nz
+                    loc[0 * CHUNK + j] = ox + dx; loc[1 * CHUNK + j] = oy + dy; loc[2 * CHUNK + j] = oz + dz
+                    loc[3 * CHUNK + j] = x * cx + y * nx; loc[4 * CHUNK + j] = x * cy + y * ny; loc[5 * CHUNK + j] = x * cz + y * nz
+                    loc[6 * CHUNK + j] = alpha
+                    loc[7 * CHUNK + j] = ad
+                    loc[8 * CHUNK + j] = d_t
+                    loc[9 * CHUNK + j] = flc * cx + fln * nx; loc[10 * CHUNK + j] = flc * cy + fln * ny; loc[11 * CHUNK + j] = flc * cz + fln * nz
+                    loc[12 * CHUNK + j] = fdc * cx + fdn * nx; loc[13 * CHUNK + j] = fdc * cy + fdn * ny; loc[14 * CHUNK + j] = fdc * cz + fdn * nz
+                    loc[15 * CHUNK + j] = frn * nx; loc[16 * CHUNK + j] = frn * ny; loc[17 * CHUNK + j] = frn * nz
+                    loc[18 * CHUNK + j] = am * nx; loc[19 * CHUNK + j] = am * ny; loc[20 * CHUNK + j] = am * nz
+                    loc[21 * CHUNK + j] = m0 * sx + m1 * cx + m2 * nx
+                    loc[22 * CHUNK + j] = m0 * sy + m1 * cy + m2 * ny
+                    loc[23 * CHUNK + j] = m0 * sz + m1 * cz + m2 * nz
             if per_strip:
-                dx = p0 * sx + p1 * cx + p2 * nx
-                dy = p0 * sy + p1 * cy + p2 * ny
-                dz = p0 * sz + p1 * cz + p2 * nz
-                o[0, i] = ox + dx; o[1, i] = oy + dy; o[2, i] = oz + dz
-                o[3, i] = x * cx + y * nx; o[4, i] = x * cy + y * ny; o[5, i] = x * cz + y * nz
-                o[6, i] = alpha
-                o[7, i] = ad
-                o[8, i] = d_t
-                o[9, i] = flc * cx + fln * nx; o[10, i] = flc * cy + fln * ny; o[11, i] = flc * cz + fln * nz
-                o[12, i] = fdc * cx + fdn * nx; o[13, i] = fdc * cy + fdn * ny; o[14, i] = fdc * cz + fdn * nz
-                o[15, i] = frn * nx; o[16, i] = frn * ny; o[17, i] = frn * nz
-                o[18, i] = am * nx; o[19, i] = am * ny; o[20, i] = am * nz
-                o[21, i] = m0 * sx + m1 * cx + m2 * nx
-                o[22, i] = m0 * sy + m1 * cy + m2 * ny
-                o[23, i] = m0 * sz + m1 * cz + m2 * nz
+                # per-strip rows go through a scratch block of constant row length CHUNK (LLVM proves
+                # the rows apart and vectorises the loop above), then are copied out
+                for kk in range(STRIP_COLS):
+                    for i in range(c0, c1):
+                        o[kk, i] = loc[kk * CHUNK + i - c0]
         return tfc, tfn, tlc, tln, tm0, tm1, tm2
 
     return surface_strips
@@ -208,6 +219,7 @@ def blade_elements(pbT, chord, width, start, axes, prm, co, lee_form, mirror_ang
     cop_r = prm[P_COP_R]
     cop_a = prm[P_COP_A]
     min2 = prm[P_MIN_SPEED] * prm[P_MIN_SPEED]
+    loc = np.empty(STRIP_COLS * CHUNK if per_strip else 1)
     for b in range(n_b):
         fm = flow_m[b if has_strip_flow else 0]
         o = out_strip[b if per_strip else 0]
@@ -256,22 +268,22 @@ def blade_elements(pbT, chord, width, start, axes, prm, co, lee_form, mirror_ang
             if lee_form:
                 if per_strip:
                     if has_strip_flow:
-                        t = _S_LEE_PS_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                        t = _S_LEE_PS_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co)
                     else:
-                        t = _S_LEE_PS_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                        t = _S_LEE_PS_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co)
                 elif has_strip_flow:
-                    t = _S_LEE_TO_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                    t = _S_LEE_TO_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co)
                 else:
-                    t = _S_LEE_TO_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                    t = _S_LEE_TO_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co)
             elif per_strip:
                 if has_strip_flow:
-                    t = _S_GEN_PS_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                    t = _S_GEN_PS_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co)
                 else:
-                    t = _S_GEN_PS_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                    t = _S_GEN_PS_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co)
             elif has_strip_flow:
-                t = _S_GEN_TO_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                t = _S_GEN_TO_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co)
             else:
-                t = _S_GEN_TO_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, sc, co)
+                t = _S_GEN_TO_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co)
             tfc, tfn, tlc, tln, tm0, tm1, tm2 = t
             r = out_surf[b, s]
             Fx = tfc * cx + tfn * nx; Fy = tfc * cy + tfn * ny; Fz = tfc * cz + tfn * nz
