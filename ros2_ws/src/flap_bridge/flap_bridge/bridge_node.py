@@ -11,8 +11,10 @@ Out: /flap/pose (PoseStamped, world), /flap/imu (sensor_msgs/Imu: orientation, b
      /flap/bridge/status (diagnostic_msgs/DiagnosticArray: state, measured mocap / command / TX rates,
      last error), and the RC frames on the serial port (TX thread at tx_rate_hz).
 Parameters (empty / 0 = take config/bridge.yaml's value): config, port, protocol, mocap_source,
-mocap_topic, tx_rate_hz, qualisys_host, qualisys_port, qualisys_body; arm_on_ready (default false; only for hardware-in-the-loop simulation:
-arms once a fresh command and pose inside the geofence exist, one time).
+mocap_topic, tx_rate_hz, qualisys_host, qualisys_port, qualisys_body, command_timeout_s,
+pose_timeout_s; arm_on_ready (default false; only for
+hardware-in-the-loop simulation: arms once, after commands and a pose inside the geofence have been
+fresh for arm_ready_hold_s (safety clock), and never while ROS time has not started).
 The node starts disarmed; on shutdown it sends failsafe frames for a few periods before closing.
 """
 from __future__ import annotations
@@ -35,7 +37,10 @@ PARAMETERS = {
     'qualisys_host': '',
     'qualisys_port': 0,
     'qualisys_body': '',
+    'command_timeout_s': 0.0,
+    'pose_timeout_s': 0.0,
     'arm_on_ready': False,
+    'arm_ready_hold_s': 0.2,
 }
 
 
@@ -47,8 +52,10 @@ def _overrides(p: dict) -> dict:
                        ('qualisys_port', 'mocap.qualisys.port'), ('qualisys_body', 'mocap.qualisys.body')):
         if p[param]:
             out[key] = p[param]
-    if p['tx_rate_hz'] > 0:
-        out['serial.tx_rate_hz'] = float(p['tx_rate_hz'])
+    for param, key in (('tx_rate_hz', 'serial.tx_rate_hz'), ('command_timeout_s', 'safety.command_timeout_s'),
+                       ('pose_timeout_s', 'safety.pose_timeout_s')):
+        if p[param] > 0:
+            out[key] = float(p[param])
     return out
 
 
@@ -165,14 +172,22 @@ def main(args: list[str] | None = None) -> int:
         qtm = QualisysClient(q['host'], q['port'], q['body'], on_qtm, version=q['version'], frames=q['frames'],
                              reconnect_period_s=q['reconnect_period_s'], log=lambda msg: log.info(msg))
 
-    auto_arm = {'pending': bool(p['arm_on_ready'])}
+    auto_arm = {'pending': bool(p['arm_on_ready']), 'ready_since': None}
 
     def on_auto_arm_timer() -> None:
-        if auto_arm['pending']:
-            ok, _ = core.safety.arm(core.clock())
+        if not auto_arm['pending']:
+            return
+        now = core.clock()
+        if now <= 0.0 or core.safety.ready(now) is not None:      # ROS time not started, or not ready
+            auto_arm['ready_since'] = None
+            return
+        if auto_arm['ready_since'] is None:
+            auto_arm['ready_since'] = now
+        if now - auto_arm['ready_since'] >= p['arm_ready_hold_s']:
+            ok, why = core.safety.arm(now)
             if ok:
                 auto_arm['pending'] = False
-                log.info('armed (arm_on_ready)')
+                log.info(f'armed (arm_on_ready, inputs fresh for {p["arm_ready_hold_s"]} s)')
 
     def on_status_timer() -> None:
         values = core.status()

@@ -9,7 +9,10 @@ joint values as sensor_msgs/JointState on `output_topic` (the sim_node's /flap/a
 remapped there), one message per frame; on signal loss (no frame for signal_loss_s) it publishes
 the failsafe values once (motor stop, servos neutral), like a real receiver's failsafe.
 Parameters: config, link, device (read a real serial device instead of a pty), output_topic,
-protocol ('' = bridge.yaml's), signal_loss_s.
+protocol ('' = bridge.yaml's), signal_loss_s, hold_until_armed (HIL start: publish nothing until the
+first frame with the motor running, i.e. until the bridge arms, so a scenario that starts in hover
+keeps its own initial commands meanwhile, like a robot held at hover by hand until it is armed;
+from then on every frame and every signal loss is published).
 """
 from __future__ import annotations
 
@@ -26,6 +29,7 @@ PARAMETERS = {
     'output_topic': '/flap/hil/actuators/command',
     'protocol': '',
     'signal_loss_s': 0.07,
+    'hold_until_armed': False,
 }
 
 
@@ -65,7 +69,15 @@ def main(args: list[str] | None = None) -> int:
         return 2
     pub = node.create_publisher(JointState, p['output_topic'], topic_qos(ACTUATOR_COMMAND))
 
+    from flap_msgs_py.contract import JOINT_FLAP_FREQUENCY
+    holding = {'on': bool(p['hold_until_armed'])}
+
     def on_values(values, failsafe, _now_s):
+        if holding['on']:
+            if failsafe or not values.get(JOINT_FLAP_FREQUENCY, 0.0) > 0.0:
+                return
+            holding['on'] = False
+            log.info('first armed frame: the simulator takes its commands from the RC link now')
         if failsafe:
             log.warning('RC signal lost: failsafe (motor stop, servos neutral)')
         pub.publish(make_joint_state(node.get_clock().now().nanoseconds, values))

@@ -92,6 +92,11 @@ class Safety:
             self._set(t_s, State.ARMED, 'armed by request')
             return True, 'armed'
 
+    def ready(self, t_s: float) -> str | None:
+        """None when an arm request at t_s would succeed, else the reason it would be refused."""
+        with self._lock:
+            return self._stale(t_s) or (None if self.pose_ok else self.pose_problem)
+
     def disarm(self, t_s: float, reason: str = 'disarmed by request') -> None:
         with self._lock:
             if self.state != State.DISARMED:

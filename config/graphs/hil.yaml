@@ -1,0 +1,81 @@
+# Hardware in the loop without hardware: the controllers fly the SIMULATED robot through the real
+# bridge and a serial line, exactly as they fly the real one:
+#
+#   controllers -> /flap/actuators/command -> bridge_node -> RC frames (Multiprotocol, 100000 8E2)
+#   -> pseudo-terminal -> rc_receiver_node (inverse channel map) -> /flap/hil/actuators/command
+#   -> sim_node -> its mocap-like pose on /mocap/flapper/pose -> bridge_node -> /flap/pose + /flap/imu
+#   -> controllers
+#
+# The sim's own /flap/pose, /flap/imu and /flap/actuators/command are remapped out of the
+# controllers' way (the real robot has no IMU feeding the controllers: the bridge derives /flap/imu
+# from mocap). The bridge arms itself once commands and a pose inside the geofence arrive
+# (arm_on_ready, a simulation-only switch); until then the receiver holds (hold_until_armed) and the
+# sim keeps the scenario's initial hover commands, as if the robot were held at hover until armed.
+# The recorder (added by `flap launch`) logs both sides.
+#   flap launch config/graphs/hil.yaml --record runs/hil
+#   flap launch hil duration_s:=4.0 protocol:=sbus link:=/tmp/my_hil/ttyRC
+graph:
+  name: hil
+  use_sim_time: true
+  args:
+    scenario: hover_open_loop   # start hovering upright at 1.5 m (config/scenarios/)
+    duration_s: 5.0             # s
+    pacing: realtime            # the bridge's TX loop and timeouts run on wall time
+    task: hover                 # config/tasks.yaml
+    attitude_controller: tau3
+    trajectory_controller: u_t1
+    use_rate_filter: true
+    robot: default
+    protocol: multiprotocol     # multiprotocol | sbus | crsf
+    link: /tmp/flap_hil/ttyRC   # the pty's slave as the bridge's serial port
+    mocap_topic: /mocap/flapper/pose
+    # Failsafe timeouts in simulated time. The real robot's are config/bridge.yaml's 0.2 s / 0.1 s;
+    # this 10-process graph on a small shared machine runs well below real time and delivers in
+    # bursts (sim-time gaps of 0.2-0.5 s seen on 2 loaded cores), so the HIL default is wider.
+    # 0 = bridge.yaml's values.
+    command_timeout_s: 1.0
+    pose_timeout_s: 1.0
+nodes:
+  - name: sim_node
+    package: flap_sim
+    executable: sim_node
+    end_of_run: true
+    parameters:
+      - {scenario: $(arg scenario), duration_s: $(arg duration_s), pacing: $(arg pacing)}
+    remaps:
+      /flap/pose: $(arg mocap_topic)
+      /flap/imu: /flap/hil/sim_imu
+      /flap/actuators/command: /flap/hil/actuators/command
+  - name: rc_receiver_node
+    package: flap_bridge
+    executable: rc_receiver_node
+    parameters:
+      - {link: $(arg link), output_topic: /flap/hil/actuators/command, protocol: $(arg protocol),
+         hold_until_armed: true}
+  - name: bridge_node
+    package: flap_bridge
+    executable: bridge_node
+    parameters:
+      - {port: $(arg link), protocol: $(arg protocol), mocap_source: ros, mocap_topic: $(arg mocap_topic),
+         arm_on_ready: true, arm_ready_hold_s: 0.3,
+         command_timeout_s: $(arg command_timeout_s), pose_timeout_s: $(arg pose_timeout_s)}
+  - name: filter_node
+    package: flap_control
+    executable: filter_node
+    parameters: [control.yaml]
+  - name: eso_node
+    package: flap_control
+    executable: eso_node
+    parameters: [control.yaml, {robot: $(arg robot)}]
+  - name: reference_node
+    package: flap_control
+    executable: reference_node
+    parameters: [control.yaml, {task: $(arg task), robot: $(arg robot)}]
+  - name: trajectory_node
+    package: flap_control
+    executable: trajectory_node
+    parameters: [control.yaml, {task: $(arg task), controller: $(arg trajectory_controller), robot: $(arg robot)}]
+  - name: attitude_node
+    package: flap_control
+    executable: attitude_node
+    parameters: [control.yaml, {controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}]
