@@ -32,6 +32,7 @@ class RobotFacts:
     has_rudder: bool
     has_induced_flow: bool
     bias_limit_rad: float = math.pi / 4
+    has_bias: bool = True
 
 
 @dataclass

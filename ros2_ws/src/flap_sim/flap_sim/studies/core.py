@@ -43,6 +43,7 @@ class CaseSpec:
     rudder_rad: float | None = None
     wind_world_mps: tuple = (0.0, 0.0, 0.0)
     params: dict = field(default_factory=dict)  # extra case values echoed into the CSV row
+    components: bool = False                    # also record the force split by blade-element term
 
 
 @dataclass
@@ -72,6 +73,7 @@ class CaseResult:
     wall_s: float = 0.0
     pitch_drive: dict = field(default_factory=dict)  # {hinge joint: crank name driving it}
     tails: tuple = ()                                # names of the induced-flow receivers
+    components_N: dict = field(default_factory=dict)  # {translational|rotational|added_mass: (n, 3)} body
 
 
 def default_jobs() -> int:

@@ -29,6 +29,10 @@ from .context import RobotFacts
 from .core import CaseResult, CaseSpec
 
 
+# blade-element force terms (AeroResult per-strip arrays) summed into the split the trim reports
+COMPONENTS = {'translational': ('lift', 'drag'), 'rotational': ('rotational',), 'added_mass': ('added_mass',)}
+
+
 class CaseError(RuntimeError):
     """The case's simulation ended before its averaging window was complete."""
 
@@ -78,7 +82,7 @@ def robot_facts(name_or_path: str) -> RobotFacts:
         spring_stiffness={h.joint: h.stiffness_n_m_rad for h in r.passive_hinges},
         wings=wings, tails=tails, drives=tuple(c.name for c in r.cranks),
         has_rudder=JOINT_RUDDER in r.command_names, has_induced_flow=bool(tails),
-        bias_limit_rad=min(bias_lim) if bias_lim else math.pi / 4)
+        bias_limit_rad=min(bias_lim) if bias_lim else math.pi / 4, has_bias=bool(bias_lim))
 
 
 def case_scenario(spec: CaseSpec, robot: RobotDescription) -> dict:
@@ -111,6 +115,7 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
     t_wall = time.perf_counter()
     robot = _robot(spec.robot)
     sim = Simulator(robot, case_scenario(spec, robot))
+    sim.record_strips = bool(spec.components)   # per-strip force terms (slower) only when asked
     m, d = sim.model, sim.data
     dt = sim.dt_s
     n_settle = int(round(spec.settle_s / dt))
@@ -133,6 +138,7 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
     surf = np.empty((S, n_avg, 3))
     induced = np.empty((n_avg, 3))
     delay = np.empty(n_avg)
+    comp = {k: np.empty((n_avg, 3)) for k in COMPONENTS} if spec.components else {}
     jnames, _, _ = sim.joint_positions()
     jq = np.empty((len(jnames), n_avg))
     R = np.zeros(9)
@@ -159,6 +165,11 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
         dl = sim.wake_delay_s
         delay[k] = dl if (tails and math.isfinite(dl)) else math.nan
         jq[:, k] = d.qpos[sim._joint_qadr]
+        if comp and res.lift is not None:
+            for name, terms in COMPONENTS.items():
+                comp[name][k] = Rb.T @ sum(getattr(res, a)[0].sum(axis=0) for a in terms)
+        elif comp:   # the simulator gave no per-strip terms this step: no split for this case
+            comp = {}
     t_rel = t - t[0] + dt
     rec_sl = slice(n_avg - n_rec, n_avg)
     record = {'t_s': t[rec_sl].copy(), 'joints': {n: jq[i, rec_sl].copy() for i, n in enumerate(jnames)},
@@ -173,5 +184,5 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
         surface_force_N={n: surf[i] for i, n in enumerate(sim.surface_names)},
         induced_mps=induced, delay_s=delay, record=record,
         wall_s=time.perf_counter() - t_wall,
-        pitch_drive=drive_of, tails=tuple(robot.surfaces[i].name for i in tails),
+        pitch_drive=drive_of, components_N=comp, tails=tuple(robot.surfaces[i].name for i in tails),
     )

@@ -19,11 +19,15 @@ from .context import StudyContext
 from .params import frequency_grid
 from .wrench import WRENCH_COLUMNS, wrench_row
 
+# the split of the mean thrust by blade-element term (MODEL.md section 2): translational lift + drag,
+# rotational, added mass
+COMPONENT_NAMES = ('translational', 'rotational', 'added_mass')
+
 
 def build(ctx: StudyContext):
     p = ctx.params['trim']
     freqs = frequency_grid(p['freq_min_hz'], p['freq_max_hz'], p['freq_step_hz'])
-    return [ctx.spec(i, f'{f:g}Hz', f, params={'case': 'zero_bias'}) for i, f in enumerate(freqs)]
+    return [ctx.spec(i, f'{f:g}Hz', f, params={'case': 'zero_bias'}, components=True) for i, f in enumerate(freqs)]
 
 
 def extend_until_weight(ctx: StudyContext, results) -> list:
@@ -40,7 +44,7 @@ def extend_until_weight(ctx: StudyContext, results) -> list:
     extra = []
     batch = max(1, ctx.jobs or 2)
     for k in range(0, len(freqs), batch):
-        specs = [ctx.spec(len(results) + len(extra) + i, f'{f:g}Hz', f, params={'case': 'zero_bias'})
+        specs = [ctx.spec(len(results) + len(extra) + i, f'{f:g}Hz', f, params={'case': 'zero_bias'}, components=True)
                  for i, f in enumerate(freqs[k:k + batch])]
         got = run_cases(specs, jobs=ctx.jobs, progress=ctx.progress, desc='trim (extending)')
         extra += got
@@ -50,11 +54,14 @@ def extend_until_weight(ctx: StudyContext, results) -> list:
 
 
 def reduce(ctx: StudyContext, results):
-    cols = ['freq_hz'] + WRENCH_COLUMNS + ['weight_N', 'thrust_over_weight']
+    cols = ['freq_hz'] + WRENCH_COLUMNS + ['weight_N', 'thrust_over_weight'] + [f'thrust_{c}_N' for c in COMPONENT_NAMES]
     rows = []
     for res in results:
         row = {'freq_hz': res.spec.freq_hz}
         row.update(wrench_row(res))
+        for c in COMPONENT_NAMES:
+            if c in res.components_N:
+                row[f'thrust_{c}_N'] = float(np.mean(res.components_N[c][:, 2]))
         row['weight_N'] = ctx.robot.weight_N
         row['thrust_over_weight'] = row['force_z_N'] / ctx.robot.weight_N
         rows.append(row)
@@ -154,6 +161,9 @@ def plot(ctx: StudyContext, rows, snippet, path):
     ax.fill_between(f, T - uT, T + uT, alpha=0.15, label='mean +- upsilon [sqrt(N s)]')
     for a, c in (('x', 'C1'), ('y', 'C2')):
         ax.plot(f, [r[f'force_{a}_N'] for r in rows], '.--', color=c, lw=0.8, label=f'mean force {a}')
+    for c, color in zip(COMPONENT_NAMES, ('C3', 'C4', 'C5')):
+        if all(f'thrust_{c}_N' in r for r in rows):
+            ax.plot(f, [r[f'thrust_{c}_N'] for r in rows], ls='-.', color=color, lw=1.2, label=f'thrust: {c} part')
     ax.axhline(ctx.robot.weight_N, color='k', ls='--', label=f'weight {ctx.robot.weight_N:.4f} N')
     if snippet:
         fh = snippet['trim']['f_hover']
@@ -173,7 +183,7 @@ def plot(ctx: StudyContext, rows, snippet, path):
         ax.fill_between(f, m - u, m + u, color=c, alpha=0.1)
     ax.axhline(0, color='k', lw=0.5)
     ax.set_xlabel('flapping frequency [Hz]')
-    ax.set_ylabel('torque about the body origin [N m]')
+    ax.set_ylabel("torque about the robot's centre of mass [N m]")
     ax.set_title('mean torques (band: mean +- upsilon [sqrt(N m s)])')
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -184,9 +194,10 @@ def plot(ctx: StudyContext, rows, snippet, path):
 
 
 def thrust_table(rows, weight_N: float) -> str:
-    lines = [f'{"freq_Hz":>8} {"thrust_N":>10} {"weight_N":>9} {"T/W":>6}']
+    lines = [f'{"freq_Hz":>8} {"thrust_N":>10} {"weight_N":>9} {"T/W":>6} {"transl_N":>9} {"rot_N":>8} {"addmass_N":>9}']
     for r in rows:
-        lines.append(f'{r["freq_hz"]:8.1f} {r["force_z_N"]:10.4f} {weight_N:9.4f} {r["force_z_N"] / weight_N:6.2f}')
+        parts = ' '.join(f'{r.get(f"thrust_{c}_N", float("nan")):{w}.4f}' for c, w in zip(COMPONENT_NAMES, (9, 8, 9)))
+        lines.append(f'{r["freq_hz"]:8.1f} {r["force_z_N"]:10.4f} {weight_N:9.4f} {r["force_z_N"] / weight_N:6.2f} {parts}')
     return '\n'.join(lines)
 
 

@@ -14,6 +14,8 @@ import math
 
 import numpy as np
 
+from flap_msgs_py.contract import JOINT_WING_BIAS_LEFT, JOINT_WING_BIAS_RIGHT
+
 from .context import StudyContext, bias_from_commands
 from .params import FREE_FLOW_DIRECTIONS, sweep_frequencies
 from .signals import upsilon
@@ -44,6 +46,9 @@ def _freqs(ctx: StudyContext, section: str) -> np.ndarray:
 
 # ------------------------------------------------------------------------------------------ builders
 def build_averaged_wrench(ctx: StudyContext):
+    if not ctx.robot.has_bias:
+        raise SystemExit(f'flap study averaged_wrench: robot {ctx.robot.name!r} has no wing-bias servos '
+                         f'({JOINT_WING_BIAS_LEFT}, {JOINT_WING_BIAS_RIGHT})')
     p = ctx.params['averaged_wrench']
     specs, i = [], 0
     letters = 'abcdefghijklmnopqrstuvwxyz'
