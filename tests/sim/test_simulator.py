@@ -23,11 +23,11 @@ def test_mocap_rate_latency_and_noise_statistics():
     cfg = dict(_settings()['sensors']['mocap'], rate=100.0, latency=0.005, position_noise=0.001)
     rng = np.random.Generator(np.random.PCG64(3))
     s = MocapSensor(cfg, 0.001, rng, noise=True)
-    p, R = np.array([1.0, 2.0, 3.0]), np.eye(3)
+    p, q = np.array([1.0, 2.0, 3.0]), np.array([1.0, 0.0, 0.0, 0.0])
     got = []
     for k in range(20000):
         if s.due_sample(k):
-            s.sample(k, p, R)
+            s.sample(k, p, q)
         for stamp, pm, q in s.pop_ready(k):
             got.append((k, stamp, pm))
     steps = np.array([g[0] for g in got])
@@ -47,7 +47,7 @@ def test_imu_noise_bias_and_seeding():
         out = []
         for k in range(5000):
             if s.due_sample(k):
-                s.sample(k, np.eye(3), np.zeros(3), np.array([0.0, 0.0, 9.81]))
+                s.sample(k, np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3), np.array([0.0, 0.0, 9.81]))
             out += s.pop_ready(k)
         return s, np.array([o[1] for o in out]), np.array([o[2] for o in out])
 
@@ -59,6 +59,18 @@ def test_imu_noise_bias_and_seeding():
     assert not np.allclose(samples(8)[1], g)
     _, g0, a0 = samples(7, noise=False)
     assert np.all(g0 == 0.0) and np.allclose(a0, [0.0, 0.0, 9.81])
+
+
+def test_orientation_noise_is_a_body_frame_rotation():
+    from scipy.spatial.transform import Rotation
+    from flap_sim.sensors import perturbed_quat_xyzw
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        q_xyzw = Rotation.random(random_state=rng).as_quat()
+        n = rng.normal(0.0, 0.3, 3)
+        got = perturbed_quat_xyzw([q_xyzw[3], *q_xyzw[:3]], *n)
+        want = (Rotation.from_quat(q_xyzw) * Rotation.from_rotvec(n)).as_matrix()
+        assert np.allclose(Rotation.from_quat(got).as_matrix(), want, atol=1e-12) and got[3] >= 0
 
 
 def test_fixed_body_holds_the_pose_while_flapping():

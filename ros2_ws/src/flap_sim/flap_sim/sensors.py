@@ -20,7 +20,6 @@ from collections import deque
 import numpy as np
 
 from flap_msgs_py.config import Field
-from flap_msgs_py.conversions import rot_to_quat
 
 MOCAP_SCHEMA = {
     'rate': Field(float, unit='Hz', range=(0.1, 100000.0)),
@@ -41,14 +40,20 @@ IMU_SCHEMA = {
 }
 
 
-def _small_rotation(n: np.ndarray) -> np.ndarray:
-    """exp(hat(n)) for a rotation vector n (rad), Rodrigues."""
-    th = math.sqrt(float(n @ n))
-    if th < 1e-12:
-        return np.eye(3)
-    k = n / th
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(th) * K + (1.0 - math.cos(th)) * (K @ K)
+def perturbed_quat_xyzw(q_wxyz, n0: float, n1: float, n2: float) -> np.ndarray:
+    """q (MuJoCo order w, x, y, z) times exp(n/2) (a body-frame rotation by the rotation vector n,
+    rad): R_meas = R exp(hat(n)). Returns (x, y, z, w) with w >= 0."""
+    w, x, y, z = float(q_wxyz[0]), float(q_wxyz[1]), float(q_wxyz[2]), float(q_wxyz[3])
+    th = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    if th > 1e-15:
+        c, sk = math.cos(0.5 * th), math.sin(0.5 * th) / th
+        bw, bx, by, bz = c, sk * n0, sk * n1, sk * n2
+        w, x, y, z = (w * bw - x * bx - y * by - z * bz, w * bx + x * bw + y * bz - z * by,
+                      w * by - x * bz + y * bw + z * bx, w * bz + x * by - y * bx + z * bw)
+    nrm = math.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0.0:
+        nrm = -nrm
+    return np.array([x / nrm, y / nrm, z / nrm, w / nrm])
 
 
 class _PeriodicSensor:
@@ -89,13 +94,17 @@ class MocapSensor(_PeriodicSensor):
         self.sigma_att = cfg['attitude_noise'] if noise else 0.0
         self.rng = rng
 
-    def sample(self, step: int, p: np.ndarray, R: np.ndarray) -> None:
-        """Sample the true pose (p world m, R world-from-body) at `step`."""
+    def sample(self, step: int, p: np.ndarray, q_wxyz: np.ndarray) -> None:
+        """Sample the true pose (p world m, q_wxyz world-from-body, MuJoCo order) at `step`."""
+        p = np.array(p, dtype=float)
         if self.sigma_p > 0.0:
-            p = p + self.rng.normal(0.0, self.sigma_p, 3)
+            p += self.rng.normal(0.0, self.sigma_p, 3)
         if self.sigma_att > 0.0:
-            R = R @ _small_rotation(self.rng.normal(0.0, self.sigma_att, 3))
-        self.push(step, (step * self.dt_ns, np.array(p, dtype=float), rot_to_quat(R)))
+            n = self.rng.normal(0.0, self.sigma_att, 3)
+            q = perturbed_quat_xyzw(q_wxyz, n[0], n[1], n[2])
+        else:
+            q = perturbed_quat_xyzw(q_wxyz, 0.0, 0.0, 0.0)
+        self.push(step, (step * self.dt_ns, p, q))
 
 
 class ImuSensor(_PeriodicSensor):
@@ -112,18 +121,21 @@ class ImuSensor(_PeriodicSensor):
         self.accel_bias = rng.normal(0.0, cfg['accel_bias_sigma'], 3) * k
         self.noise = noise
 
-    def sample(self, step: int, R: np.ndarray, omega_body: np.ndarray, specific_force_body: np.ndarray) -> None:
-        """Sample at `step` from R (world-from-body), body rates (rad/s) and specific force (m/s^2, body)."""
+    def sample(self, step: int, q_wxyz: np.ndarray, omega_body: np.ndarray, specific_force_body: np.ndarray) -> None:
+        """Sample at `step` from q_wxyz (world-from-body, MuJoCo order), body rates (rad/s) and
+        specific force (m/s^2, body)."""
         gyro = omega_body + self.gyro_bias
         acc = specific_force_body + self.accel_bias
         if self.noise:
             n = self.rng.standard_normal(9)
-            gyro = gyro + self.sg * n[0:3]
-            acc = acc + self.sa * n[3:6]
-            if self.so > 0.0:
-                R = R @ _small_rotation(self.so * n[6:9])
+            gyro += self.sg * n[0:3]
+            acc += self.sa * n[3:6]
+            so = self.so
+            q = perturbed_quat_xyzw(q_wxyz, so * n[6], so * n[7], so * n[8])
             if self.walk_g > 0.0 or self.walk_a > 0.0:
                 w = self.rng.standard_normal(6)
                 self.gyro_bias = self.gyro_bias + self.walk_g * w[0:3]
                 self.accel_bias = self.accel_bias + self.walk_a * w[3:6]
-        self.push(step, (step * self.dt_ns, np.array(gyro, dtype=float), np.array(acc, dtype=float), rot_to_quat(R)))
+        else:
+            q = perturbed_quat_xyzw(q_wxyz, 0.0, 0.0, 0.0)
+        self.push(step, (step * self.dt_ns, gyro, acc, q))

@@ -104,6 +104,8 @@ class Simulator:
         self.sub_dt_s = float(m.opt.timestep)
         self.dt_s = self.sub_dt_s * self.substeps
         self.dt_ns = int(round(self.dt_s * 1e9))
+        self._ctrl, self._qpos_spring, self._jnt_range = d.ctrl, m.qpos_spring, m.jnt_range   # views, fixed
+        self._qacc = d.qacc
         self.step_count = 0
         self.n_steps = int(round(sc.duration_s / self.dt_s))
         self.end_reason: str | None = None
@@ -127,6 +129,7 @@ class Simulator:
         if self.imu_offset is None:
             raise ValueError(f'robot {self.robot.name}: imu_site must be on the root body {self.robot.root!r}')
         self.gravity = np.array(m.opt.gravity)
+        self._imu_offset_any = bool(np.any(self.imu_offset))
 
         # --- commands and drives
         self.command_names = self.robot.command_names
@@ -152,14 +155,15 @@ class Simulator:
             vadr = np.array([m.jnt_dofadr[m.joint(cj.joint).id] for cj in c.joints], dtype=np.int64)
             sign = np.array([cj.sign for cj in c.joints])
             off = np.array([cj.offset_rad for cj in c.joints])
-            self.cranks.append((c, kin, acts, qadr, vadr, sign, off, c.kv / c.kp if c.kp > 0 else 0.0))
+            self.cranks.append((c, kin, acts, qadr, vadr, sign, off, c.kv / c.kp if c.kp > 0 else 0.0,
+                                list(zip(acts.tolist(), vadr.tolist(), sign.tolist(), off.tolist()))))
         self.servos = []
         for s in self.robot.servos:
             lim = SlewLimiter(cmds[s.command], s.slew_rad_s, s.range[0], s.range[1])
             act = m.actuator(f'servo_{s.name}').id if s.kind != 'spring_bias' else -1
             hinges = [(h, m.joint(h.joint).id, int(m.jnt_qposadr[m.joint(h.joint).id]))
                       for h in self.robot.passive_hinges if h.bias_servo == s.name]
-            self.servos.append((s, lim, act, hinges, (s.kv / s.kp) if s.kp > 0 else 0.0))
+            self.servos.append((s, lim, act, hinges, (s.kv / s.kp) if s.kp > 0 else 0.0, [math.nan]))
         self.fixed_hinges = [(h, m.joint(h.joint).id, int(m.jnt_qposadr[m.joint(h.joint).id]))
                              for h in self.robot.passive_hinges if not h.bias_servo]
 
@@ -242,11 +246,11 @@ class Simulator:
         self._v0 = np.asarray(st['velocity'], dtype=float)
         self._w0_body = np.asarray(st['angular_velocity'], dtype=float)
         self._set_root(0.0)
-        for (c, kin, acts, qadr, vadr, sign, off, ff) in self.cranks:
+        for (c, kin, acts, qadr, vadr, sign, off, ff, _pj) in self.cranks:
             d.qpos[qadr] = sign * kin.phi_rad + off
             d.qvel[vadr] = sign * kin.phi_dot_rad_s
         self._apply_drives()
-        for (s, lim, act, hinges, ff) in self.servos:
+        for (s, lim, act, hinges, ff, _last) in self.servos:
             if act >= 0:
                 d.qpos[m.jnt_qposadr[m.joint(s.joint).id]] = lim.value
             for (h, j, qa) in hinges:
@@ -319,18 +323,23 @@ class Simulator:
         d.qvel[va + 3:va + 6] = w
 
     def _apply_drives(self) -> None:
-        m, d = self.model, self.data
-        for (c, kin, acts, qadr, vadr, sign, off, ff) in self.cranks:
-            d.ctrl[acts] = sign * (kin.phi_rad + ff * kin.phi_dot_rad_s) + off
-        for (s, lim, act, hinges, ff) in self.servos:
+        ctrl, spring, rng = self._ctrl, self._qpos_spring, self._jnt_range
+        for (c, kin, acts, qadr, vadr, sign, off, ff, per_joint) in self.cranks:
+            target = kin.phi_rad + ff * kin.phi_dot_rad_s
+            for (a, _v, sg, of) in per_joint:
+                ctrl[a] = sg * target + of
+        for entry in self.servos:
+            s, lim, act, hinges, ff = entry[:5]
             v = lim.value
             if act >= 0:
-                d.ctrl[act] = v + ff * lim.rate if s.kind == 'position' else v
-            for (h, j, qa) in hinges:
-                b = h.bias_sign * v
-                m.qpos_spring[qa] = b
-                m.jnt_range[j, 0] = b - h.stop_rad
-                m.jnt_range[j, 1] = b + h.stop_rad
+                ctrl[act] = v + ff * lim.rate if s.kind == 'position' else v
+            if hinges and v != entry[5][0]:          # move springs and stoppers only when the bias moved
+                entry[5][0] = v
+                for (h, j, qa) in hinges:
+                    b = h.bias_sign * v
+                    spring[qa] = b
+                    rng[j, 0] = b - h.stop_rad
+                    rng[j, 1] = b + h.stop_rad
 
     def _advance_drives(self) -> None:
         cmds, dt = self.commands, self.sub_dt_s
@@ -343,8 +352,11 @@ class Simulator:
         """cacc for the next step's aerodynamics: the crank joints' accelerations are the prescribed
         stroke's (exact, at the new time); the other joints' are the step just taken (1 ms old)."""
         d = self.data
-        for (c, kin, acts, qadr, vadr, sign, off, ff) in self.cranks:
-            d.qacc[vadr] = sign * kin.phi_ddot_rad_s2
+        qacc = self._qacc
+        for (c, kin, acts, qadr, vadr, sign, off, ff, per_joint) in self.cranks:
+            acc = kin.phi_ddot_rad_s2
+            for (_a, v, sg, _of) in per_joint:
+                qacc[v] = sg * acc
         mujoco.mj_rnePostConstraint(self.model, d)
         m, k = self.model, self._acc_k
         surface_kinematics(d.xmat, d.xipos, d.cvel, d.cacc, d.subtree_com, d.site_xpos, m.body_rootid,
@@ -409,16 +421,17 @@ class Simulator:
         if not (imu_due or mocap_due):
             return
         R = self._R.reshape(3, 3)
+        q = d.qpos[qa + 3:qa + 7]
         if mocap_due:
-            self.mocap.sample(k, d.qpos[qa:qa + 3], R)
+            self.mocap.sample(k, d.qpos[qa:qa + 3], q)
         if imu_due:
             w = d.qvel[va + 3:va + 6]
             a = d.qacc[va:va + 3]
-            r = self.imu_offset
-            if r.any():
+            if self._imu_offset_any:
+                r = self.imu_offset
                 al = d.qacc[va + 3:va + 6]
                 a = a + R @ (np.cross(al, r) + np.cross(w, np.cross(w, r)))
-            self.imu.sample(k, R, np.array(w), R.T @ (a - self.gravity))
+            self.imu.sample(k, q, w.copy(), R.T @ (a - self.gravity))
 
     def _bad_warnings(self) -> int:
         """MuJoCo's count of bad qpos/qvel/qacc events (it resets the data when one happens)."""
