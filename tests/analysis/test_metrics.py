@@ -143,7 +143,7 @@ def test_synthetic_bag_automatic_window_starts_after_the_transient(synthetic_bag
     t0, t1 = m['window_s']
     assert S.T_STEP < t0 <= S.T_STEP + 1.0
     assert t1 == pytest.approx(S.DURATION_S, abs=0.01)
-    assert 'auto' in m['window_rule'] and '|e_p|' in m['window_rule']
+    assert 'auto' in m['window_rule'] and 'position error' in m['window_rule']
     assert m['psi_max'] == pytest.approx(1 - math.cos(S.THETA_SS), rel=1e-9)
     assert m['pos_err_max'] == pytest.approx(S.E_P_AMP, rel=1e-3)
 
@@ -165,6 +165,11 @@ def test_analyze_cli_json_and_report(synthetic_bag, tmp_path):
     assert html.count('data:image/png;base64,') == 6
     md = (out / 'report.md').read_text()
     assert '![attitude](attitude.png)' in md and '| Psi MAX |' in md
+    # every table row has as many cells as its header (no stray pipes in a cell)
+    for block in md.split('\n\n'):
+        rows = [r for r in block.split('\n') if r.startswith('|')]
+        if rows:
+            assert len({r.count('|') for r in rows}) == 1, block
 
 
 def test_analyze_cli_rejects_a_bad_window(synthetic_bag):

@@ -139,7 +139,8 @@ def metric_rows(result: dict) -> list[tuple[str, str]]:
              f"[{result['window_s'][0]:.3f}, {result['window_s'][1]:.3f}]"),
             ('window rule', result['window_rule']),
             ('Psi MAX', _fmt(result['psi_max'])), ('Psi RMS', _fmt(result['psi_rms'])),
-            ('|e_p| MAX (m)', _fmt(result['pos_err_max'])), ('|e_p| RMS (m)', _fmt(result['pos_err_rms']))]
+            ('position error MAX (m)', _fmt(result['pos_err_max'])),
+            ('position error RMS (m)', _fmt(result['pos_err_rms']))]
     if 'psi_identity_max' in result:
         rows += [('Psi(R, I) MAX', _fmt(result['psi_identity_max'])),
                  ('Psi(R, I) RMS', _fmt(result['psi_identity_rms']))]

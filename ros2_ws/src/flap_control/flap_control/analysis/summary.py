@@ -88,7 +88,7 @@ def choose_window(run: RunData, err: dict, window: Sequence[float] | None, setti
         return M.Window(span[0], span[1], f'no error signal: {span_why}', None)
     ok = np.isfinite(e)
     w = M.steady_state_window(err['t_s'][ok], e[ok], span=span, settings=settings)
-    what = 'Psi' if kind == 'attitude' else '|e_p|'
+    what = 'Psi' if kind == 'attitude' else 'position error norm(p_d - p)'
     return M.Window(w.start_s, w.end_s, f'{w.rule}; error = {what}; span = {span_why}', w.settle_s)
 
 
