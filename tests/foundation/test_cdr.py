@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from flap_msgs_py.cdr import cdr_size
+from flap_msgs_py.cdr import cdr_size, exact_cdr
 
 pytest.importorskip('rclpy')
 
@@ -59,6 +59,7 @@ def test_empty_last_double_sequence_is_where_rclpy_overshoots():
 def test_size_equals_the_bytes_a_dds_subscriber_receives():
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.serialization import serialize_message
     from rclpy.node import Node
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -81,8 +82,29 @@ def test_size_equals_the_bytes_a_dds_subscriber_receives():
             # the DDS payload may end with up to 3 zero bytes of padding to a 4-byte boundary
             if not (len(wire) == size or (0 < len(wire) - size <= 3 and wire[size:] == bytes(len(wire) - size))):
                 mismatches.append((type(msg).__name__, len(wire), size))
+            elif exact_cdr(msg, serialize_message(msg)) != wire[:size]:      # byte for byte, padding included
+                mismatches.append((type(msg).__name__, 'bytes differ'))
         assert not mismatches
     finally:
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def test_identical_messages_give_identical_bytes():
+    """rclpy leaves alignment padding uninitialised; exact_cdr zeroes it (deterministic bag files)."""
+    from rclpy.serialization import serialize_message
+    from geometry_msgs.msg import Vector3Stamped
+    from flap_msgs_py.cdr import padding_gaps
+    msg = Vector3Stamped()
+    msg.header.frame_id = 'w'          # header 4 + stamp 8 + length 4 + 'w\0' 2 = 18, padding to 20 for x
+    gaps = padding_gaps(msg)
+    assert gaps == [(18, 20)]
+    outs = set()
+    for _ in range(50):
+        junk = [bytearray(b'\xab' * n) for n in range(1, 200)]   # churn the heap between calls
+        outs.add(exact_cdr(msg, serialize_message(msg)))
+        del junk
+    assert len(outs) == 1
+    out = outs.pop()
+    assert out[18:20] == b'\0\0' and len(out) == cdr_size(msg)

@@ -306,7 +306,7 @@ class BagWriter:
         self._count = 0
         self._closed = False
         self._serialize = None
-        self._cdr_size = None
+        self._exact = None
 
     # -- registration (once per topic)
     def _schema_id(self, type_name: str) -> int:
@@ -355,15 +355,11 @@ class BagWriter:
         if self._serialize is None:
             from rclpy.serialization import serialize_message
 
-            from .cdr import cdr_size
-            self._serialize, self._cdr_size = serialize_message, cdr_size
-        data = self._serialize(msg)
-        # rclpy's buffer has the estimated size; cut it to the exact CDR length a DDS subscriber
-        # would receive (strict decoders such as rosbags reject the uninitialised tail).
-        size = self._cdr_size(msg)
-        if size is not None and size < len(data):
-            data = data[:size]
-        self._add(ch, data, t_ns, publish_time_ns)
+            from .cdr import exact_cdr
+            self._serialize, self._exact = serialize_message, exact_cdr
+        # rclpy's buffer has the estimated size and uninitialised padding; exact_cdr gives the bytes a
+        # DDS subscriber would receive (strict decoders such as rosbags reject the tail).
+        self._add(ch, self._exact(msg, self._serialize(msg)), t_ns, publish_time_ns)
 
     def write_serialized(self, topic: str, type_name: str, data: bytes, t_ns: int, offered_qos: Any = None,
                          publish_time_ns: int | None = None) -> None:
