@@ -334,3 +334,19 @@ def test_flap_bag_info_and_recover(tmp_path, capsys):
     assert 'State:        complete' in out and 'Metadata:     metadata.yaml' in out
     assert main(['bag', 'info', str(tmp_path / 'nothing')]) == 2
     assert 'no such bag folder' in capsys.readouterr().err
+
+
+def test_same_messages_give_byte_identical_bags(tmp_path):
+    """Deterministic runs (embedded runner) can compare bag files byte for byte (size-only chunks)."""
+    from sensor_msgs.msg import JointState
+    for name in ('a', 'b'):
+        with BagWriter(tmp_path / name, name='run', chunk_size_bytes=4096, chunk_period_s=None) as w:
+            for i in range(200):
+                w.write('/flap/pose', _pose(i), 1000 * i)
+                w.write('/flap/actuators/command', JointState(name=['rudder'], position=[0.01 * i]), 1000 * i + 1)
+    a, b = tmp_path / 'a', tmp_path / 'b'
+    assert (a / 'run.mcap').read_bytes() == (b / 'run.mcap').read_bytes()
+    assert (a / 'metadata.yaml').read_text() == (b / 'metadata.yaml').read_text()
+    from mcap.reader import make_reader
+    with open(a / 'run.mcap', 'rb') as f:
+        assert make_reader(f).get_summary().statistics.chunk_count > 3      # several chunks, same cuts

@@ -272,12 +272,14 @@ class BagWriter:
     folder: bag folder (created if missing). name: file stem (default: the folder's name).
     An existing <name>.mcap is never overwritten unless overwrite=True (BagError otherwise).
     chunk_size_bytes / chunk_period_s bound how much a killed writer can lose (see module doc).
+    chunk_period_s=None closes chunks by size only: the file's bytes then depend on the messages alone
+    (identical runs give identical files), not on wall-clock timing.
     custom_data: str -> str written into metadata.yaml's custom_data.
     Use as a context manager, or call close(); close() is idempotent.
     """
 
     def __init__(self, folder: str | os.PathLike, name: str | None = None, *, overwrite: bool = False,
-                 chunk_size_bytes: int = CHUNK_SIZE_BYTES, chunk_period_s: float = CHUNK_PERIOD_S,
+                 chunk_size_bytes: int = CHUNK_SIZE_BYTES, chunk_period_s: float | None = CHUNK_PERIOD_S,
                  custom_data: dict | None = None):
         from mcap.writer import CompressionType, Writer
         self.folder = Path(folder)
@@ -290,14 +292,14 @@ class BagWriter:
         if not overwrite and (self.path.exists() or self.metadata_path.exists()):
             raise BagError(f'{self.path if self.path.exists() else self.metadata_path} already exists: '
                            f'a bag folder holds one recording; fix: choose a new folder/name or pass overwrite=True')
-        if chunk_size_bytes <= 0 or chunk_period_s <= 0:
+        if chunk_size_bytes <= 0 or (chunk_period_s is not None and chunk_period_s <= 0):
             raise BagError(f'chunk_size_bytes ({chunk_size_bytes}) and chunk_period_s ({chunk_period_s}) must be > 0')
         self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
         self._file = open(self.path, 'wb')
         self._writer = Writer(self._file, chunk_size=int(chunk_size_bytes), compression=CompressionType.ZSTD)
         self._writer.start(profile=PROFILE, library=f'{LIBRARY}; mcap {_mcap_version()}')
         self._file.flush()
-        self._chunk_period_s = float(chunk_period_s)
+        self._chunk_period_s = float('inf') if chunk_period_s is None else float(chunk_period_s)
         self._chunk_started = None        # monotonic time of the open chunk's first message
         self._channels: dict[str, _Channel] = {}
         self._schemas: dict[str, int] = {}
