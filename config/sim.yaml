@@ -27,12 +27,5 @@ sim:
   # this armature (kg on the translations, kg m^2 on the rotations) makes the flapping parts see a
   # base that does not yield to their reactions within a step.
   fixed_body_armature: 1000.0
-  # The added-mass force and alpha_dot need each surface's acceleration. Within a step it is not
-  # known yet, so the previous step's is used (1 ms old); the wings' added mass (~1.2 x their own
-  # mass) makes that explicit loop unstable (gain -m_a/m per step), so the accelerations pass a
-  # first-order low-pass with this time constant: the loop pole moves to beta - r (1 - beta),
-  # beta = exp(-dt/tau), stable for added-to-body mass ratios r < (1 + beta)/(1 - beta) (= 6 at 3 ms),
-  # at the cost of a lag of about tau (3 ms: 20 deg of phase at 19 Hz). 0 = no filter.
-  accel_filter_tau: 0 ms
   # Arrow length per newton of force on /flap/aero/markers.
   marker_scale: 0.5             # m of arrow per N

@@ -60,6 +60,16 @@ def surface_kinematics(xmat, xipos, cvel, cacc, subtree_com, site_xpos, rootid, 
 
 
 @numba.njit(cache=True, nogil=True)
+def free_flow(wind, wake_of_surface, wake_u, out):
+    """out (1, S, 3) = wind (3,) + for receiving surfaces (wake_of_surface[s] >= 0) their wake
+    group's delayed induced velocity wake_u[g] (m/s, world)."""
+    for s in range(out.shape[1]):
+        g = wake_of_surface[s]
+        for j in range(3):
+            out[0, s, j] = wind[j] + (wake_u[g, j] if g >= 0 else 0.0)
+
+
+@numba.njit(cache=True, nogil=True)
 def apply_surface_wrenches(force_total, moment_point, surf_body, bodies, xfrc):
     """xfrc_applied rows of `bodies` = sum of their surfaces' force and moment about the body com."""
     for k in range(bodies.shape[0]):

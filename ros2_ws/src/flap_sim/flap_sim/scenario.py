@@ -32,7 +32,6 @@ SIM_SCHEMA = {
         'max_distance': Field(float, unit='m', range=(0.0, None)),
     },
     'fixed_body_armature': Field(float, range=(0.0, None)),
-    'accel_filter_tau': Field(float, unit='s', range=(0.0, 1.0)),
     'marker_scale': Field(float, range=(0.0, None), doc='m of arrow per N'),
 }
 _STEP = {'t': Field(float, unit='s', range=(0.0, None)), 'values': Field(dict, item=Field(float))}

@@ -39,7 +39,8 @@ import numpy as np
 from flap_msgs_py.conversions import merge_joint_values, rot_from_euler_zyx
 
 from .drives import CrankKinematics, SlewLimiter
-from .kinematics import all_finite, apply_surface_wrenches, induced_velocity, surface_kinematics, wake_step
+from .kinematics import (all_finite, apply_surface_wrenches, free_flow, induced_velocity, surface_kinematics,
+                         wake_step)
 from .robot import RobotDescription, build_model, load_robot
 from .scenario import Scenario, load_scenario, load_sim_settings, scenario_from_dict
 from .sensors import ImuSensor, MocapSensor
@@ -106,6 +107,7 @@ class Simulator:
         self.dt_ns = int(round(self.dt_s * 1e9))
         self._ctrl, self._qpos_spring, self._jnt_range = d.ctrl, m.qpos_spring, m.jnt_range   # views, fixed
         self._qacc = d.qacc
+        self._xfrc = d.xfrc_applied
         self.step_count = 0
         self.n_steps = int(round(sc.duration_s / self.dt_s))
         self.end_reason: str | None = None
@@ -204,11 +206,8 @@ class Simulator:
         self._free_flow = getattr(kin, 'free_flow', None)
         if self._free_flow is None:
             self._free_flow = z((1, S, 3))
-        self._acc_f, self._wd_f = z((1, S, 3)), z((1, S, 3))
         self._acc_k = dict(origin=z((1, S, 3)), R=z((1, S, 3, 3)), v=z((1, S, 3)), omega=z((1, S, 3)),
                            com=z((1, S, 3)), v_com=z((1, S, 3)), point=z((1, S, 3)))   # scratch
-        tau = self.settings['accel_filter_tau']
-        self._accel_beta = math.exp(-self.sub_dt_s / tau) if tau > 0 else 0.0
         self._producers = [i for i, s in enumerate(self.robot.surfaces) if s.produces]
         self._rho, self._S_d = params.rho_kg_m3, params.S_d_m2
         self._wake_capacity_s = params.history_capacity_s
@@ -224,6 +223,12 @@ class Simulator:
                                                        np.array([-1, 0], dtype=np.int64), [], np.zeros(3), math.inf,
                                                        s.distance_m]
                 wake[3].append(i)
+        # receivers' wake group (-1: none) and the groups' delayed velocities, for kinematics.free_flow
+        self._wake_u = np.zeros((max(len(self._wakes), 1), 3))
+        self._wake_of_surface = np.full(S, -1, dtype=np.int64)
+        for g, w in enumerate(self._wakes.values()):
+            w[4] = self._wake_u[g]
+            self._wake_of_surface[w[3]] = g
         self.induced_velocity = np.zeros(3)         # u_i produced at the last step (world, m/s)
         self.aero = None                            # last AeroResult
         self._want_strips = False
@@ -368,27 +373,14 @@ class Simulator:
         surface_kinematics(d.xmat, d.xipos, d.cvel, d.cacc, d.subtree_com, d.site_xpos, m.body_rootid,
                            self._surf_body, self._surf_site, self.gravity, k['origin'], k['R'], k['v'], k['omega'],
                            k['acc'], k['omega_dot'], k['com'], k['v_com'], self._point, False)
-        # Accelerations: previous step's (cacc), low-pass filtered (see _accel_beta) for stability.
-        b = self._accel_beta
-        if b > 0.0:
-            fa, fw = self._acc_f, self._wd_f
-            fa *= b
-            fa += (1.0 - b) * k['acc']
-            fw *= b
-            fw += (1.0 - b) * k['omega_dot']
-            k['acc'][:] = fa
-            k['omega_dot'][:] = fw
-        ff = self._free_flow
-        ff[0, :, :] = self.wind
-        for w in self._wakes.values():
-            ff[0, w[3], :] += w[4]
+        free_flow(self.wind, self._wake_of_surface, self._wake_u, self._free_flow)
         per_strip = self._want_strips or self.record_strips
         if self._packed:
             res = self.aero_system.evaluate(self._kin, per_strip=per_strip)
         else:
-            res = self.aero_system.evaluate(self._kin, ff, None, self._point, per_strip=per_strip)
+            res = self.aero_system.evaluate(self._kin, self._free_flow, None, self._point, per_strip=per_strip)
         self.aero = res
-        apply_surface_wrenches(res.force_total, res.moment_point, self._surf_body, self._wrench_bodies, d.xfrc_applied)
+        apply_surface_wrenches(res.force_total, res.moment_point, self._surf_body, self._wrench_bodies, self._xfrc)
 
     def _update_wake(self) -> None:
         """Once per simulator step: the wings' translational lift -> induced velocity -> wake history."""
