@@ -275,7 +275,10 @@ def _print_table(title: str, unit: str, rows) -> None:
     print(f'\n{title} ({unit}, over the steady-state window)')
     print(f'{"task":<11}{"controller":<11}{"max":>10}{"rms":>10}  {"finished":<9}{"window (s)":<14}note')
     for task, ctl, o in rows:
-        note = '' if o.finished else f'LOST: {o.end_reason} {o.end_detail.splitlines()[0] if o.end_detail else ""}'
+        if o.error:
+            note = f'ERROR (run failed, not scored): {o.error[:120]}'
+        else:
+            note = '' if o.finished else f'LOST: {o.end_reason} {o.end_detail.splitlines()[0] if o.end_detail else ""}'
         print(f'{task:<11}{ctl:<11}{_fmt(o.max):>10}{_fmt(o.rms):>10}  {str(o.finished).lower():<9}'
               f'{o.window_s[0]:5.2f}-{o.window_s[1]:<7.2f} {note}'.rstrip())
 
