@@ -344,3 +344,31 @@ def test_packed_kinematics_and_reused_buffers(params, batch):
     assert second is first                                   # same buffers, overwritten
     assert not np.allclose(kept.force_total, second.force_total)
     np.testing.assert_allclose(kept.force_total, ref.force_total, rtol=1e-12, atol=1e-15)
+
+
+def test_bench_prints_the_machine_readable_last_line(capsys):
+    """`flap bench aero` runs (a short run; its timings are not asserted) and ends with the line
+    other tools parse."""
+    import re
+    from flap_sim.bench import aero_main
+    assert aero_main(['--quick', '--repeats', '1', '--batch', '8']) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert re.fullmatch(r'aero_us_per_robot_step=\d+\.\d+ batched8_us_per_robot_step=\d+\.\d+', lines[-1])
+    assert any('numpy reference' in ln for ln in lines) and any('speed-up' in ln for ln in lines)
+
+
+@pytest.mark.parametrize('backend', ['numba', 'numpy'])
+def test_angle_of_attack_over_the_whole_range(plain_params, backend):
+    """alpha from the kernel's branch-free atan2 matches the geometric angle from 0 to pi, including
+    the octant edges where the polynomial switches branches."""
+    strip = rectangle(0.02, 0.01, 1, root_m=0.0)
+    model = BladeElementModel(strip, plain_params, backend=backend)
+    c_hat, n = np.array([0.0, -1.0, 0.0]), np.array([0.0, 0.0, -1.0])     # surface = world here
+    angles = np.concatenate([[0.0, 1e-12, 1e-6, math.pi / 8, math.pi / 4, 3 * math.pi / 8, math.pi / 2,
+                              5 * math.pi / 8, 3 * math.pi / 4, math.pi - 1e-6, math.pi],
+                             np.linspace(0.0, math.pi, 97)])
+    for sign in (1.0, -1.0):
+        for a in angles:
+            flow = 3.0 * (math.cos(a) * c_hat + sign * math.sin(a) * n)
+            res = model.evaluate(np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3), free_flow=flow)
+            assert res.alpha[0] == pytest.approx(a, abs=2e-15), (a, sign)

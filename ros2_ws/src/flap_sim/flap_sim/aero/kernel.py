@@ -13,11 +13,17 @@ is projected once per surface; per strip, with d the strip point in that basis:
   rotational = rho c^2 C_r |u_w| theta_dot dr n, added mass = (rho pi c^2 / 4) dr y_dot n,
   moment about the origin = d x F + c (d_t (L + D)_n + d_r F_r + d_a F_a) n_S.
 For the Lee form (C_L = A_L sin 2alpha, C_D = C_D0 + A_D (1 - cos 2alpha)) sin 2alpha and cos 2alpha
-come from x, y without trigonometric calls. Tests check the kernel against the numpy reference to
-~1e-12. Compiled with cache=True: the first use on a machine compiles (seconds; `flap bench aero`
-prints it) and stores the result in __pycache__ (or $NUMBA_CACHE_DIR).
+come from x, y without trigonometric calls, and alpha = atan2(|y|, x) is a branch-free polynomial
+(Chebyshev fit, ~7e-16 rad) so that LLVM vectorises the strip loop (numba has no vector libm here).
+The strip loop is compiled once per case (Lee form or not, per-strip outputs or not, strip flow or
+not: _make_surface_strips) with the flags as constants; per-strip outputs pass through a scratch
+block of constant row length CHUNK (then copied out), which lets LLVM prove the 24 output rows apart.
+fastmath is limited to reassociation (vectorised sums) and fused multiply-add. Tests check the kernel
+against the numpy reference to ~1e-12. Compiled with cache=True: the first use on a machine compiles
+(about 10 s of CPU; `flap bench aero` prints the load time) and stores the result in __pycache__ (or
+$NUMBA_CACHE_DIR).
 
-Packed layouts (see system.py): kinematics (B, S, KIN_COLS), per-strip output (B, M, STRIP_COLS),
+Packed layouts (see system.py): kinematics (B, S, KIN_COLS), per-strip output (B, STRIP_COLS, M),
 per-surface output (B, S, SURF_COLS).
 """
 from __future__ import annotations
