@@ -372,3 +372,20 @@ def test_angle_of_attack_over_the_whole_range(plain_params, backend):
             flow = 3.0 * (math.cos(a) * c_hat + sign * math.sin(a) * n)
             res = model.evaluate(np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3), free_flow=flow)
             assert res.alpha[0] == pytest.approx(a, abs=2e-15), (a, sign)
+
+
+@pytest.mark.parametrize('freq_hz,expected_n', [(11.0, 0.12), (15.0, 0.23), (17.0, 0.29)])
+def test_model_md_upper_bound_on_translational_lift(params, freq_hz, expected_n):
+    """MODEL.md section 1, estimate (1): every strip of the authors' wing at the ideal alpha = 45 deg
+    (Lee C_L = 1.878), root 0.016 m from the stroke axis, pi/4 peak-to-peak: four wings lift 0.12 N at
+    11 Hz, 0.23 N at 15 Hz, 0.29 N at 17 Hz."""
+    system = AeroSystem([load_authors_surface('wing')], params)
+    amp, n = math.pi / 4, 200
+    kins = []
+    for k in range(n):
+        w = 2 * math.pi * freq_hz
+        th = 2 * math.pi * (k + 0.5) / n
+        phi, phi_dot, phi_ddot = amp / 2 * math.cos(th), -amp / 2 * w * math.sin(th), -amp / 2 * w * w * math.cos(th)
+        kins.append(stroke_kinematics(phi, phi_dot, phi_ddot, -math.copysign(math.pi / 4, phi_dot), root_m=0.016))
+    lift = 4 * system.evaluate(stack(kins)).lift_total[:, 0, 2].mean()
+    assert lift == pytest.approx(expected_n, abs=0.005)
