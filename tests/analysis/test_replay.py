@@ -71,7 +71,8 @@ def test_real_flight_replays_through_tau3_and_tau1(imported_tau3, tmp_path):
         assert res['mode'] == 'attitude' and res['duplicate_rows_skipped'] > 0
         for j in (C.JOINT_WING_BIAS_LEFT, C.JOINT_WING_BIAS_RIGHT, C.JOINT_RUDDER):
             d = res['joints'][j]
-            assert d['compared'] == d['samples_recorded'] and np.isfinite(d['rms_diff'])
+            # the replayed controller fires once it has both a pose and a rate sample: at most the first row unmatched
+            assert d['samples_recorded'] - 1 <= d['compared'] <= d['samples_recorded'] and np.isfinite(d['rms_diff'])
         assert (tmp_path / ctl / 'replay_commands.png').stat().st_size > 10000
     a = json.loads((tmp_path / 'tau3' / 'replay.json').read_text())
     b = json.loads((tmp_path / 'tau1' / 'replay.json').read_text())
