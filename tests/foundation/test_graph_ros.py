@@ -377,3 +377,24 @@ nodes:
     assert max(sim) < 1_000_000_000 + 60 * 10**9                  # sim time since 1 s, not wall time
     assert sim == sorted(sim)
     assert all(p >= wall_start_ns for _, p in chatter)               # publish time: the wall-clock source stamp
+
+
+def test_discovery_runs_on_wall_time_before_any_clock(tmp_path):
+    """use_sim_time with no /clock yet: the recorder still discovers a topic that appears later."""
+    g = tmp_path / 'noclock.yaml'
+    g.write_text("""\
+graph: {name: noclock, use_sim_time: true}
+nodes:
+  - {name: late, package: flap_msgs_py, executable: talker, end_of_run: true,
+     parameters: [{topic: /late, count: 20, rate_hz: 50.0, start_delay_s: 1.0, wait_for_subscribers: 1}]}
+""")
+    run = Launch([g, '--record', tmp_path / 'bag'], cwd=tmp_path)
+    try:
+        code = run.wait(90)
+    finally:
+        run.cleanup()
+    assert code == 0, run.output
+    assert 'recording /late [std_msgs/msg/String]' in run.output
+    reader = open_bag(tmp_path / 'bag')
+    assert reader.count()['/late'] == 20
+    assert {t for _, t, _ in reader.messages('/late')} == {0}      # no /clock: simulation time 0

@@ -71,6 +71,7 @@ def run(args: list[str] | None = None) -> int:
     """Spin the recorder until SIGINT/SIGTERM; returns the exit code."""
     ensure_local_dds()
     import rclpy
+    from rclpy.clock import Clock, ClockType
     from rclpy.exceptions import InvalidHandle
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
@@ -109,8 +110,10 @@ def run(args: list[str] | None = None) -> int:
             self._reliable: dict[str, bool] = {}
             self._types: dict[str, str] = {}
             self.drain_s = p['drain_s']
-            self.create_timer(p['discovery_period_s'], self.discover)
-            self.create_timer(min(p['chunk_period_s'], 0.5) / 2.0, self.writer.flush_if_due)
+            # Wall-clock timers: under use_sim_time a node timer would stand still until /clock runs.
+            wall = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(p['discovery_period_s'], self.discover, clock=wall)
+            self.create_timer(p['chunk_period_s'] / 2.0, self.writer.flush_if_due, clock=wall)
             if p['presubscribe_contract']:
                 self.presubscribe()
             self.discover()
