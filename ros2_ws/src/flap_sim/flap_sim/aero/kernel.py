@@ -51,6 +51,12 @@ def _atan_coefficients(degree: int = 10) -> np.ndarray:
 
 
 ATAN_COEFFS = _atan_coefficients()
+N_ATAN = len(ATAN_COEFFS)
+
+
+def pack_parameters(prm: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """The kernel's `par` array: scalar parameters, atan coefficients, surface axes (S, 3, 3)."""
+    return np.ascontiguousarray(np.concatenate([prm, ATAN_COEFFS, np.asarray(axes, dtype=float).ravel()]))
 
 
 # kinematics columns
@@ -65,6 +71,8 @@ SURF_COLS = 22
 # scalar parameters
 P_RHO, P_C_R, P_HARM, P_COP_R, P_COP_A, P_MIN_SPEED = 0, 1, 2, 10, 11, 12
 PARAM_COLS = 13
+# flags (bits of the kernel's `flags` argument)
+F_LEE, F_MIRROR_ANGLE, F_AUTHORS, F_STRIP_FLOW, F_POINT, F_PER_STRIP = 1, 2, 4, 8, 16, 32
 # strips per inner block (a surface with more strips is done in blocks)
 CHUNK = 64
 
@@ -208,16 +216,25 @@ _S_GEN_TO_SF = _make_surface_strips(True, False, False)
 
 
 @numba.njit(cache=True, nogil=True, error_model='numpy', fastmath={'reassoc', 'contract'})
-def blade_elements(pbT, chord, width, start, axes, prm, co, lee_form, mirror_angle, authors,
-                   kin, flow_m, has_strip_flow, point_given, out_strip, out_surf, per_strip):
+def blade_elements(pbT, chord, width, start, par, flags, kin, flow_m, out_strip, out_surf):
     """pbT (3, M): strip points in their surface basis (span, chord, normal components); chord, width
-    (M,); start (S + 1,); axes (S, 3, 3): rows = span, chord, normal axis in the surface frame;
-    prm (PARAM_COLS,); co: atan coefficients; kin (B, S, KIN_COLS); flow_m (B, M, 3) used if
-    has_strip_flow; point column used if point_given (else the origin); out_strip
-    (B, STRIP_COLS, M) written if per_strip; out_surf (B, S, SURF_COLS).
+    (M,); start (S + 1,); par: PARAM_COLS parameters, then the ATAN_COEFFS, then per surface the
+    (3, 3) rows span, chord, normal axis in the surface frame (pack_parameters); flags: F_* bits;
+    kin (B, S, KIN_COLS); flow_m (B, M, 3) used with F_STRIP_FLOW; point column used with F_POINT
+    (else the origin); out_strip (B, STRIP_COLS, M) written with F_PER_STRIP; out_surf (B, S, SURF_COLS).
+    (Few arguments: the call overhead grows with their number.)
     fastmath: only reassociation (vectorised sums over strips) and fused multiply-add."""
     n_b = kin.shape[0]
     n_s = kin.shape[1]
+    prm = par[:PARAM_COLS]
+    co = par[PARAM_COLS:PARAM_COLS + N_ATAN]
+    axes = par[PARAM_COLS + N_ATAN:PARAM_COLS + N_ATAN + 9 * n_s].reshape((n_s, 3, 3))
+    lee_form = (flags & F_LEE) != 0
+    mirror_angle = (flags & F_MIRROR_ANGLE) != 0
+    authors = (flags & F_AUTHORS) != 0
+    has_strip_flow = (flags & F_STRIP_FLOW) != 0
+    point_given = (flags & F_POINT) != 0
+    per_strip = (flags & F_PER_STRIP) != 0
     rho = prm[P_RHO]
     c_r = prm[P_C_R]
     l0 = prm[P_HARM]; l1 = prm[P_HARM + 1]; l2 = prm[P_HARM + 2]; l3 = prm[P_HARM + 3]

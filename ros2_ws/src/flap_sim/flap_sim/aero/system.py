@@ -273,6 +273,10 @@ class AeroSystem:
         self._scratch: dict = {}
         self._outputs: dict = {}
         self._fast: dict = {}                   # (id(kin), per_strip) -> (kin, kernel args, result)
+        kp = self.kparams
+        self._par = K.pack_parameters(kp.packed, self.geometry.axes)
+        self._flags = ((K.F_LEE if kp.lee_form else 0) | (K.F_MIRROR_ANGLE if kp.cop_mirror_angle else 0)
+                       | (K.F_AUTHORS if kp.authors_velocity else 0))
         self._no_flow = np.zeros((1, 1, 3))
 
     # -- inputs -----------------------------------------------------------------------------------
@@ -376,10 +380,10 @@ class AeroSystem:
             out_strip = np.empty((B, K.STRIP_COLS, M) if per_strip else (1, K.STRIP_COLS, 1))
             out_surf = np.empty((B, S, K.SURF_COLS))
             result = None
-        g, p = self.geometry, self.kparams
-        args = (g.point_basis_t, g.chord, g.width, g.start, g.axes, p.packed, K.ATAN_COEFFS, p.lee_form,
-                p.cop_mirror_angle, p.authors_velocity, packed, fm, strip_flow is not None, point_given, out_strip,
-                out_surf, per_strip)
+        g = self.geometry
+        flags = (self._flags | (K.F_STRIP_FLOW if strip_flow is not None else 0) | (K.F_POINT if point_given else 0)
+                 | (K.F_PER_STRIP if per_strip else 0))
+        args = (g.point_basis_t, g.chord, g.width, g.start, self._par, flags, packed, fm, out_strip, out_surf)
         K.blade_elements(*args)
         if result is None:
             result = AeroResult(self, batched, packed[..., K.K_ORIGIN:K.K_ORIGIN + 3],
