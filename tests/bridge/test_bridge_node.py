@@ -21,6 +21,22 @@ pytestmark = pytest.mark.ros
 CMD = {'wing_bias_left': 0.1, 'wing_bias_right': -0.2, 'rudder': 0.3, 'flap_frequency': 19.0}
 
 
+def arm_until_ok(node, client, spin_until, timeout_s=10.0):
+    """Call the arm service until it succeeds (the reliable command stream may still be matching)."""
+    import rclpy
+    from std_srvs.srv import SetBool
+    deadline = time.monotonic() + timeout_s
+    while True:
+        fut = client.call_async(SetBool.Request(data=True))
+        spin_until(lambda: fut.done(), 5, 'arm service')
+        if fut.result().success:
+            return
+        assert time.monotonic() < deadline, fut.result().message
+        end = time.monotonic() + 0.1
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.02)
+
+
 def test_bridge_node_end_to_end(tmp_path):
     import numpy as np
     import rclpy
@@ -81,9 +97,7 @@ def test_bridge_node_end_to_end(tmp_path):
         assert all(v == want_fs for _, v in port.snapshot())            # disarmed: failsafe only
         assert arm.wait_for_service(timeout_sec=10)
         spin_until(lambda: len(got['pose']) > 5 and len(got['imu']) > 5, 10, '/flap/pose and /flap/imu')
-        fut = arm.call_async(SetBool.Request(data=True))
-        spin_until(lambda: fut.done(), 5, 'arm service')
-        assert fut.result().success, fut.result().message
+        arm_until_ok(node, arm, spin_until)
         t_armed = time.monotonic()
         spin_until(lambda: any(t > t_armed and v == want_cmd for t, v in port.snapshot()), 3, 'commanded frame')
         imu = got['imu'][-1]
@@ -175,9 +189,7 @@ def test_bridge_node_qualisys_source(tmp_path):
             p = poses[-1].pose.position
             assert (p.x, p.y, p.z) == (pytest.approx(0.1), pytest.approx(-0.2), pytest.approx(1.5))
             assert arm.wait_for_service(timeout_sec=10)
-            fut = arm.call_async(SetBool.Request(data=True))
-            spin_until(lambda: fut.done(), 5, 'arm')
-            assert fut.result().success, fut.result().message
+            arm_until_ok(node, arm, spin_until)
             nan_from['k'] = srv.frames_sent
             t_nan = time.monotonic()
             spin_until(lambda: any(t > t_nan and v == want_fs for t, v in port.snapshot()), 5,
