@@ -29,3 +29,6 @@ sim:
   fixed_body_armature: 1000.0
   # Arrow length per newton of force on /flap/aero/markers.
   marker_scale: 0.5             # m of arrow per N
+  # /flap/aero/markers: false = one arrow per surface (at its force-weighted centre of pressure),
+  # true = one segment per strip (400 points per message: slow in Python, ~2 ms each).
+  marker_per_strip: false

@@ -14,10 +14,11 @@ cop_x/y/z (translational centre of pressure, m).
 """
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from flap_msgs_py import contract
-from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp, np_to_vector3, rot_to_quat
+from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp, np_to_vector3
 
 from . import cdr
 
@@ -40,6 +41,8 @@ class SimOutputs:
         rates = sim.settings['publish']
         self.periods = {k: _period(v, sim.dt_s) for k, v in rates.items()}
         self.marker_scale = sim.settings['marker_scale']
+        self.per_strip_markers = sim.settings['marker_per_strip']
+        self._markers = None
         self._status_level = 0
         self._wrench_topics = [contract.aero_wrench_topic(n) for n in sim.surface_names]
         self._surface_frames = [s.body for s in sim.robot.surfaces]
@@ -173,11 +176,12 @@ class SimOutputs:
         origin = sim._k['origin'][0]
         Ftot = F.sum(axis=0)
         Mtot = (M0 + np.cross(origin - d.xipos[root], F)).sum(axis=0)
-        out = [(contract.AERO_WRENCH.name, cdr.wrench_stamped(t_ns, contract.FRAME_BODY, R_root.T @ Ftot, R_root.T @ Mtot))]
         Rs = sim._k['R'][0]
-        for s, name in enumerate(sim.surface_names):
-            Rb = Rs[s]
-            out.append((self._wrench_topics[s], cdr.wrench_stamped(t_ns, self._surface_frames[s], Rb.T @ F[s], Rb.T @ M0[s])))
+        Fb = np.einsum('sji,sj->si', Rs, F)          # each surface's force and moment in its body frame
+        Mb = np.einsum('sji,sj->si', Rs, M0)
+        out = [(contract.AERO_WRENCH.name, cdr.wrench_stamped(t_ns, contract.FRAME_BODY, R_root.T @ Ftot, R_root.T @ Mtot))]
+        for s in range(len(self._wrench_topics)):
+            out.append((self._wrench_topics[s], cdr.wrench_stamped(t_ns, self._surface_frames[s], Fb[s], Mb[s])))
         return out
 
     def elements(self, t_ns: int):
@@ -204,30 +208,53 @@ class SimOutputs:
         return msg
 
     def markers(self, t_ns: int):
-        """One arrow per strip from its translational centre of pressure along its total force."""
+        """Force arrows (world): with marker_per_strip false (default), one ARROW per surface from its
+        force-weighted translational centre of pressure along its total force; with true, one
+        LINE_LIST per surface with a segment per strip (slower: a Point object per end). The same
+        MarkerArray object is updated and returned each time (publish or write it before the next call)."""
         from geometry_msgs.msg import Point
         from visualization_msgs.msg import Marker, MarkerArray
         res = self.sim.aero
-        arr = MarkerArray()
         stamp = ns_to_stamp(t_ns)
-        for s, (name, sl) in enumerate(zip(self.sim.surface_names, self.sim.aero_system.slices)):
-            mk = Marker()
+        scale = self.marker_scale
+        cop = res.cop_translational[0]
+        force = res.force[0]
+        if self._markers is None:       # built once (a Marker costs ~0.2 ms to construct), then updated
+            self._markers = MarkerArray()
+            for s, name in enumerate(self.sim.surface_names):
+                mk = Marker()
+                mk.header.frame_id = contract.FRAME_WORLD
+                mk.ns = name
+                mk.id = s
+                mk.action = Marker.ADD
+                mk.pose.orientation.w = 1.0
+                mk.color.r, mk.color.g, mk.color.b, mk.color.a = 0.9, 0.2, 0.2, 1.0
+                self._markers.markers.append(mk)
+        arr = self._markers
+        for s, (mk, sl) in enumerate(zip(arr.markers, self.sim.aero_system.slices)):
             mk.header.stamp = stamp
-            mk.header.frame_id = contract.FRAME_WORLD
-            mk.ns = name
-            mk.id = s
-            mk.type = Marker.LINE_LIST
-            mk.action = Marker.ADD
-            mk.scale.x = 0.001
-            mk.color.r, mk.color.g, mk.color.b, mk.color.a = 0.9, 0.2, 0.2, 1.0
-            mk.pose.orientation.w = 1.0
-            a = res.cop_translational[0, sl]
-            b = a + self.marker_scale * res.force[0, sl]
-            pts = []
-            for p0, p1 in zip(a, b):
-                pts.append(Point(x=float(p0[0]), y=float(p0[1]), z=float(p0[2])))
-                pts.append(Point(x=float(p1[0]), y=float(p1[1]), z=float(p1[2])))
-            mk.points = pts
+            f = force[sl]
+            if self.per_strip_markers:
+                mk.type = Marker.LINE_LIST
+                mk.scale.x = 0.001
+                a, b = cop[sl], cop[sl] + scale * f
+                pts = []
+                for p0, p1 in zip(a.tolist(), b.tolist()):
+                    pts.append(Point(x=p0[0], y=p0[1], z=p0[2]))
+                    pts.append(Point(x=p1[0], y=p1[1], z=p1[2]))
+                mk.points = pts
+            else:
+                mk.type = Marker.ARROW
+                mk.scale.x, mk.scale.y, mk.scale.z = 0.002, 0.004, 0.006
+                mag = np.linalg.norm(f, axis=1)
+                w = mag / mag.sum() if mag.sum() > 0 else np.full(len(mag), 1.0 / len(mag))
+                p0 = w @ cop[sl]
+                p1 = p0 + scale * f.sum(axis=0)
+                if len(mk.points) != 2:
+                    mk.points = [Point(), Point()]
+                a, b = mk.points
+                a.x, a.y, a.z = p0.tolist()
+                b.x, b.y, b.z = p1.tolist()
             arr.markers.append(mk)
         return arr
 
@@ -242,11 +269,18 @@ class SimOutputs:
 
     def ground_truth(self, raw: bool = False):
         """nav_msgs/Odometry: pose in world; twist in the body frame (child_frame_id), as the standard says."""
+        if raw:
+            sim = self.sim
+            d, qa, va = sim.data, sim.root_qadr, sim.root_vadr
+            q = d.qpos[qa + 3:qa + 7]
+            sgn = 1.0 if q[0] >= 0 else -1.0
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, q)
+            return cdr.odometry(sim.time_ns, contract.FRAME_WORLD, contract.FRAME_BODY, d.qpos[qa:qa + 3],
+                                (sgn * q[1], sgn * q[2], sgn * q[3], sgn * q[0]),
+                                R.reshape(3, 3).T @ d.qvel[va:va + 3], d.qvel[va + 3:va + 6])
         from nav_msgs.msg import Odometry
         st = self.sim.true_state()
-        if raw:
-            return cdr.odometry(st.t_ns, contract.FRAME_WORLD, contract.FRAME_BODY, st.position_m, rot_to_quat(st.R),
-                                st.R.T @ st.velocity_m_s, st.omega_body_rad_s)
         msg = Odometry()
         msg.header.stamp = ns_to_stamp(st.t_ns)
         msg.header.frame_id = contract.FRAME_WORLD
