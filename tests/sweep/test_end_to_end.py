@@ -99,3 +99,48 @@ def test_local_pool_and_dask_give_identical_rows(spec_file, tmp_path):
                 x, y = re.sub(r'/tmp/\S+', '', x), re.sub(r'/tmp/\S+', '', y)
             assert x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y)), (k, x, y)
     assert a[0]['status'] == 'ok' and math.isfinite(a[0]['psi_max'])
+
+
+@pytest.mark.slow  # a real sweep process, stopped part-way and resumed
+def test_sigterm_keeps_finished_runs_and_resume_completes(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    spec = {'sweep': {'name': 'stop', 'seed': 9,
+                      'base': {'inline': {'name': 'stop', 'robot': 'default', 'duration': '0.2 s', 'task': 'a',
+                                          'attitude_controller': 'tau3', 'ground': {'enabled': False}}},
+                      'draws': 10,
+                      'parameters': {'control.attitude_node.k_R': {'distribution': 'uniform', 'low': 1.0, 'high': 3.0}},
+                      'metrics': ['psi_max']}}
+    p = tmp_path / 'stop.yaml'
+    p.write_text(yaml.safe_dump(spec))
+    out = tmp_path / 'out'
+    flap = Path(sys.executable).parent / 'flap'
+    cmd = [str(flap)] if flap.exists() else [sys.executable, '-m', 'flap_msgs_py.cli']
+    proc = subprocess.Popen(cmd + ['sweep', str(p), '--out', str(out), '--workers', '2', '--no-progress'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        journal = out / 'results.jsonl'
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and (not journal.exists() or len(journal.read_text().splitlines()) < 2):
+            time.sleep(0.2)
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+    done = len(journal.read_text().splitlines())
+    if proc.returncode == 0:  # it finished before the signal landed: nothing to check about stopping
+        assert done == 10
+        return
+    assert proc.returncode == 130 and 'continue with --resume' in stderr
+    assert 2 <= done < 10
+    rows = read_results(out, load_spec(p))
+    assert len(rows) == done and all(r['status'] == 'ok' for r in rows)
+    assert main([str(p), '--out', str(out), '--workers', '2', '--resume', '--no-progress', '--no-plots']) == 0
+    assert len(read_results(out, load_spec(p))) == 10

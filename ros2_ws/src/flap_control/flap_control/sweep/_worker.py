@@ -15,7 +15,11 @@ def worker_env() -> dict:
 
 
 def init(env: dict) -> None:
-    """Pool initializer: apply worker_env() and the local-DDS rule."""
+    """Pool initializer: apply worker_env() and the local-DDS rule; leave Ctrl-C to the parent
+    (it records what finished and stops the workers), so workers ignore SIGINT."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     for k, v in env.items():
         os.environ.setdefault(k, v)
     from flap_msgs_py.env import ensure_local_dds

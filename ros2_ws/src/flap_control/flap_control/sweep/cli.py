@@ -87,6 +87,21 @@ def _only(spec, args) -> int:
     return 0
 
 
+def _sigterm_as_interrupt():
+    """SIGTERM stops a sweep like Ctrl-C: finished runs are saved, workers stopped, table written.
+    Returns the previous handler (restored when main returns), None off the main thread."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt(f'signal {signum}')
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
 def _overrides(items: list[str]) -> dict:
     import yaml
 
@@ -102,6 +117,17 @@ def _overrides(items: list[str]) -> dict:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     ensure_local_dds()
+    previous = _sigterm_as_interrupt()
+    try:
+        return _main(args)
+    finally:
+        if previous is not None:
+            import signal
+
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(args) -> int:
     try:
         spec = load_spec(args.spec, _overrides(args.set))
     except ConfigError as exc:

@@ -71,14 +71,21 @@ class Executor:
     def close(self) -> None:
         pass
 
+    def abort(self) -> None:
+        """Stop now (interrupt): runs in flight are dropped, nothing waits for them."""
+        self.close()
+
     def describe(self) -> str:
         return f'{self.name} ({self.workers} workers)'
 
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
-        self.close()
+    def __exit__(self, exc_type, *exc):
+        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
+            self.abort()
+        else:
+            self.close()
         return False
 
 
@@ -168,6 +175,15 @@ class LocalPoolExecutor(Executor):
 
     def close(self):
         if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def abort(self):
+        if self._pool is not None:
+            # concurrent.futures has no public way to stop running work before Python 3.14
+            # (terminate_workers); the pool's process table is the only handle on its workers.
+            for proc in list(getattr(self._pool, '_processes', {}).values()):
+                proc.terminate()
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
