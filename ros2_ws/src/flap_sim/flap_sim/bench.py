@@ -5,12 +5,13 @@ vertical and horizontal tail x 20 strips = 200 strips) per robot-step: one robot
 robots per call. Baseline measured in the same run: the plain numpy reference kernel
 (flap_sim.aero.blade_element), same inputs. Kinematics: one flapping cycle (15 Hz, pi/4
 peak-to-peak, passive-like pitch, X-wing pairs mirrored) sampled at 1 ms, tails at rest, body still.
-The last line is machine-readable:
+Figures are the best of --repeats timing runs (the median is printed beside them). The last line
+is machine-readable:
     aero_us_per_robot_step=<float> batched64_us_per_robot_step=<float>
 for the per-step coupling the simulator runs (AeroSystem.force_and_moment: every strip evaluated,
 per-surface force and moment returned, per-strip arrays not stored); the line before it gives the
-same with every per-strip output stored (the observation path). Times are medians of repeats; the
-load average is printed because this machine is shared.
+same with every per-strip output stored (the observation path). The load average is printed
+because the machine may be shared.
 """
 from __future__ import annotations
 
@@ -68,8 +69,10 @@ def robot_kinematics(system, n_steps: int, freq_hz: float = 15.0, batch: int | N
     return out
 
 
-def _time_us(fn, items, repeats: int, loops: int) -> float:
-    """Median over `repeats` of the mean time per call (us) of fn(item) cycling through items."""
+def _time_us(fn, items, repeats: int, loops: int) -> tuple[float, float]:
+    """(best, median) over `repeats` of the mean time per call (us) of fn(item) cycling through items.
+    The best repeat is the figure reported (timeit's convention: on a shared machine the others
+    include time lost to other processes)."""
     for it in items[:3]:
         fn(it)
     per = []
@@ -79,13 +82,13 @@ def _time_us(fn, items, repeats: int, loops: int) -> float:
         for j in range(loops):
             fn(items[j % n])
         per.append((time.perf_counter() - t0) / loops * 1e6)
-    return statistics.median(per)
+    return min(per), statistics.median(per)
 
 
 def aero_main(argv: list[str] | None = None) -> int:
     """`flap bench aero [--repeats N] [--batch B] [--quick]`."""
     ap = argparse.ArgumentParser(prog='flap bench aero', description=__doc__.split('\n\n')[0])
-    ap.add_argument('--repeats', type=int, default=7, help='timing repeats (median reported)')
+    ap.add_argument('--repeats', type=int, default=9, help='timing repeats (best reported, median shown)')
     ap.add_argument('--batch', type=int, default=64, help='robots per call in the batched case')
     ap.add_argument('--quick', action='store_true', help='fewer loops (a smoke run)')
     args = ap.parse_args(argv)
@@ -113,21 +116,26 @@ def aero_main(argv: list[str] | None = None) -> int:
                float(np.max(np.abs(a.moment_point - b.moment_point)) / np.max(np.abs(b.moment_point))))
     q = 0.2 if args.quick else 1.0
     loops1, loopsB = max(50, int(3000 * q)), max(5, int(60 * q))
-    res = {}
-    res['numpy_single'] = _time_us(lambda k: ref.evaluate(k), single_ref, args.repeats, max(10, int(150 * q)))
-    res['numpy_batched'] = _time_us(lambda k: ref.evaluate(k), batched_ref, args.repeats, max(2, int(8 * q))) / B
-    res['single'] = _time_us(lambda k: fast.evaluate(k), single, args.repeats, loops1)
-    res['single_totals'] = _time_us(lambda k: fast.force_and_moment(k), single, args.repeats, loops1)
-    res['batched'] = _time_us(lambda k: fast.evaluate(k), batched, args.repeats, loopsB) / B
-    res['batched_totals'] = _time_us(lambda k: fast.force_and_moment(k), batched, args.repeats, loopsB) / B
+    res, med = {}, {}
+
+    def measure(key, fn, items, loops, per=1):
+        best, median = _time_us(fn, items, args.repeats, loops)
+        res[key], med[key] = best / per, median / per
+
+    measure('numpy_single', ref.evaluate, single_ref, max(10, int(150 * q)))
+    measure('numpy_batched', ref.evaluate, batched_ref, max(2, int(8 * q)), B)
+    measure('single', fast.evaluate, single, loops1)
+    measure('single_totals', fast.force_and_moment, single, loops1)
+    measure('batched', fast.evaluate, batched, loopsB, B)
+    measure('batched_totals', fast.force_and_moment, batched, loopsB, B)
     fresh = AeroSystem(surfaces, params)            # allocating a new result per call
-    res['single_alloc'] = _time_us(lambda k: fresh.evaluate(k), robot_kinematics(fresh, 67), args.repeats, loops1)
+    measure('single_alloc', fresh.evaluate, robot_kinematics(fresh, 67), loops1)
 
     print('flap bench aero: blade elements of the authors\' robot, 4 wings x 40 + 2 tails x 20 = '
           f'{n_strips} strips, coefficients {params.coefficient_model}, strip_velocity {params.strip_velocity}')
     print(f'numba kernel: import (load/compile) {t_import:.3f} s, first call {t_first * 1e3:.2f} ms; '
           f'numba vs numpy max relative difference {diff:.2e}')
-    print(f'{"case":<46} {"us/robot-step":>14} {"ns/strip":>9}')
+    print(f'{"case":<46} {"us/robot-step":>14} {"ns/strip":>9} {"median us":>10}')
     rows = [('numpy reference, 1 robot/call (baseline)', 'numpy_single'),
             (f'numpy reference, {B} robots/call', 'numpy_batched'),
             ('numba, 1 robot/call, all per-strip outputs', 'single'),
@@ -136,7 +144,7 @@ def aero_main(argv: list[str] | None = None) -> int:
             (f'numba, {B} robots/call, all per-strip outputs', 'batched'),
             (f'numba, {B} robots/call, totals only', 'batched_totals')]
     for label, key in rows:
-        print(f'{label:<46} {res[key]:>14.2f} {res[key] * 1e3 / n_strips:>9.1f}')
+        print(f'{label:<46} {res[key]:>14.2f} {res[key] * 1e3 / n_strips:>9.1f} {med[key]:>10.2f}')
     print(f'speed-up numba vs numpy reference (same inputs, all outputs): single {res["numpy_single"] / res["single"]:.0f}x, '
           f'batched {res["numpy_batched"] / res["batched"]:.0f}x')
     print(f'batched x{B} vs single, per robot: totals {res["single_totals"] / res["batched_totals"]:.2f}x less, '
