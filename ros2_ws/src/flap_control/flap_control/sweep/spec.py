@@ -103,7 +103,7 @@ SPEC_SCHEMA = {
 class Parameter:
     """One swept scenario key.
 
-    path: dotted path into the scenario (e.g. wind.speed_m_s). kind: 'values' (a design axis) or
+    path: dotted path (e.g. start.position[2], control.attitude_node.k_R). kind: 'values' (a design axis) or
     'distribution' (drawn per run). values: the axis values or the choice pool. dist: distribution
     name; args: its numbers (low/high/mean/std, in the unit of the scenario key).
     """
