@@ -4,7 +4,6 @@ import sys
 
 import numpy as np
 import pytest
-import trimesh
 
 from flap_sim.aero import load_authors_surface, load_strip_table
 from flap_sim.geometry import GeometryError, compare_to_reference, load_mesh, main, strip_table
