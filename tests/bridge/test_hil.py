@@ -1,0 +1,73 @@
+"""Hardware in the loop without hardware: `flap launch config/graphs/hil.yaml` closes the loop
+controllers -> bridge_node -> RC frames on a pty -> rc_receiver_node -> sim_node -> mocap topic ->
+bridge_node -> controllers, and its MCAP shows it. Slow: the whole graph (10 processes) runs."""
+from __future__ import annotations
+
+import bisect
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from flap_msgs_py.bag import open_bag
+from flap_msgs_py.conversions import joint_state_to_dict, stamp_to_ns
+from flap_bridge.channel_map import ChannelMap
+
+pytestmark = [pytest.mark.slow, pytest.mark.ros]
+
+
+def test_hil_graph_closes_the_loop_through_the_serial_link(tmp_path, repo_root):
+    out = tmp_path / 'hil'
+    link = tmp_path / 'tty' / 'ttyRC'
+    cmd = [sys.executable, '-m', 'flap_msgs_py.cli', 'launch', str(repo_root / 'config' / 'graphs' / 'hil.yaml'),
+           'duration_s:=3.0', f'link:={link}', '--record', str(out)]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        log, _ = proc.communicate(timeout=240)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGINT)
+        log, _ = proc.communicate(timeout=30)
+        pytest.fail(f'HIL graph did not end in 240 s:\n{log[-4000:]}')
+    assert proc.returncode == 0, log[-4000:]
+    assert 'first armed frame' in log, log[-4000:]
+
+    bag = open_bag(out)
+    topics = bag.topics()
+    for t in ('/mocap/flapper/pose', '/flap/pose', '/flap/imu', '/flap/actuators/command',
+              '/flap/hil/actuators/command', '/flap/bridge/status'):
+        assert t in topics, f'{t} missing from the HIL bag: {sorted(topics)}'
+
+    # 1. the bridge republishes the simulator's mocap-like pose: same stamps, same positions
+    mocap = {stamp_to_ns(m.header.stamp): m.pose.position for _, _, m in bag.messages(['/mocap/flapper/pose'])}
+    bridged = [(stamp_to_ns(m.header.stamp), m.pose.position) for _, _, m in bag.messages(['/flap/pose'])]
+    common = [(s, p) for s, p in bridged if s in mocap]
+    assert len(common) > 0.5 * len(bridged) > 10
+    assert all(abs(p.z - mocap[s].z) < 1e-9 and abs(p.x - mocap[s].x) < 1e-9 for s, p in common)
+
+    # 2. what the sim received over the serial link is what the controllers commanded (channel map,
+    #    limits and 11-bit quantisation), compared against the merged command just before each frame
+    cmap = ChannelMap.from_config()
+    merged, cmd_t, cmd_v = {}, [], []
+    for _, t_ns, m in bag.messages(['/flap/actuators/command']):
+        merged.update(joint_state_to_dict(m))
+        cmd_t.append(t_ns)
+        cmd_v.append(cmap.from_us(cmap.to_us(dict(merged))))   # what the channel map can carry
+    rx = [(t_ns, joint_state_to_dict(m)) for _, t_ns, m in bag.messages(['/flap/hil/actuators/command'])]
+    armed = [(t, v) for t, v in rx if v.get('flap_frequency', 0.0) > 0.0]
+    assert len(armed) > 20, f'only {len(armed)} armed frames reached the simulator'
+    err = []
+    for t, v in armed:
+        i = bisect.bisect_right(cmd_t, t) - 1
+        if i >= 0:
+            err.append(max(abs(v[k] - cmd_v[i][k]) for k in ('rudder', 'wing_bias_left', 'wing_bias_right')))
+    err = np.array(err)
+    # exact up to quantisation whenever no newer command was in flight; the median must be tiny
+    assert np.median(err) < 0.01, f'median servo mismatch {np.median(err):.4f} rad'
+
+    # 3. the bridge reported its state and rates
+    states = {kv.value for _, _, m in bag.messages(['/flap/bridge/status']) for st in m.status for kv in st.values
+              if kv.key == 'state'}
+    assert 'armed' in states
