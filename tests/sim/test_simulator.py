@@ -137,3 +137,16 @@ def test_same_seed_gives_identical_bag_contents(tmp_path):
     assert len(da) == len(db) and da == db                       # every decoded message equal
     imu = lambda d: [m for t, _, m in d if t == '/flap/imu']
     assert imu(da) != imu(dc)                                    # another seed, other noise
+
+
+def test_closed_loop_runner_is_deterministic_and_applies_commands(tmp_path):
+    pytest.importorskip('flap_control.stack', reason='needs the control engineer\'s ControlStack')
+    sc = load_scenario('hover', duration_s=0.1)
+    a = run_scenario(sc, tmp_path / 'a', seed=2)
+    b = run_scenario(sc, tmp_path / 'b', seed=2)
+    da, db = _decoded(a.bag_path), _decoded(b.bag_path)
+    cmds = [m for t, _, m in da if t == '/flap/actuators/command']
+    assert len(cmds) >= 9                                        # one per 10 ms control tick
+    assert da == db
+    status = [m for t, _, m in da if t == '/flap/sim/status'][-1]
+    assert b'command.flap_frequency' in status                   # the simulator reports the merged commands

@@ -1,0 +1,14 @@
+# Attitude task 'c' of config/tasks.yaml (MODEL.md section 5): start at identity 1.5 m up, constant
+# hover frequency, position uncontrolled, ground disabled; only the attitude is scored.
+scenario:
+  name: attitude_c
+  robot: default
+  duration: 12 s
+  seed: 1
+  pacing: lockstep
+  ground: {enabled: false}
+  sensor_noise: true
+  start: {position: [0.0, 0.0, 1.5], rpy: [0.0, 0.0, 0.0]}
+  task: c
+  attitude_controller: tau3
+  trajectory_controller: ''
