@@ -14,7 +14,7 @@ from flap_msgs_py import contract as C
 from . import metrics as M
 from . import plots as P
 from .runlog import RunData, read_elements
-from .summary import WRENCH_CHANNELS, command_limits, errors, state_series
+from .summary import WRENCH_CHANNELS, command_limits, errors, state_series, stroke_frequency
 
 PLOT_TITLES = {
     'attitude': 'ZYX Euler angles and Psi',
@@ -52,19 +52,19 @@ def build_figures(run: RunData, result: dict) -> dict:
     if C.AERO_ELEMENTS.name not in run.topics:
         figs['stroke_forces'] = figs['span_distribution'] = f'no {C.AERO_ELEMENTS.name} in the log (simulator only)'
         return figs
-    freq = run.commands.get(C.JOINT_FLAP_FREQUENCY)
+    f_t, f_hz, f_src = stroke_frequency(run)
     t_el = (run.times_ns[C.AERO_ELEMENTS.name] - run.t0_ns) / 1e9
     mid = 0.5 * (win[0] + win[1])
     cycle_span = None
-    if freq is not None and len(freq):
-        ph = M.stroke_phase(t_el, freq.t_s, freq['value'])
+    if f_t is not None:
+        ph = M.stroke_phase(t_el, f_t, f_hz)
         cyc = whole_cycle_near(ph, t_el, mid)
         if cyc is not None:
             span = (float(t_el[cyc][0]), float(t_el[cyc][-1]))
             cycle_span = span
             clouds = read_elements(run.path, span_s=span, t0_ns=run.t0_ns)
             tt = np.array([c[0] for c in clouds])
-            figs['stroke_forces'] = P.plot_stroke_forces(M.stroke_phase(tt, freq.t_s, freq['value']),
+            figs['stroke_forces'] = P.plot_stroke_forces(M.stroke_phase(tt, f_t, f_hz),
                                                          [c[1] for c in clouds], title=label)
         else:
             # elements published slower than the stroke: fold every message of the window onto one
@@ -73,14 +73,14 @@ def build_figures(run: RunData, result: dict) -> dict:
             if inw.sum() >= 3:
                 clouds = read_elements(run.path, span_s=(win[0], win[1]), t0_ns=run.t0_ns)
                 tt = np.array([c[0] for c in clouds])
-                ph_f = np.mod(M.stroke_phase(tt, freq.t_s, freq['value']), 1.0)
+                ph_f = np.mod(M.stroke_phase(tt, f_t, f_hz), 1.0)
                 order = np.argsort(ph_f)
                 figs['stroke_forces'] = P.plot_stroke_forces(ph_f[order], [clouds[i][1] for i in order],
                                                              title=f'{label} (phase-folded over {len(clouds)} messages)')
             else:
                 figs['stroke_forces'] = 'fewer than 3 element messages in the window'
     else:
-        figs['stroke_forces'] = f'no {C.JOINT_FLAP_FREQUENCY} command: stroke phase unknown'
+        figs['stroke_forces'] = f_src
     fr = cfg['plots']['span_instants_fraction']
     if cycle_span is not None:     # instants at fractions of the stroke cycle plotted above
         instants = [cycle_span[0] + f * (cycle_span[1] - cycle_span[0]) for f in fr]
@@ -177,7 +177,7 @@ def text_summary(result: dict) -> str:
                      ', '.join(f'{k} {_fmt(v)}' for k, v in result['upsilon'].items()))
     if result.get('cycle_average'):
         ca = result['cycle_average']
-        lines.append(f"  cycle-averaged wrench over {ca['cycles']} cycles: " +
+        lines.append(f"  cycle-averaged wrench over {ca['cycles']} cycles (phase from {ca.get('frequency_source')}): " +
                      ', '.join(f'{k} {_fmt(v)}' for k, v in ca['mean'].items()))
     return '\n'.join(lines)
 

@@ -134,6 +134,21 @@ def command_limits(run: RunData, robot=None) -> dict:
     return out
 
 
+def stroke_frequency(run: RunData, robot=None):
+    """(t_s, f_hz, source) of the flapping frequency that sets the stroke phase: the logged
+    flap_frequency command, else (open-loop runs) the robot's f_hover held from t = 0; (None, None,
+    why) when neither exists."""
+    f = run.commands.get(C.JOINT_FLAP_FREQUENCY)
+    if f is not None and len(f):
+        return f.t_s, f['value'], f'{C.ACTUATOR_COMMAND.name} {C.JOINT_FLAP_FREQUENCY}'
+    try:
+        from flap_control.robot_params import load_robot_params
+        f0 = load_robot_params(robot).f_hover_hz
+    except Exception:   # noqa: BLE001
+        return None, None, f'no {C.JOINT_FLAP_FREQUENCY} command and no robot config: stroke phase unknown'
+    return np.array([0.0]), np.array([f0]), f'no {C.JOINT_FLAP_FREQUENCY} command: the robot\'s f_hover {f0:g} Hz'
+
+
 def _clean(x):
     """JSON-ready: numpy scalars/arrays -> floats/lists, NaN -> None."""
     if isinstance(x, dict):
@@ -193,12 +208,12 @@ def summarize(run: RunData, window: Sequence[float] | None = None, config=None) 
         sig = np.hstack([w['force'], w['torque']])
         if m.sum() >= 2:
             out['upsilon'] = {ch: M.upsilon(sig[m, i], t_s=w.t_s[m]) for i, ch in enumerate(WRENCH_CHANNELS)}
-        f = run.commands.get(C.JOINT_FLAP_FREQUENCY)
-        if f is not None and len(f) and m.sum() >= 2:
-            ph = M.stroke_phase(w.t_s, f.t_s, f['value'])
+        f_t, f_hz, f_src = stroke_frequency(run)
+        if f_t is not None and m.sum() >= 2:
+            ph = M.stroke_phase(w.t_s, f_t, f_hz)
             ca = M.cycle_average(w.t_s, sig, ph, win.as_list())
             if ca is not None:
-                out['cycle_average'] = {'cycles': ca['cycles'],
+                out['cycle_average'] = {'cycles': ca['cycles'], 'frequency_source': f_src,
                                         'mean': dict(zip(WRENCH_CHANNELS, ca['mean'])),
                                         'std_of_cycle_means': dict(zip(WRENCH_CHANNELS, ca['std_of_cycle_means']))}
     return _clean(out)
