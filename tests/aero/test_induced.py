@@ -113,3 +113,21 @@ def test_bad_arguments():
         WakeDelay(0.0, 0.15)
     with pytest.raises(ValueError, match='capacity'):
         WakeDelay(DT, 0.15, 0.0)
+
+
+@pytest.mark.parametrize('batch', [None, 2])
+def test_cycle_mean_after_the_history_wrapped(batch):
+    """Running sums give the plain mean of the last period's |u_i| also after many laps of the ring."""
+    wake = WakeDelay(DT, 0.15, 0.2, batch=batch)       # 201 samples: wraps many times below
+    rng = np.random.default_rng(1)
+    speeds = []
+    for k in range(2500):
+        u = rng.normal(size=(3,) if batch is None else (batch, 3))
+        speeds.append(np.linalg.norm(u, axis=-1))
+        wake.push(u, 13.0 if batch is None else np.array([13.0, 4.0]))
+    s = np.array(speeds)
+    if batch is None:
+        assert wake.mean_speed() == pytest.approx(s[-77:].mean(), rel=1e-9)        # round(1/(13 dt)) = 77
+    else:
+        np.testing.assert_allclose(wake.mean_speed(), [s[-77:, 0].mean(), s[-200:, 1].mean()], rtol=1e-9)
+        # 4 Hz wants 250 samples; the 0.2 s history holds 200 of them
