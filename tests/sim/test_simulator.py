@@ -150,3 +150,35 @@ def test_closed_loop_runner_is_deterministic_and_applies_commands(tmp_path):
     assert da == db
     status = [m for t, _, m in da if t == '/flap/sim/status'][-1]
     assert b'command.flap_frequency' in status                   # the simulator reports the merged commands
+
+
+def test_wind_models():
+    from flap_sim.wind import WIND_SCHEMA, WindModel
+    from flap_msgs_py.config import validate
+    rng = np.random.default_rng(0)
+    cfg = validate({'constant': [1.0, 0.0, 0.0], 'gust': {'type': 'one_minus_cos', 'amplitude': [0.0, 2.0, 0.0],
+                                                         'start': 1.0, 'duration': 0.5}}, WIND_SCHEMA)
+    w = WindModel(cfg, rng, 1e-3)
+    assert np.allclose(w.wind(0.5), [1.0, 0.0, 0.0])
+    assert np.allclose(w.wind(1.25), [1.0, 2.0, 0.0])            # gust peak at mid-duration
+    assert np.allclose(w.wind(1.6), [1.0, 0.0, 0.0])
+    cfg = validate({'gust': {'type': 'gauss_markov', 'sigma': [0.5, 0.5, 0.5], 'tau': 0.2}}, WIND_SCHEMA)
+    w = WindModel(cfg, rng, 1e-3)
+    xs = np.array([w.wind(k * 1e-3).copy() for k in range(200000)])
+    assert xs.std(axis=0) == pytest.approx([0.5, 0.5, 0.5], rel=0.15)   # stationary sigma
+    lag = int(0.2 / 1e-3)
+    r = np.corrcoef(xs[:-lag, 0], xs[lag:, 0])[0, 1]
+    assert r == pytest.approx(math.exp(-1.0), abs=0.1)            # correlation time tau
+
+
+def test_fixed_body_moves_with_the_held_velocity_and_wind_changes_forces():
+    moving = dict(HOLD, start={'position': [0.0, 0.0, 1.5], 'velocity': [1.0, 0.0, 0.0]}, duration=0.1)
+    sim = Simulator(scenario=moving)
+    sim.run(100)
+    assert np.allclose(sim.true_state().position_m, [0.1, 0.0, 1.5], atol=1e-6)
+    assert np.allclose(sim.true_state().velocity_m_s, [1.0, 0.0, 0.0], atol=1e-9)
+    still = Simulator(scenario=dict(HOLD, duration=0.05))
+    windy = Simulator(scenario=dict(HOLD, duration=0.05, wind={'constant': [0.0, 3.0, 0.0]}))
+    for s in (still, windy):
+        s.run(50)
+    assert not np.allclose(still.aero.force_total, windy.aero.force_total, atol=1e-4)

@@ -173,10 +173,13 @@ def sim_main(argv: list[str] | None = None) -> int:
     from flap_sim.simulator import Simulator
     ap = argparse.ArgumentParser(prog='flap bench sim')
     ap.add_argument('--duration', type=float, default=2.0, help='simulated seconds per run')
-    ap.add_argument('--scenario', default='hover_open_loop')
+    ap.add_argument('--scenario', default=None, help='default: hover_open_loop (hover with --closed-loop)')
     ap.add_argument('--closed-loop', action='store_true', help='with the ControlStack (scenario needs controllers)')
     args = ap.parse_args(argv)
-    sc = load_scenario(args.scenario, duration_s=args.duration)
+    sc = load_scenario(args.scenario or ('hover' if args.closed_loop else 'hover_open_loop'), duration_s=args.duration)
+    if args.closed_loop and not sc.closed_loop:
+        print(f'flap bench sim --closed-loop: scenario {sc.name} names no controllers', file=sys.stderr)
+        return 2
     warm = Simulator(scenario=sc.with_(duration_s=0.01))        # compiles / loads the numba caches
     warm.run(10)
     # bare MuJoCo: the same model, no aero, same substeps

@@ -485,6 +485,8 @@ class Simulator:
         self._want_strips = want
         self._update_wake()
         self.step_count += 1
+        if self.fixed_body:
+            self._set_root(self.time_s)          # the held state exactly, for sensors and ground truth
         self._sample_sensors()
         self._check_end()
         return self.end_reason
@@ -530,6 +532,8 @@ class Simulator:
         self._update_wake()
         t9 = pc()
         self.step_count += 1
+        if self.fixed_body:
+            self._set_root(self.time_s)
         self._sample_sensors()
         self._check_end()
         t10 = pc()
