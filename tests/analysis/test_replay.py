@@ -14,17 +14,14 @@ from flap_control.analysis.replay import replay_topic, run_replay
 from flap_msgs_py import contract as C
 from flap_msgs_py.bag import open_bag
 
-SCENARIO = {'name': 'replay_a', 'robot': 'default', 'duration': '0.3 s', 'seed': 3, 'pacing': 'free',
-            'ground': {'enabled': False}, 'sensor_noise': True,
-            'start': {'position': [0.0, 0.0, 1.5], 'rpy': [0.0, 0.0, 0.0]},
-            'task': 'a', 'attitude_controller': 'tau3'}
+SCENARIO = 'attitude_a'       # config/scenarios: task a, tau3, ground off
 
 
 @pytest.fixture(scope='module')
 def runner_bag(tmp_path_factory):
     from flap_sim.runner import run_scenario
     out = tmp_path_factory.mktemp('runner') / 'replay_a'
-    res = run_scenario(dict(SCENARIO), out_dir=out)
+    res = run_scenario(SCENARIO, out_dir=out, duration_s=0.3, seed=3)
     assert res.success, res.end_detail
     return out
 
@@ -38,6 +35,11 @@ def _msgs(folder, topic):
 def test_replaying_a_runner_log_reproduces_its_commands_exactly(runner_bag, tmp_path):
     res = run_replay(runner_bag, 'tau3', tmp_path / 'rep', mode='stack', task='a')
     assert res['identical'] is True
+    # the CLI takes the task and controllers from the scenario the runner ran
+    r = subprocess.run([sys.executable, '-m', 'flap_msgs_py', 'replay', str(runner_bag), '--scenario', SCENARIO,
+                        '--out', str(tmp_path / 'cli')], capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, r.stderr
+    assert 'identical overall: True' in r.stdout
     for j in (C.JOINT_WING_BIAS_LEFT, C.JOINT_WING_BIAS_RIGHT, C.JOINT_RUDDER, C.JOINT_FLAP_FREQUENCY):
         d = res['joints'][j]
         assert d['max_abs_diff'] == 0.0 and d['samples_recorded'] == d['samples_replayed'] > 20

@@ -211,10 +211,24 @@ def plot_comparison(result: dict, label: str):
     return fig
 
 
+def scenario_settings(name_or_path) -> dict:
+    """{'task', 'attitude_controller', 'trajectory_controller', 'robot'} of a scenario file, as the
+    embedded runner builds its ControlStack from it (None where the scenario leaves one empty)."""
+    from flap_sim.robot import load_robot
+    from flap_sim.scenario import load_scenario
+    raw = load_scenario(name_or_path).raw
+    return {'task': raw['task'] or None, 'attitude_controller': raw['attitude_controller'] or None,
+            'trajectory_controller': raw['trajectory_controller'] or None,
+            'robot': str(load_robot(raw['robot']).source)}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='flap replay', description='feed a log through the controllers open-loop')
     ap.add_argument('run', help='bag folder or .mcap')
-    ap.add_argument('--controller', required=True, help='attitude controller: tau1 | tau2 | tau3')
+    ap.add_argument('--controller', default=None,
+                    help="attitude controller: tau1 | tau2 | tau3 (default: the --scenario's)")
+    ap.add_argument('--scenario', default=None,
+                    help='stack mode: take task, controllers and robot from this scenario (the one `flap run` ran)')
     ap.add_argument('--mode', choices=('stack', 'attitude'), default=None,
                     help='stack: whole control stack (default for simulator bags); attitude: recorded R_d '
                          'through the attitude controller (default for imported flights)')
@@ -228,9 +242,15 @@ def main(argv: list[str] | None = None) -> int:
     from flap_msgs_py.bag import BagError
     from flap_msgs_py.config import ConfigError
     try:
-        res = run_replay(args.run, args.controller, args.out, mode=args.mode, task=args.task,
-                         trajectory_controller=args.trajectory_controller, robot=args.robot,
-                         tick_on=args.tick_on)
+        ctl, task, traj, robot = args.controller, args.task, args.trajectory_controller, args.robot
+        if args.scenario is not None:
+            sc = scenario_settings(args.scenario)
+            ctl, task = ctl or sc['attitude_controller'], task or sc['task']
+            traj, robot = traj or sc['trajectory_controller'], robot or sc['robot']
+        if not ctl:
+            raise ValueError('give --controller tau1|tau2|tau3 (or a --scenario that names one)')
+        res = run_replay(args.run, ctl, args.out, mode=args.mode, task=task,
+                         trajectory_controller=traj, robot=robot, tick_on=args.tick_on)
     except (BagError, ConfigError, FileNotFoundError, ValueError, KeyError) as exc:
         print(f'flap replay: {exc}', file=sys.stderr)
         return 2
