@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import array
 import fcntl
-import math
 import os
 import termios
 import threading
