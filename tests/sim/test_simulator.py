@@ -110,6 +110,10 @@ def test_ground_contact_and_nan_end_the_run_with_a_reason():
     sim.data.qvel[sim.root_vadr + 2] = float('nan')
     sim.step()
     assert sim.end_reason == END_NAN and not sim.success
+    fast = dict(HOLD, fixed_body=False, start={'position': [0.0, 0.0, 1.5], 'velocity': [0.0, 60.0, 0.0]})
+    sim = Simulator(scenario=fast)
+    sim.step()
+    assert sim.end_reason == 'runaway' and 'speed' in sim.end_detail
 
 
 def test_bad_scenario_names_the_key():

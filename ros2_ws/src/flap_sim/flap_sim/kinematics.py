@@ -83,11 +83,23 @@ def apply_surface_wrenches(force_total, moment_point, surf_body, bodies, xfrc):
 
 
 @numba.njit(cache=True, nogil=True)
-def all_finite(a):
-    for i in range(a.shape[0]):
-        if not np.isfinite(a[i]):
-            return False
-    return True
+def state_check(qpos, qvel, qa, va, p0, max_speed, max_rate, max_dist, held):
+    """0: fine; 1: a non-finite qpos/qvel entry; 2: the root's speed (m/s), body rate (rad/s) or
+    distance from p0 (m) beyond its bound (not checked when the root is held)."""
+    for i in range(qpos.shape[0]):
+        if not np.isfinite(qpos[i]):
+            return 1
+    for i in range(qvel.shape[0]):
+        if not np.isfinite(qvel[i]):
+            return 1
+    if held:
+        return 0
+    sp = math.sqrt(qvel[va] ** 2 + qvel[va + 1] ** 2 + qvel[va + 2] ** 2)
+    rt = math.sqrt(qvel[va + 3] ** 2 + qvel[va + 4] ** 2 + qvel[va + 5] ** 2)
+    ds = math.sqrt((qpos[qa] - p0[0]) ** 2 + (qpos[qa + 1] - p0[1]) ** 2 + (qpos[qa + 2] - p0[2]) ** 2)
+    if sp > max_speed or rt > max_rate or ds > max_dist:
+        return 2
+    return 0
 
 
 @numba.njit(cache=True, nogil=True)

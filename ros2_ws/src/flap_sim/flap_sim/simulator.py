@@ -39,7 +39,7 @@ import numpy as np
 from flap_msgs_py.conversions import merge_joint_values, rot_from_euler_zyx
 
 from .drives import CrankKinematics, SlewLimiter
-from .kinematics import (all_finite, apply_surface_wrenches, free_flow, induced_velocity, surface_kinematics,
+from .kinematics import (apply_surface_wrenches, free_flow, induced_velocity, state_check, surface_kinematics,
                          wake_step)
 from .robot import RobotDescription, build_model, load_robot
 from .scenario import Scenario, load_scenario, load_sim_settings, scenario_from_dict
@@ -432,11 +432,12 @@ class Simulator:
 
     def _check_end(self) -> None:
         d, qa, va = self.data, self.root_qadr, self.root_vadr
-        if self._bad_warnings() > self._bad_qacc0 or not (
-                all_finite(d.qpos) and all_finite(d.qvel)):
+        code = state_check(d.qpos, d.qvel, qa, va, self._p0, self._max_speed, self._max_rate, self._max_dist,
+                           self.fixed_body)
+        if code == 1 or self._bad_warnings() > self._bad_qacc0:
             self.end_reason, self.end_detail = END_NAN, f'non-finite state at t = {self.time_s:.3f} s'
             return
-        if not self.fixed_body:
+        if code == 2:
             v = d.qvel[va:va + 3]
             w = d.qvel[va + 3:va + 6]
             p = d.qpos[qa:qa + 3]
