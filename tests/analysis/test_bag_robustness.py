@@ -3,7 +3,6 @@ analysed up to its last complete chunk."""
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
 import sys

@@ -10,7 +10,7 @@ import pytest
 from scipy.io import loadmat
 
 from flap_bridge.channel_map import ChannelMap
-from flap_bridge.flight_import import ImportError_, airborne_segments, import_flight, load_flight_mat
+from flap_bridge.flight_import import FlightLogError, airborne_segments, load_flight_mat
 from flap_control.analysis.metrics import analyze_bag
 from flap_msgs_py import contract as C
 from flap_msgs_py.bag import open_bag
@@ -74,13 +74,13 @@ def test_airborne_segments_rule():
 def test_bad_mat_files_give_clear_errors(tmp_path, flight_logs):
     bad = tmp_path / 'bad.mat'
     bad.write_bytes(b'not a mat file at all')
-    with pytest.raises(ImportError_, match='not a MATLAB .mat file'):
+    with pytest.raises(FlightLogError, match='not a MATLAB .mat file'):
         load_flight_mat(bad)
     from scipy.io import savemat
     m = loadmat(str(flight_logs[0]))
     del m['record_p']
     savemat(tmp_path / 'missing.mat', {k: v for k, v in m.items() if not k.startswith('__')})
-    with pytest.raises(ImportError_, match="missing field.*record_p"):
+    with pytest.raises(FlightLogError, match="missing field.*record_p"):
         load_flight_mat(tmp_path / 'missing.mat')
     r = subprocess.run([sys.executable, '-m', 'flap_msgs_py', 'import', str(bad), '--out', str(tmp_path / 'o')],
                        capture_output=True, text=True, timeout=60)

@@ -36,7 +36,7 @@ REQUIRED_FIELDS = ('record_time_stamp', 'record_p', 'record_Flapper_att', 'recor
 IMPORT_REPORT = 'import_report.json'   # the same name flap_control.analysis.runlog reads
 
 
-class ImportError_(ValueError):
+class FlightLogError(ValueError):
     """The .mat file is not a flight log of the expected format (names the field and the fix)."""
 
 
@@ -53,11 +53,11 @@ def load_flight_mat(path) -> dict:
     try:
         raw = loadmat(str(path))
     except Exception as exc:  # noqa: BLE001 - scipy raises several types for a bad file
-        raise ImportError_(f'{path}: not a MATLAB .mat file scipy can read ({exc}); '
+        raise FlightLogError(f'{path}: not a MATLAB .mat file scipy can read ({exc}); '
                            f'give one of the authors\' flight logs (MODEL.md section 6)') from None
     missing = [f for f in REQUIRED_FIELDS if f not in raw]
     if missing:
-        raise ImportError_(f'{path}: missing field(s) {missing}; a flight log has {list(REQUIRED_FIELDS)} '
+        raise FlightLogError(f'{path}: missing field(s) {missing}; a flight log has {list(REQUIRED_FIELDS)} '
                            f'(MODEL.md section 6)')
     t = np.asarray(raw['record_time_stamp'], dtype=float).ravel()
     n = t.size
@@ -65,22 +65,22 @@ def load_flight_mat(path) -> dict:
     def vec(name, width):
         a = np.asarray(raw[name], dtype=float)
         if a.size != n * width:
-            raise ImportError_(f'{path}: field {name!r} has shape {a.shape}; expected {n} samples of {width} '
+            raise FlightLogError(f'{path}: field {name!r} has shape {a.shape}; expected {n} samples of {width} '
                                f'values (as record_time_stamp has {n} samples)')
         return a.reshape(n, width)
 
     def mat(name):
         a = np.asarray(raw[name], dtype=float)
         if a.shape != (n, 3, 3):
-            raise ImportError_(f'{path}: field {name!r} has shape {a.shape}; expected ({n}, 3, 3)')
+            raise FlightLogError(f'{path}: field {name!r} has shape {a.shape}; expected ({n}, 3, 3)')
         return a
 
     if n == 0:
-        raise ImportError_(f'{path}: record_time_stamp is empty: nothing to import')
+        raise FlightLogError(f'{path}: record_time_stamp is empty: nothing to import')
     if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
-        raise ImportError_(f'{path}: record_time_stamp must be finite and non-decreasing')
+        raise FlightLogError(f'{path}: record_time_stamp must be finite and non-decreasing')
     if t[0] < 0:
-        raise ImportError_(f'{path}: record_time_stamp starts at {t[0]} s; ROS time cannot be negative')
+        raise FlightLogError(f'{path}: record_time_stamp starts at {t[0]} s; ROS time cannot be negative')
     return {'t_s': t, 'p': vec('record_p', 3), 'R': mat('record_Flapper_att'), 'omega': vec('record_Angle_vel', 3),
             'p_d': vec('record_p_d', 3), 'R_d': mat('record_R_d'), 'pwm_us': vec('record_Output_channel_data', 4),
             'eso_p': vec('record_Observer_p', 3), 'eso_v': vec('record_Observer_v', 3),
@@ -172,7 +172,7 @@ def import_flight(mat_path, out_dir, name: str | None = None, config=None) -> di
         for i, R in enumerate(Rs):
             dev = max(abs(np.linalg.det(R) - 1.0), float(np.linalg.norm(R.T @ R - np.eye(3))))
             if not np.all(np.isfinite(R)):
-                raise ImportError_(f'{mat_path}: non-finite rotation matrix at sample {i}')
+                raise FlightLogError(f'{mat_path}: non-finite rotation matrix at sample {i}')
             if dev > tol:
                 bad.append(i)
             out[i] = orthonormalize(R)
@@ -269,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         rep = import_flight(args.mat, args.out, args.name)
-    except (ImportError_, FileNotFoundError) as exc:
+    except (FlightLogError, FileNotFoundError) as exc:
         print(f'flap import: {exc}', file=sys.stderr)
         return 2
     segs = ', '.join(f'[{a:.2f}, {b:.2f}]' for a, b in rep['airborne_segments_s']) or 'none'

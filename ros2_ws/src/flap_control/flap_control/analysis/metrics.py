@@ -291,15 +291,6 @@ def cycle_average(t_s: np.ndarray, values: np.ndarray, phase_cycles: np.ndarray,
             'std_of_cycle_means': means.std(axis=0)}
 
 
-def one_cycle_mask(phase_cycles: np.ndarray, t_s: np.ndarray, at_s: float) -> np.ndarray:
-    """Mask of the samples in the whole stroke cycle that contains time at_s (s)."""
-    ph = np.asarray(phase_cycles, dtype=float)
-    t = np.asarray(t_s, dtype=float)
-    k = int(np.clip(np.searchsorted(t, at_s), 0, len(t) - 1))
-    c = math.floor(ph[k])
-    return (ph >= c) & (ph < c + 1)
-
-
 # ---------------------------------------------------------------- whole bags
 def analyze_bag(path, window: Sequence[float] | None = None, config=None) -> dict:
     """All metrics of a bag (folder or .mcap) as a JSON-ready dict.
