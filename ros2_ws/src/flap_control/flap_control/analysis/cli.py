@@ -46,8 +46,6 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     m = res['metrics']
     print(text_summary(m))
-    if m.get('truncated'):
-        print('  NOTE: the bag has no summary (writer killed): analysed up to its last complete chunk')
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(m, indent=2) + '\n')

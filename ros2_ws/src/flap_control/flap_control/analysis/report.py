@@ -148,6 +148,8 @@ def metric_rows(result: dict) -> list[tuple[str, str]]:
         rows.append(('airborne segments (s)', ', '.join(f'[{a:.2f}, {b:.2f}]' for a, b in result['airborne_segments_s'])))
         rows.append(('samples left out (logged R not a rotation)', _fmt(result.get('invalid_rotation_samples_excluded'))))
     rows.append(('duration (s)', _fmt(result['duration_s'])))
+    if result.get('truncated'):
+        rows.append(('bag', 'incomplete (writer killed or file cut): analysed up to its last complete chunk'))
     return rows
 
 
