@@ -246,9 +246,9 @@ def bench_specs(duration_scale: float = 1.0) -> list[RunSpec]:
     for task in POSITION_TASKS:
         for ctl in TRAJECTORY_CONTROLLERS:
             specs.append(RunSpec(task, 'position', 'tau3', ctl, duration_s=tasks[task]['duration_s'] * duration_scale))
-    for filt in (True, False):
-        specs.append(RunSpec('a', 'attitude', 'tau3', use_rate_filter=filt, group='filter',
-                             duration_s=tasks['a']['duration_s'] * duration_scale))
+    # task (a) with tau3 without the rate filter (with it: the table's a/tau3 run, same seed)
+    specs.append(RunSpec('a', 'attitude', 'tau3', use_rate_filter=False, group='filter',
+                         duration_s=tasks['a']['duration_s'] * duration_scale))
     return specs
 
 
@@ -333,10 +333,10 @@ def control_main(argv: list[str] | None = None) -> int:
     _print_table('Attitude tasks: Psi', 'dimensionless', att)
     _print_table('Position tasks (tau3 inside): |e_p|', 'm', trj)
     print(f'\nsteady-state window: {rule}')
-    filt = [o for o in outcomes if o.spec.group == 'filter']
-    if len(filt) == 2:
-        on, off = (filt[0], filt[1]) if filt[0].spec.use_rate_filter else (filt[1], filt[0])
-        print('\nTask (a), tau3, rate filter on vs off:')
+    on = next((o for o in outcomes if o.spec.group == 'table' and o.spec.label == 'a_tau3'), None)
+    off = next((o for o in outcomes if o.spec.group == 'filter'), None)
+    if on is not None and off is not None:
+        print('\nTask (a), tau3, rate filter on (the table run) vs off (raw /flap/imu rates):')
         print(f'  Psi RMS: filter on {_fmt(on.rms)}, off {_fmt(off.rms)} (change off - on: '
               f'{_fmt(None if on.rms is None or off.rms is None else off.rms - on.rms)})')
         print(f'  command oscillation upsilon (torque |.| over axes): on {_fmt(on.upsilon_torque)}, '
@@ -368,7 +368,11 @@ def _plot_star(args):
 def ros_main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='flap bench ros',
                                  description='closed-loop ROS graph (every node a process) in lockstep: real-time factor')
-    ap.add_argument('--scenario', default='bench_ros', help='config/scenarios/<name>.yaml (its duration is the run)')
+    ap.add_argument('--scenario', default='', help='config/scenarios/<name>.yaml or a path (default: the task '
+                                                   "flown like the benchmark's runs, --duration long)")
+    ap.add_argument('--duration', type=float, default=3.0, help='simulated s (without --scenario)')
+    ap.add_argument('--quiet', action='store_true', help="switch the simulator's analysis-only topics off "
+                                                         '(aero wrench/elements/markers, joint states, induced velocity)')
     ap.add_argument('--task', default='hover')
     ap.add_argument('--attitude-controller', default='tau3')
     ap.add_argument('--trajectory-controller', default='u_t1')
@@ -376,10 +380,25 @@ def ros_main(argv: list[str] | None = None) -> int:
     ap.add_argument('--timeout', type=float, default=300.0, help='s of wall time before the run is stopped')
     args = ap.parse_args(argv)
     from .rosgraph import run_graph
-    res = run_graph(args.scenario, args.out, task=args.task, attitude_controller=args.attitude_controller,
+    from .tasks import load_tasks
+    scenario = args.scenario
+    if not scenario:
+        kind = load_tasks()[args.task]['kind']
+        spec = RunSpec(args.task, kind, args.attitude_controller, args.trajectory_controller if kind == 'position' else '',
+                       duration_s=args.duration)
+        scenario = spec.scenario()
+        scenario['name'] = f'bench_ros_{args.task}'
+        scenario['publish'] = dict(QUIET_PUBLISH, clock=1000.0, ground_truth=100.0) if args.quiet else {}
+    out = Path(args.out)
+    if out.exists():
+        import shutil
+        shutil.rmtree(out)
+    res = run_graph(scenario, out, task=args.task, attitude_controller=args.attitude_controller,
                     trajectory_controller=args.trajectory_controller, pacing='lockstep', timeout_s=args.timeout)
+    held = sum('holding the last commands' in ln for ln in res['output'].splitlines())
     print(f'flap bench ros: {res["scenario"]}: exit {res["exit_code"]}, sim {res["sim_time_s"]:.3f} s in '
           f'{res["wall_s"]:.2f} s wall (from the first to the last /clock message; graph start-up '
-          f'{res["startup_s"]:.2f} s not counted); bag {res["bag"]}')
+          f'{res["startup_s"]:.2f} s not counted); {held} lockstep tick(s) timed out; 6 processes + recorder on '
+          f'{os.cpu_count()} cores; bag {res["bag"]}')
     print(f'rtf_ros_lockstep={res["rtf"]:.4f}')
     return 0 if res['exit_code'] == 0 else 1
