@@ -164,7 +164,6 @@ class AeroResult:
         self._surf = surf            # packed (B, S, SURF_COLS)
         self._arrays = {} if arrays is None else dict(arrays)
         self._derived: dict = {}     # computed from the packed output (cleared when it is overwritten)
-        self._cache: dict = {}       # views (stay valid while the buffers are reused)
 
     def _raw(self, name):
         if name in self._arrays:
@@ -195,17 +194,22 @@ class AeroResult:
         return v
 
     def __getattr__(self, name):
-        if name in AeroResult.PER_STRIP or name in AeroResult.PER_SURFACE:
-            cache = self._cache
-            a = cache.get(name)
-            if a is None:
-                a = self._raw(name)
-                if a is not None and not self.batched:
-                    a = a[0]
-                if name not in self._derived:
-                    cache[name] = a
+        # called only when `name` is not an instance attribute yet: the first access makes the view
+        # (or derived array) and stores it as one, so later accesses are plain attribute reads
+        if name in _RESULT_NAMES:
+            a = self._raw(name)
+            if a is not None and not self.batched:
+                a = a[0]
+            if a is not None:
+                self.__dict__[name] = a
             return a
         raise AttributeError(name)
+
+    def _overwritten(self) -> None:
+        """The packed buffers were refilled: forget the arrays derived from them (views stay valid)."""
+        for name in self._derived:
+            self.__dict__.pop(name, None)
+        self._derived.clear()
 
     def moment_about(self, point) -> np.ndarray:
         """Total moment of each surface about `point` (world, m; shape (3,), (.., S, 3) or (.., 1, 3)), N m."""
@@ -238,6 +242,9 @@ class AeroResult:
             if a is not None:
                 arrays[k] = np.array(a)
         return AeroResult(self._system, self.batched, np.array(self._origin), arrays=arrays)
+
+
+_RESULT_NAMES = frozenset(AeroResult.PER_STRIP + AeroResult.PER_SURFACE)
 
 
 class AeroSystem:
@@ -342,9 +349,7 @@ class AeroSystem:
             result = fast[2]
             K.blade_elements(*fast[1])
             if result._derived:
-                for name in result._derived:
-                    result._cache.pop(name, None)
-                result._derived.clear()
+                result._overwritten()
             return result
         packed = self._packed_of(kin)
         if packed is not None:
@@ -393,9 +398,7 @@ class AeroSystem:
         if self.reuse_buffers and strip_flow is None and self._packed_of(kin) is not None:
             self._fast[(id(kin), per_strip)] = (kin, args, result)
         elif result._derived:
-            for name in result._derived:
-                result._cache.pop(name, None)
-            result._derived.clear()
+            result._overwritten()
         return result
 
     def _evaluate_numpy(self, packed, fm, point_given, batched, per_strip):
