@@ -109,9 +109,12 @@ def main(argv: list[str] | None = None) -> int:
     log.info(f'scenario {sc.name}: robot {sim.robot.name}, {sc.duration_s:g} s, seed {sim.seed}, pacing {pacing}')
     tick_steps = max(1, int(round(p['control_period_s'] / sim.dt_s)))
 
+    from .cdr import Serialized
+
     def publish_due():
-        for topic, _t, msg in outputs.due():
-            publisher(topic).publish(msg)
+        # fixed-layout messages go out as CDR bytes (rclpy publish_raw), the rest as messages
+        for topic, _t, msg in outputs.due(raw=True):
+            publisher(topic).publish(msg.data if isinstance(msg, Serialized) else msg)
 
     def wait_for_tick(t_ns: int) -> bool:
         deadline = time.monotonic() + p['lockstep_timeout_s']
