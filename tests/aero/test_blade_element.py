@@ -339,11 +339,14 @@ def test_packed_kinematics_and_reused_buffers(params, batch):
     for key in AeroResult.PER_STRIP + AeroResult.PER_SURFACE:
         np.testing.assert_allclose(getattr(first, key), getattr(ref, key), rtol=1e-12, atol=1e-15)
     kept = first.copy()
+    force_before = first.force.copy()                        # a derived array (sum of the parts)
     packed.v[...] += 1.0
     second = system.evaluate(packed)
     assert second is first                                   # same buffers, overwritten
     assert not np.allclose(kept.force_total, second.force_total)
     np.testing.assert_allclose(kept.force_total, ref.force_total, rtol=1e-12, atol=1e-15)
+    assert not np.allclose(second.force, force_before)       # derived arrays follow the new values
+    np.testing.assert_allclose(second.force, second.lift + second.drag + second.rotational + second.added_mass)
 
 
 def test_bench_prints_the_machine_readable_last_line(capsys):
