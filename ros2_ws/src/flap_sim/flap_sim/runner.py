@@ -64,11 +64,12 @@ def make_controller(scenario: Scenario, robot_source):
 
 
 def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=None, progress: bool = False,
-                 duration_s: float | None = None, simulator=None, log=None) -> RunResult:
+                 duration_s: float | None = None, simulator=None, log=None, overwrite: bool = False) -> RunResult:
     """Run a scenario (name, path, dict or Scenario) to its end. out_dir: bag folder (None: no bag);
     seed/duration_s: overrides; controller: an object with on_imu/on_pose/on_tick (default: a
     ControlStack when the scenario names controllers, else open loop); simulator: a prepared
-    Simulator (then scenario/seed/duration come from it); log: callable(str) for warnings."""
+    Simulator (then scenario/seed/duration come from it); log: callable(str) for warnings;
+    overwrite: replace a bag already in out_dir (default: refuse with BagError, nothing lost)."""
     from .messages import SimOutputs
     from .simulator import Simulator
     warn = log or (lambda s: print(s, file=sys.stderr))
@@ -83,7 +84,7 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
     writer = None
     if out_dir is not None:
         from flap_msgs_py.bag import BagWriter
-        writer = BagWriter(Path(out_dir), overwrite=True)
+        writer = BagWriter(Path(out_dir), overwrite=overwrite)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -147,7 +148,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--seed', type=int, default=None)
     ap.add_argument('--duration', type=float, default=None, help='s')
     ap.add_argument('--no-progress', action='store_true')
+    ap.add_argument('--overwrite', action='store_true', help='replace a bag already in --out')
     args = ap.parse_args(argv)
+    from flap_msgs_py.bag import BagError
     from flap_msgs_py.config import ConfigError
     try:
         sc = load_scenario(args.scenario, duration_s=args.duration, seed=args.seed)
@@ -155,7 +158,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f'flap run: {exc}', file=sys.stderr)
         return 2
     out = args.out or str(Path('runs') / sc.name)
-    res = run_scenario(sc, out_dir=out, progress=not args.no_progress)
+    try:
+        res = run_scenario(sc, out_dir=out, progress=not args.no_progress, overwrite=args.overwrite)
+    except BagError as exc:
+        print(f'flap run: {exc} (flap run: add --overwrite to replace it)', file=sys.stderr)
+        return 2
     print(f'flap run: {sc.name}: {res.end_reason} ({res.end_detail}); sim {res.sim_time_s:.3f} s in '
           f'{res.wall_time_s:.2f} s wall (x{res.rtf:.1f}); {res.messages} messages -> {res.bag_path}')
     return 0 if res.success else 1
