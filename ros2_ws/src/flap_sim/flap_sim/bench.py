@@ -5,7 +5,8 @@ vertical and horizontal tail x 20 strips = 200 strips) per robot-step: one robot
 robots per call. Baseline measured in the same run: the plain numpy reference kernel
 (flap_sim.aero.blade_element), same inputs. Kinematics: one flapping cycle (15 Hz, pi/4
 peak-to-peak, passive-like pitch, X-wing pairs mirrored) sampled at 1 ms, tails at rest, body still.
-Figures are the best of --repeats timing runs (the median is printed beside them). The last line
+Figures are the best of --repeats timing runs (the median is printed beside them); every repeat
+times all cases in turn, so load changes on a shared machine touch them alike. The last line
 is machine-readable:
     aero_us_per_robot_step=<float> batched64_us_per_robot_step=<float>
 for the per-step coupling the simulator runs (AeroSystem.force_and_moment: every strip evaluated,
@@ -69,20 +70,21 @@ def robot_kinematics(system, n_steps: int, freq_hz: float = 15.0, batch: int | N
     return out
 
 
-def _time_us(fn, items, repeats: int, loops: int) -> tuple[float, float]:
-    """(best, median) over `repeats` of the mean time per call (us) of fn(item) cycling through items.
-    The best repeat is the figure reported (timeit's convention: on a shared machine the others
-    include time lost to other processes)."""
-    for it in items[:3]:
-        fn(it)
-    per = []
-    n = len(items)
+def _time_cases(cases: dict, repeats: int) -> tuple[dict, dict]:
+    """cases: name -> (fn, items, loops, per). Each repeat times every case once, round robin, so a
+    change of machine load touches all cases alike. Returns (best, median) us per call / per."""
+    for fn, items, _, _ in cases.values():
+        for it in items[:3]:
+            fn(it)
+    runs: dict = {k: [] for k in cases}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        for j in range(loops):
-            fn(items[j % n])
-        per.append((time.perf_counter() - t0) / loops * 1e6)
-    return min(per), statistics.median(per)
+        for key, (fn, items, loops, per) in cases.items():
+            n = len(items)
+            t0 = time.perf_counter()
+            for j in range(loops):
+                fn(items[j % n])
+            runs[key].append((time.perf_counter() - t0) / loops * 1e6 / per)
+    return ({k: min(v) for k, v in runs.items()}, {k: statistics.median(v) for k, v in runs.items()})
 
 
 def aero_main(argv: list[str] | None = None) -> int:
@@ -116,20 +118,16 @@ def aero_main(argv: list[str] | None = None) -> int:
                float(np.max(np.abs(a.moment_point - b.moment_point)) / np.max(np.abs(b.moment_point))))
     q = 0.2 if args.quick else 1.0
     loops1, loopsB = max(50, int(3000 * q)), max(5, int(60 * q))
-    res, med = {}, {}
-
-    def measure(key, fn, items, loops, per=1):
-        best, median = _time_us(fn, items, args.repeats, loops)
-        res[key], med[key] = best / per, median / per
-
-    measure('numpy_single', ref.evaluate, single_ref, max(10, int(150 * q)))
-    measure('numpy_batched', ref.evaluate, batched_ref, max(2, int(8 * q)), B)
-    measure('single', fast.evaluate, single, loops1)
-    measure('single_totals', fast.force_and_moment, single, loops1)
-    measure('batched', fast.evaluate, batched, loopsB, B)
-    measure('batched_totals', fast.force_and_moment, batched, loopsB, B)
     fresh = AeroSystem(surfaces, params)            # allocating a new result per call
-    measure('single_alloc', fresh.evaluate, robot_kinematics(fresh, 67), loops1)
+    res, med = _time_cases({
+        'numpy_single': (ref.evaluate, single_ref, max(10, int(150 * q)), 1),
+        'numpy_batched': (ref.evaluate, batched_ref, max(2, int(8 * q)), B),
+        'single': (fast.evaluate, single, loops1, 1),
+        'single_alloc': (fresh.evaluate, robot_kinematics(fresh, 67), loops1, 1),
+        'single_totals': (fast.force_and_moment, single, loops1, 1),
+        'batched': (fast.evaluate, batched, loopsB, B),
+        'batched_totals': (fast.force_and_moment, batched, loopsB, B),
+    }, args.repeats)
 
     print('flap bench aero: blade elements of the authors\' robot, 4 wings x 40 + 2 tails x 20 = '
           f'{n_strips} strips, coefficients {params.coefficient_model}, strip_velocity {params.strip_velocity}')
