@@ -13,8 +13,9 @@ robot:
   name: hummingbird
   description: "tailless two-wing hummingbird-style robot: each wing on its own direct-drive stroke actuator, passive pitch, no tail"
   physics:
-    timestep: 0.5 ms               # the light wing's passive pitch (natural frequency sqrt(k/I) ~ 100 Hz)
-                                   # is unstable at 1 ms (it runs through its stoppers); 0.5 ms is stable
+    timestep: 1 ms                 # the simulator step (sensors, controllers)
+    substeps: 4                    # MuJoCo steps of 0.25 ms: the light wing's passive pitch needs them
+                                   # (at 0.5 ms the pitch and lift were not converged: ~2.5x the lift)
     integrator: implicitfast
     gravity: [0.0, 0.0, -9.81]
   multibody:
@@ -65,10 +66,10 @@ robot:
         rgba: [0.85, 0.85, 0.95, 0.6]
   # Passive pitch: a torsional spring at each wing root about a fixed (unservoed) equilibrium, the
   # wing plane vertical; stoppers at +-stop (60 deg: such wings rotate further than the X-wing's 45).
-  # k chosen so the pitch stays within the stoppers up to ~30 Hz (illustrative, not measured).
+  # k chosen so the pitch stays within the stoppers (~47 deg at 28 Hz; illustrative, not measured).
   passive_hinges:
-    - {joint: pitch_L, stiffness: 0.012 N m/rad, stop: 1.0471975512 rad}
-    - {joint: pitch_R, stiffness: 0.012 N m/rad, stop: 1.0471975512 rad}
+    - {joint: pitch_L, stiffness: 0.006 N m/rad, stop: 1.0471975512 rad}
+    - {joint: pitch_R, stiffness: 0.006 N m/rad, stop: 1.0471975512 rad}
   drives:
     cranks:
       # One direct drive per wing (each its own actuator and phase; independently commanded):
@@ -102,8 +103,8 @@ robot:
        span_axis: [1.0, 0.0, 0.0], chord_axis: [0.0, -1.0, 0.0], induced: none}
   imu_site: {body: torso, pos: [0.0, 0.0, 0.0]}
   flight:
-    # Found by the trim study (flap study trim --robot hummingbird --out /tmp/st/hb --quiet, 2026-12-13T14:43Z): mean thrust = weight
+    # Found by the trim study (flap study trim --robot hummingbird --strip-velocity strip_point, 2026-12-13T15:04Z): mean thrust = weight
     # (0.11772 N) at zero bias, body fixed, strip velocity strip_point.
     # Band = f_hover - 2 .. f_hover + 4 Hz (MODEL.md section 1).
-    f_hover: 26.318 Hz
-    frequency_band: [24.318, 30.318]     # Hz
+    f_hover: 29.533 Hz
+    frequency_band: [27.533, 33.533]     # Hz

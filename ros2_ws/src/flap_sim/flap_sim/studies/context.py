@@ -33,6 +33,7 @@ class RobotFacts:
     has_induced_flow: bool
     bias_limit_rad: float = math.pi / 4
     has_bias: bool = True
+    rudder_range_rad: tuple | None = None
 
 
 @dataclass

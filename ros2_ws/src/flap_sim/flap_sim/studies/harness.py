@@ -82,7 +82,8 @@ def robot_facts(name_or_path: str) -> RobotFacts:
         spring_stiffness={h.joint: h.stiffness_n_m_rad for h in r.passive_hinges},
         wings=wings, tails=tails, drives=tuple(c.name for c in r.cranks),
         has_rudder=JOINT_RUDDER in r.command_names, has_induced_flow=bool(tails),
-        bias_limit_rad=min(bias_lim) if bias_lim else math.pi / 4, has_bias=bool(bias_lim))
+        bias_limit_rad=min(bias_lim) if bias_lim else math.pi / 4, has_bias=bool(bias_lim),
+        rudder_range_rad=next((tuple(s.range) for s in r.servos if s.command == JOINT_RUDDER), None))
 
 
 def case_scenario(spec: CaseSpec, robot: RobotDescription) -> dict:

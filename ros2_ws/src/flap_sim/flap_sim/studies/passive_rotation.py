@@ -90,16 +90,16 @@ def plot(ctx: StudyContext, results, summary, path):
 
     n_shown = ctx.params['passive_rotation']['cycles_shown']
     n = len(results)
-    fig, axes = plt.subplots(n, 1, figsize=(11, 2.6 * n), squeeze=False)
+    fig, axes = plt.subplots(n, 1, figsize=(13, 2.6 * n), squeeze=False)
     for ax, res in zip(axes[:, 0], results):
         f = res.spec.freq_hz
         t = res.t_s
         keep = t > t[-1] - n_shown / f - 1e-9
         cyc = (t[keep] - t[keep][0]) * f
         for d, s in res.stroke_rad.items():
-            ax.plot(cyc, np.degrees(s[keep]), 'k-', lw=1.6, label=f'stroke {d}')
+            ax.plot(cyc, np.degrees(s[keep]), 'k-', lw=1.6, label=f'stroke phi ({d})')
         for w, p in res.pitch_dev_rad.items():
-            ax.plot(cyc, np.degrees(p[keep]), lw=1.0, label=f'pitch {w} (minus bias)')
+            ax.plot(cyc, np.degrees(p[keep]), lw=1.0, label=f'{w} - bias')
         srows = [r for r in summary if r['case'] == res.spec.label]
         txt = ', '.join(f"{r['wing']}: {r['pitch_amplitude_deg']:.0f} deg, lag {r['pitch_lag_deg']:.0f} deg"
                         for r in srows[:2])
@@ -107,7 +107,7 @@ def plot(ctx: StudyContext, results, summary, path):
         ax.set_ylabel('angle [deg]')
         ax.axhline(0, color='k', lw=0.4)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=6, ncol=3, loc='upper right')
+        ax.legend(fontsize=7, loc='center left', bbox_to_anchor=(1.005, 0.5))
     axes[-1, 0].set_xlabel('flapping cycles')
     fig.suptitle(f'passive rotation - robot {ctx.robot.name}, strip velocity {ctx.strip_velocity}', fontsize=11)
     fig.tight_layout()

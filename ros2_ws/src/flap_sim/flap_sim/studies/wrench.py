@@ -70,6 +70,12 @@ def build_rudder_wrench(ctx: StudyContext):
     if not ctx.robot.has_rudder:
         raise SystemExit(f'flap study rudder_wrench: robot {ctx.robot.name!r} has no rudder joint')
     p = ctx.params['rudder_wrench']
+    lo, hi = ctx.robot.rudder_range_rad or (-math.inf, math.inf)
+    clipped = [r for r in p['roll_commands'] if not lo <= r <= hi]
+    if clipped:
+        ctx.notes.append(f'roll commands {[round(math.degrees(r), 1) for r in clipped]} deg lie outside the rudder '
+                         f'servo range [{math.degrees(lo):.1f}, {math.degrees(hi):.1f}] deg of robot {ctx.robot.name}: '
+                         f'the servo holds them at the limit (their curves equal the limit case)')
     specs, i = [], 0
     for r in p['roll_commands']:
         for f in _freqs(ctx, 'rudder_wrench'):
@@ -138,8 +144,9 @@ def plot_wrench(ctx: StudyContext, rows, path, title: str, case_key: str = 'case
                 ax.set_xlabel('flapping frequency [Hz]')
     axes[0, 0].legend(fontsize=7, ncol=2)
     axes[0, 2].legend(fontsize=7, loc='upper left')
+    notes = [n for n in ctx.notes if 'rudder servo range' in n]
     fig.suptitle(f'{title} - robot {ctx.robot.name}, strip velocity {ctx.strip_velocity}; '
-                 f'band = mean +- upsilon [sqrt(N s), sqrt(N m s)]', fontsize=11)
+                 f'band = mean +- upsilon [sqrt(N s), sqrt(N m s)]' + (f'\n{notes[0]}' if notes else ''), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
