@@ -230,6 +230,14 @@ def summary_markdown(rows: list[dict], spec: SweepSpec, plots: list[Path] | None
              f'- swept: ' + ', '.join(
                  f'`{p.path}` ({"values " + str(list(p.values)) if p.kind == "values" else p.dist + " " + str(dict(p.args) or list(p.values))})'
                  for p in spec.parameters)]
+    win = [(r['window_start_s'], r['window_end_s']) for r in rows
+           if r.get('status') == STATUS_OK and _finite(r.get('window_start_s')) and _finite(r.get('window_end_s'))]
+    if win:
+        ws = sorted({(round(a, 3), round(b, 3)) for a, b in win})
+        txt = f'[{ws[0][0]:g}, {ws[0][1]:g}] s' if len(ws) == 1 else \
+            f'from [{ws[0][0]:g}, {ws[0][1]:g}] s to [{ws[-1][0]:g}, {ws[-1][1]:g}] s ({len(ws)} distinct)'
+        lines.append(f'- metrics over the steady-state window of analyze_bag: {txt} '
+                     f'(per run: window_start_s, window_end_s)')
     reasons = Counter(r.get('reason') for r in rows if r.get('status') != STATUS_OK)
     if reasons:
         lines += ['', '## Runs not ok', '']
