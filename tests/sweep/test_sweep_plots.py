@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-import toyfn
+import sweep_toyfn
 from flap_control.sweep.plots import grid_means, heatmap, make_plots, metric_vs_param, summary_markdown
 from flap_control.sweep.spec import spec_from_dict
 
@@ -20,7 +20,7 @@ def grid_spec(draws=2):
 
 
 def rows_of(spec, fail=()):
-    rows = [toyfn.toy_run(r) for r in spec.runs()]
+    rows = [sweep_toyfn.toy_run(r) for r in spec.runs()]
     for r in rows:
         if r['index'] in fail:
             r.update(status='failed', reason='ValueError: test', psi_max=math.nan, psi_rms=math.nan)

@@ -1,4 +1,4 @@
-"""`flap sweep` command line: errors, --list; the runs themselves are in test_end_to_end.py."""
+"""`flap sweep` command line: errors, --list; the runs themselves are in test_sweep_end_to_end.py."""
 from __future__ import annotations
 
 import subprocess

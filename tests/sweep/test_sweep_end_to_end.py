@@ -77,7 +77,7 @@ def test_sweep_with_the_real_runner(spec_file, tmp_path, capsys):
     assert (runs, failed) == (1, 0) and 'matches the recorded row' in text
 
 
-@pytest.mark.slow  # two pools of simulator processes; the Dask machinery itself is in test_machinery.py
+@pytest.mark.slow  # two pools of simulator processes; the Dask machinery itself is in test_sweep_machinery.py
 def test_local_pool_and_dask_give_identical_rows(spec_file, tmp_path):
     spec = load_spec(spec_file)
     with LocalPoolExecutor(2) as ex:
