@@ -264,7 +264,7 @@ class Simulator:
             m.dof_armature[self.root_vadr:self.root_vadr + 6] += self.settings['fixed_body_armature']
         mujoco.mj_forward(m, d)
         self._accelerations()
-        self._bad_qacc0 = self._bad_warnings()
+        self._time0 = float(d.time)
         self._R = np.zeros(9)
         self._acc_world = np.zeros(3)
         self._sample_sensors()
@@ -425,16 +425,13 @@ class Simulator:
                 a = a + R @ (np.cross(al, r) + np.cross(w, np.cross(w, r)))
             self.imu.sample(k, q, w.copy(), R.T @ (a - self.gravity))
 
-    def _bad_warnings(self) -> int:
-        """MuJoCo's count of bad qpos/qvel/qacc events (it resets the data when one happens)."""
-        w, W = self.data.warning, mujoco.mjtWarning
-        return int(w[W.mjWARN_BADQPOS].number + w[W.mjWARN_BADQVEL].number + w[W.mjWARN_BADQACC].number)
-
     def _check_end(self) -> None:
         d, qa, va = self.data, self.root_qadr, self.root_vadr
         code = state_check(d.qpos, d.qvel, qa, va, self._p0, self._max_speed, self._max_rate, self._max_dist,
                            self.fixed_body)
-        if code == 1 or self._bad_warnings() > self._bad_qacc0:
+        # MuJoCo resets the data (time back to 0) when it meets a bad qpos/qvel/qacc: a clock that
+        # does not match the step count means that happened (cheaper than reading the warnings)
+        if code == 1 or abs(d.time - self._time0 - self.step_count * self.dt_s) > 0.5 * self.sub_dt_s:
             self.end_reason, self.end_detail = END_NAN, f'non-finite state at t = {self.time_s:.3f} s'
             return
         if code == 2:
