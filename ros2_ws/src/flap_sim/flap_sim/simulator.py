@@ -229,6 +229,14 @@ class Simulator:
         for g, w in enumerate(self._wakes.values()):
             w[4] = self._wake_u[g]
             self._wake_of_surface[w[3]] = g
+        # argument tuples of the compiled kinematics (MuJoCo's array views are fixed for the model's life)
+        k, ka = self._k, self._acc_k
+        mj = (d.xmat, d.xipos, d.cvel, d.cacc, d.subtree_com, d.site_xpos, m.body_rootid, self._surf_body,
+              self._surf_site, self.gravity)
+        self._kin_args = mj + (k['origin'], k['R'], k['v'], k['omega'], k['acc'], k['omega_dot'], k['com'],
+                               k['v_com'], self._point, False)
+        self._kin_args_acc = mj + (ka['origin'], ka['R'], ka['v'], ka['omega'], k['acc'], k['omega_dot'], ka['com'],
+                                   ka['v_com'], ka['point'], True)
         self.induced_velocity = np.zeros(3)         # u_i produced at the last step (world, m/s)
         self.aero = None                            # last AeroResult
         self._want_strips = False
@@ -356,29 +364,22 @@ class Simulator:
     def _accelerations(self) -> None:
         """cacc for the next step's aerodynamics: the crank joints' accelerations are the prescribed
         stroke's (exact, at the new time); the other joints' are the step just taken (1 ms old)."""
-        d = self.data
         qacc = self._qacc
         for (c, kin, acts, qadr, vadr, sign, off, ff, per_joint) in self.cranks:
             acc = kin.phi_ddot_rad_s2
             for (_a, v, sg, _of) in per_joint:
                 qacc[v] = sg * acc
-        mujoco.mj_rnePostConstraint(self.model, d)
-        m, k = self.model, self._acc_k
-        surface_kinematics(d.xmat, d.xipos, d.cvel, d.cacc, d.subtree_com, d.site_xpos, m.body_rootid,
-                           self._surf_body, self._surf_site, self.gravity, k['origin'], k['R'], k['v'], k['omega'],
-                           self._k['acc'], self._k['omega_dot'], k['com'], k['v_com'], k['point'], True)
+        mujoco.mj_rnePostConstraint(self.model, self.data)
+        surface_kinematics(*self._kin_args_acc)
 
     def _aerodynamics(self) -> None:
-        m, d, k = self.model, self.data, self._k
-        surface_kinematics(d.xmat, d.xipos, d.cvel, d.cacc, d.subtree_com, d.site_xpos, m.body_rootid,
-                           self._surf_body, self._surf_site, self.gravity, k['origin'], k['R'], k['v'], k['omega'],
-                           k['acc'], k['omega_dot'], k['com'], k['v_com'], self._point, False)
+        surface_kinematics(*self._kin_args)
         free_flow(self.wind, self._wake_of_surface, self._wake_u, self._free_flow)
-        per_strip = self._want_strips or self.record_strips
         if self._packed:
-            res = self.aero_system.evaluate(self._kin, per_strip=per_strip)
+            res = self.aero_system.evaluate(self._kin, per_strip=self._want_strips or self.record_strips)
         else:
-            res = self.aero_system.evaluate(self._kin, self._free_flow, None, self._point, per_strip=per_strip)
+            res = self.aero_system.evaluate(self._kin, self._free_flow, None, self._point,
+                                            per_strip=self._want_strips or self.record_strips)
         self.aero = res
         apply_surface_wrenches(res.force_total, res.moment_point, self._surf_body, self._wrench_bodies, self._xfrc)
 
