@@ -110,3 +110,39 @@ def test_bad_robot_file_names_key_and_fix(tmp_path, robot):
         load_robot(p)
     with pytest.raises(ConfigError, match='no such robot'):
         load_robot('no_such_robot_name')
+
+
+def test_a_robot_from_an_mjcf_file_needs_config_only(tmp_path, robot):
+    """source: mjcf: the multibody comes from a file; hinges, drives and surfaces from the config."""
+    import yaml
+    from flap_msgs_py.config import config_dir
+    from flap_sim.robot import build_spec
+    from flap_sim.simulator import Simulator
+    # an MJCF of the X-wing's bodies and joints only (no actuators, springs or sites: the config adds them)
+    spec = build_spec(robot, ground=False, visual=False)
+    for a in list(spec.actuators):
+        spec.delete(a)
+    for s in list(spec.sites):
+        spec.delete(s)
+    for lt in list(spec.lights):
+        spec.delete(lt)
+    root = spec.body(robot.root)
+    for j in list(root.joints):
+        spec.delete(j)
+    xml = tmp_path / 'xwing_bodies.xml'
+    xml.write_text(spec.to_xml())
+    data = yaml.safe_load(open(robot.source))
+    mb = data['robot']['multibody']
+    mb.update(source='mjcf', file=str(xml))
+    mb.pop('bodies')
+    for s in data['robot']['surfaces']:                # tables relative to config/ as before
+        s['table'] = [str(config_dir() / t) for t in s['table']]
+    p = tmp_path / 'xwing_mjcf.yaml'
+    p.write_text(yaml.safe_dump(data))
+    r = load_robot(p)
+    m = build_model(r, ground=False)
+    assert m.body_subtreemass[m.body(r.root).id] == pytest.approx(0.026985, rel=1e-6)
+    assert m.nu == 3 and m.jnt_stiffness[m.joint('pitch_LU').id] == pytest.approx(0.025)
+    sim = Simulator(r, scenario={'name': 'mjcf', 'duration': 0.02, 'fixed_body': True, 'sensor_noise': False})
+    sim.run(20)
+    assert sim.end_reason == 'duration' and abs(sim.aero.force_total).sum() > 0
