@@ -112,3 +112,10 @@ def qos_profile(kind: str):
 def topic_qos(topic: Topic):
     """rclpy QoSProfile of a contract topic."""
     return qos_profile(topic.qos)
+
+
+# ---------------------------------------------------------------- appended by the studies (issue 4)
+# Only in the MCAPs `flap study` writes (not on the live graph, so not in ALL_TOPICS): one
+# DiagnosticStatus per study case, its key/values the case's CSV row (flap_sim.studies.output).
+STUDY_CASES = Topic('/flap/study/cases', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable',
+                    'aerodynamic study cases (flap study MCAPs only)')
