@@ -124,3 +124,32 @@ def test_trim_study_finds_hover_frequency_reported_beside_weight():
     assert sn['trim']['frequency_band'] == pytest.approx([f_h - 2.0, f_h + 4.0], abs=1e-2)
     print(f'hover frequency {f_h:.2f} Hz (config: {ctx.robot.f_hover_hz:.2f} Hz)')
     assert abs(f_h - ctx.robot.f_hover_hz) < 1.0
+
+
+def test_study_writes_csv_png_and_decodable_mcap(tmp_path):
+    """A reduced trim study end to end: CSV with units in the header, a PNG, and an MCAP that an
+    independent decoder (mcap-ros2-support) reads, with one case status per frequency."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from flap_sim.studies.cli import run_study
+    from flap_sim.studies.output import read_csv
+
+    p = _quick_params()
+    p['trim'] = dict(p['trim'], freq_min_hz=11.0, freq_max_hz=13.0, freq_step_hz=2.0)
+    p['record_cycles'] = 1
+    ctx = make_context('trim', p, out_dir=tmp_path, jobs=1, progress=False)
+    out = run_study(ctx, write_config=False)
+    rows = read_csv(out.csv)
+    assert [float(r['freq_hz']) for r in rows] == [11.0, 13.0]
+    assert {'force_z_N', 'torque_y_Nm', 'upsilon_force_z_sqrtNs', 'thrust_rotational_N'} <= set(rows[0])
+    assert out.png.stat().st_size > 10_000
+    seen = {}
+    with open(out.bag / 'trim.mcap', 'rb') as fh:
+        for _schema, channel, _message, msg in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            seen.setdefault(channel.topic, []).append(msg)
+    cases = seen['/flap/study/cases']
+    assert [c.status[0].name for c in cases] == ['11Hz', '13Hz']
+    assert float(dict((kv.key, kv.value) for kv in cases[0].status[0].values)['force_z_N']) == pytest.approx(
+        float(rows[0]['force_z_N']), rel=1e-6)
+    assert len(seen['/flap/aero/wrench']) > 100 and len(seen['/flap/joint_states']) == len(seen['/flap/aero/wrench'])

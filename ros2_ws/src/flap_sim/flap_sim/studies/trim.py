@@ -48,6 +48,8 @@ def extend_until_weight(ctx: StudyContext, results) -> list:
                  for i, f in enumerate(freqs[k:k + batch])]
         got = run_cases(specs, jobs=ctx.jobs, progress=ctx.progress, desc='trim (extending)')
         extra += got
+        if not any(isinstance(r, CaseResult) for r in got):
+            break   # every case of this batch failed: going higher will not help
         if any(isinstance(r, CaseResult) and float(np.mean(r.force_N[:, 2])) >= ctx.robot.weight_N for r in got):
             break
     return extra
