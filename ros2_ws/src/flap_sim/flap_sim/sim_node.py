@@ -5,7 +5,9 @@ realtime | lockstep | free), duration_s (<= 0: the scenario's), seed (< 0: the s
 control_period_s (lockstep tick), lockstep_required (command names each tick must answer; empty:
 any command stamped with the tick), lockstep_timeout_s, lockstep_on_timeout (hold | abort),
 wait_for_subscribers (publish nothing until /flap/sim/status has this many subscribers, e.g. the
-recorder; 0 = don't wait), wait_timeout_s.
+recorder; 0 = don't wait), wait_for (entries 'TOPIC:N': also wait until TOPIC has N subscribers, e.g.
+['/flap/pose:2', '/flap/imu:1'] so the control nodes' sensor subscriptions are matched before t = 0),
+wait_timeout_s (then it starts anyway, with a warning).
 
 Subscribes /flap/actuators/command (JointState, merged by name; unknown names and NaN rejected
 with a warning, the last good value kept). Publishes /clock and every topic of messages.SimOutputs.
@@ -25,7 +27,7 @@ from flap_msgs_py.env import ensure_local_dds
 
 PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed': -1, 'control_period_s': 0.01,
           'lockstep_required': [''], 'lockstep_timeout_s': 5.0, 'lockstep_on_timeout': 'abort',
-          'wait_for_subscribers': 0, 'wait_timeout_s': 10.0}
+          'wait_for_subscribers': 0, 'wait_for': [''], 'wait_timeout_s': 10.0}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,15 +99,29 @@ def main(argv: list[str] | None = None) -> int:
 
     node.create_subscription(JointState, contract.ACTUATOR_COMMAND.name, on_command,
                              contract.topic_qos(contract.ACTUATOR_COMMAND))
+    waits = []
     if p['wait_for_subscribers'] > 0:
+        waits.append((contract.SIM_STATUS.name, int(p['wait_for_subscribers'])))
+    for entry in p['wait_for']:
+        if not entry:
+            continue
+        topic, _, n = entry.rpartition(':')
+        if not topic or not n.isdigit() or (topic not in contract.TOPICS_BY_NAME and
+                                             not topic.startswith(contract.AERO_WRENCH.name + '/')):
+            log.error(f"parameter wait_for: entry {entry!r} is not 'TOPIC:N' with a simulator topic. "
+                      "Fix: e.g. '/flap/pose:2'")
+            return 2
+        waits.append((topic, int(n)))
+    if waits:
         deadline = time.monotonic() + p['wait_timeout_s']
-        while pubs[contract.SIM_STATUS.name].get_subscription_count() < p['wait_for_subscribers']:
+        while any(publisher(t).get_subscription_count() < n for t, n in waits):
             if time.monotonic() > deadline:
-                log.warning(f'wait_for_subscribers: only {pubs[contract.SIM_STATUS.name].get_subscription_count()} '
-                            f'after {p["wait_timeout_s"]} s; starting anyway')
+                missing = {t: f'{publisher(t).get_subscription_count()}/{n}' for t, n in waits
+                           if publisher(t).get_subscription_count() < n}
+                log.warning(f'wait: subscribers after {p["wait_timeout_s"]} s: {missing}; starting anyway')
                 break
             rclpy.spin_once(node, timeout_sec=0.05)
-        time.sleep(0.5)          # let the late joiner's other subscriptions match too
+        time.sleep(0.5)          # let the late joiners' other subscriptions match too
     log.info(f'scenario {sc.name}: robot {sim.robot.name}, {sc.duration_s:g} s, seed {sim.seed}, pacing {pacing}')
     tick_steps = max(1, int(round(p['control_period_s'] / sim.dt_s)))
 
