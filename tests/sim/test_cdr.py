@@ -55,3 +55,16 @@ def test_encoders_match_rclpy(frame):
         od.pose.pose = pose.pose
         od.twist.twist.linear, od.twist.twist.angular = np_to_vector3(v), np_to_vector3(w)
         assert cdr.odometry(t, frame, 'base_link', p, qq, v, w).data == _ser(od)
+
+
+@pytest.mark.parametrize('names', [('a',), ('flap_LU_RD', 'pitch_LU', 'rudder_hinge', 'stroke'), ()])
+def test_joint_state_encoder_matches_rclpy(names):
+    from flap_msgs_py.conversions import make_joint_state
+    rng = np.random.default_rng(3)
+    pos = rng.normal(size=len(names)).tolist()
+    vel = rng.normal(size=len(names)).tolist()
+    for frame in ('', 'base_link'):
+        msg = make_joint_state(123456789012, dict(zip(names, pos)), dict(zip(names, vel)), frame_id=frame)
+        assert cdr.joint_state(123456789012, frame, names, pos, vel).data == _ser(msg)
+        msg.velocity = []
+        assert cdr.joint_state(123456789012, frame, names, pos).data == _ser(msg)

@@ -95,3 +95,40 @@ def odometry(t_ns: int, frame_id: str, child_frame_id: str, p, q_xyzw, v_body, w
                  float(q_xyzw[3])), _ZERO36,
         _D3.pack(float(v_body[0]), float(v_body[1]), float(v_body[2])),
         _D3.pack(float(w_body[0]), float(w_body[1]), float(w_body[2])), _ZERO36)))
+
+
+@lru_cache(maxsize=16)
+def _joint_names_block(frame_id: str, names: tuple) -> tuple[bytes, int]:
+    """Header frame_id + the name sequence, and the offset after it (relative to the data start)."""
+    head, off = _string(frame_id, 8)
+    out = [head]
+    pad = (-off) % 4
+    out.append(b'\x00' * pad + struct.pack('<I', len(names)))
+    off += pad + 4
+    for n in names:
+        s, off = _string(n, off)
+        out.append(s)
+    return b''.join(out), off
+
+
+def _double_seq(values, off: int) -> tuple[bytes, int]:
+    n = len(values)
+    pad = (-off) % 4
+    out = b'\x00' * pad + struct.pack('<I', n)
+    off += pad + 4
+    if n:
+        pad8 = (-off) % 8
+        out += b'\x00' * pad8 + struct.pack(f'<{n}d', *values)
+        off += pad8 + 8 * n
+    return out, off
+
+
+def joint_state(t_ns: int, frame_id: str, names, position, velocity=(), effort=()) -> Serialized:
+    """sensor_msgs/JointState (names a tuple of str; position/velocity/effort sequences of float)."""
+    t_ns = int(t_ns)
+    block, off = _joint_names_block(frame_id, tuple(names))
+    parts = [_ENCAP, _TIME.pack(t_ns // _NS, t_ns % _NS), block]
+    for seq in (position, velocity, effort):
+        b, off = _double_seq([float(v) for v in seq], off)
+        parts.append(b)
+    return Serialized('sensor_msgs/msg/JointState', b''.join(parts))

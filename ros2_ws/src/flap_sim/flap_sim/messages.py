@@ -43,6 +43,7 @@ class SimOutputs:
         self.marker_scale = sim.settings['marker_scale']
         self.per_strip_markers = sim.settings['marker_per_strip']
         self._markers = None
+        self._js_names = None
         self._status_level = 0
         self._wrench_topics = [contract.aero_wrench_topic(n) for n in sim.surface_names]
         self._surface_frames = [s.body for s in sim.robot.surfaces]
@@ -75,7 +76,7 @@ class SimOutputs:
         if P['clock'] and k % P['clock'] == 0:
             out.append((contract.CLOCK.name, t, cdr.clock(t) if raw else self.clock(t)))
         if P['joint_states'] and k % P['joint_states'] == 0:
-            out.append((contract.JOINT_STATES.name, t, self.joint_states(t)))
+            out.append((contract.JOINT_STATES.name, t, self.joint_states(t, raw)))
         if sim.aero is not None:
             if P['aero_wrench'] and k % P['aero_wrench'] == 0:
                 out.extend((topic, t, msg) for topic, msg in self.wrenches(aero_t, raw))
@@ -122,10 +123,16 @@ class SimOutputs:
         a.x, a.y, a.z = float(acc[0]), float(acc[1]), float(acc[2])
         return msg
 
-    def joint_states(self, t_ns: int):
+    def joint_states(self, t_ns: int, raw: bool = False):
         """Every joint of the robot (rad, rad/s) plus each crank's stroke phi as '<crank>' (rad)."""
         from sensor_msgs.msg import JointState
         names, q, v = self.sim.joint_positions()
+        if raw:
+            if self._js_names is None:
+                self._js_names = tuple(names) + tuple(c.name for (c, *_r) in self.sim.cranks)
+            cr = [kin for (_c, kin, *_r) in self.sim.cranks]
+            return cdr.joint_state(t_ns, '', self._js_names, q.tolist() + [k.phi_rad for k in cr],
+                                   v.tolist() + [k.phi_dot_rad_s for k in cr])
         msg = JointState()
         msg.header.stamp = ns_to_stamp(t_ns)
         msg.name = list(names) + [c.name for (c, *_r) in self.sim.cranks]
