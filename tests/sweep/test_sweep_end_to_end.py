@@ -70,7 +70,8 @@ def test_sweep_with_the_real_runner(spec_file, tmp_path, capsys):
     assert (out / 'summary.md').is_file()
     assert sorted(p.name for p in (out / 'plots').iterdir()) == sorted([
         'psi_max_vs_attitude_controller.png', 'psi_max_vs_start.position_2.png', 'heatmap_psi_max.png',
-        'psi_rms_vs_attitude_controller.png', 'psi_rms_vs_start.position_2.png', 'heatmap_psi_rms.png'])
+        'psi_rms_vs_attitude_controller.png', 'psi_rms_vs_start.position_2.png', 'heatmap_psi_rms.png',
+        'ok_fraction_vs_attitude_controller.png', 'ok_fraction_vs_start.position_2.png'])
     # Run 0 alone, in this process, reproduces its recorded row.
     assert main([str(spec_file), '--out', str(out), '--only', '0']) == 0
     runs, failed, text = last_line(capsys)

@@ -88,7 +88,8 @@ def test_heatmap_of_a_two_axis_grid(tmp_path):
     paths = make_plots(rows, s, tmp_path)
     names = sorted(p.name for p in paths)
     assert names == sorted(['psi_max_vs_toy.x.png', 'psi_max_vs_toy.y.png', 'heatmap_psi_max.png',
-                            'psi_rms_vs_toy.x.png', 'psi_rms_vs_toy.y.png', 'heatmap_psi_rms.png'])
+                            'psi_rms_vs_toy.x.png', 'psi_rms_vs_toy.y.png', 'heatmap_psi_rms.png',
+                            'ok_fraction_vs_toy.x.png', 'ok_fraction_vs_toy.y.png'])  # some runs not ok
     assert all(p.stat().st_size > 10_000 for p in paths)
 
 
@@ -103,8 +104,24 @@ def test_summary_names_best_and_worst_settings():
     s = grid_spec()
     rows = rows_of(s, fail={11})
     text = summary_markdown(rows, s)
-    assert 'ok 11' in text and 'failed 1' in text and '1 x ValueError: test' in text
+    assert 'ok 11' in text and 'failed 1' in text and '1 x failed: ValueError: test' in text
     assert '- best setting: toy.x=2, toy.y=0.2' in text
     assert '- worst setting: toy.x=1, toy.y=0' in text or '- worst setting: toy.x=3, toy.y=0' in text
     best = min((r for r in rows if r['status'] == 'ok'), key=lambda r: r['psi_max'])
     assert f'- best run: #{best["index"]} (seed {best["seed"]})' in text
+
+
+def test_ok_fraction_plot_and_robustness_lines():
+    from flap_control.sweep.plots import ok_fraction_vs_param
+
+    s = grid_spec(draws=2)
+    rows = rows_of(s, fail={0, 1, 2})  # x=1: 1 of 4 ok; x=2, x=3: all ok
+    for r in rows:
+        r['sim_time_s'] = 0.5 if r['index'] in (0, 1, 2) else 1.0
+    ax = ok_fraction_vs_param(rows, s, s.parameters[0]).axes[0]
+    line = ax.get_lines()[0]
+    assert list(line.get_xdata()) == [1.0, 2.0, 3.0] and list(line.get_ydata()) == [0.25, 1.0, 1.0]
+    assert ax.get_ylabel() == 'fraction of runs ok' and ax.get_xlabel() == 'toy.x'
+    assert len(ax.figure.axes[1].collections[0].get_offsets()) == 12
+    text = summary_markdown(rows, s)
+    assert '- longest run not ok: #2' in text and '- shortest run not ok: #0' in text

@@ -100,6 +100,51 @@ def metric_vs_param(rows: list[dict], spec: SweepSpec, metric: str, param: Param
     return fig
 
 
+def ok_fraction_vs_param(rows: list[dict], spec: SweepSpec, param: Parameter):
+    """Robustness view: fraction of runs that finished ok (per value, or in equal-width bins for random
+    draws; left axis) and the simulated time each run reached (dots; right axis), against param."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.2), layout='constrained')
+    ax = fig.add_subplot()
+    x, cats = _positions(param, rows)
+    ok = [1.0 if r.get('status') == STATUS_OK else 0.0 for r in rows]
+    discrete = param.kind == 'values' or param.dist == 'choice'
+    if discrete:
+        centres = sorted(set(x))
+        frac = [np.mean([o for xx, o in zip(x, ok) if xx == c]) for c in centres]
+        counts = [sum(1 for xx in x if xx == c) for c in centres]
+    else:
+        nb = int(min(10, max(1, len(x) // 8)))
+        edges = np.linspace(min(x), max(x), nb + 1) if x else np.array([0.0, 1.0])
+        idx = np.clip(np.digitize(x, edges) - 1, 0, nb - 1)
+        centres, frac, counts = [], [], []
+        for b in range(nb):
+            sel = [o for o, k in zip(ok, idx) if k == b]
+            if sel:
+                centres.append(0.5 * (edges[b] + edges[b + 1]))
+                frac.append(float(np.mean(sel)))
+                counts.append(len(sel))
+    ax.plot(centres, frac, 'o-', color='C2', label='fraction ok')
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel('fraction of runs ok')
+    ax.set_xlabel(param.path)
+    ax2 = ax.twinx()
+    t = [float(r['sim_time_s']) if _finite(r.get('sim_time_s')) else math.nan for r in rows]
+    ax2.scatter(x, t, s=10, alpha=0.4, color='C0', label='sim time reached')
+    ax2.set_ylabel('sim time reached [s]')
+    if cats is not None:
+        ax.set_xticks(cats[0], cats[1])
+    n_ok = int(sum(ok))
+    ax.set_title(f'{spec.name}: runs ok vs {param.path} ({n_ok}/{len(rows)} ok; {sum(counts)} runs in '
+                 f'{len(centres)} {"values" if discrete else "bins"})', fontsize=10)
+    ax.grid(True, alpha=0.3)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc='best')
+    return fig
+
+
 def grid_means(rows: list[dict], spec: SweepSpec, metric: str):
     """(axis0 values, axis1 values, mean matrix [len0 x len1] with NaN for cells without ok runs, counts)."""
     a0, a1 = spec.axes[0], spec.axes[1]
@@ -181,6 +226,12 @@ def make_plots(rows: list[dict], spec: SweepSpec, out_dir: str | Path) -> list[P
             path = out / f'heatmap_{_safe(metric)}.png'
             fig.savefig(path, dpi=110)
             paths.append(path)
+    if rows and any(r.get('status') != STATUS_OK for r in rows):
+        for p in spec.parameters:
+            fig = ok_fraction_vs_param(rows, spec, p)
+            path = out / f'ok_fraction_vs_{_safe(p.path)}.png'
+            fig.savefig(path, dpi=110)
+            paths.append(path)
     return paths
 
 
@@ -224,8 +275,9 @@ def summary_markdown(rows: list[dict], spec: SweepSpec, plots: list[Path] | None
     """A short Markdown summary naming the best and worst settings."""
     status = Counter(r.get('status') for r in rows)
     lines = [f'# Sweep `{spec.name}`', '',
-             f'- spec: `{spec.source}`; base scenario: `{spec.scenario_name}`; seed {spec.seed}; '
-             f'design {spec.design}, {spec.n_points} point(s) x {spec.draws} draw(s) = {spec.n_runs} runs',
+             f'- spec: `{spec.source}`; base scenario: `{spec.scenario_name}`; seed {spec.seed}; ' +
+             (f'design {spec.design}, {spec.n_points} point(s) x {spec.draws} draw(s) = {spec.n_runs} runs'
+              if spec.axes else f'random design: {spec.draws} draws'),
              f'- recorded: {len(rows)} runs: ' + ', '.join(f'{k} {v}' for k, v in sorted(status.items())),
              f'- swept: ' + ', '.join(
                  f'`{p.path}` ({"values " + str(list(p.values)) if p.kind == "values" else p.dist + " " + str(dict(p.args) or list(p.values))})'
@@ -238,10 +290,18 @@ def summary_markdown(rows: list[dict], spec: SweepSpec, plots: list[Path] | None
             f'from [{ws[0][0]:g}, {ws[0][1]:g}] s to [{ws[-1][0]:g}, {ws[-1][1]:g}] s ({len(ws)} distinct)'
         lines.append(f'- metrics over the steady-state window of analyze_bag: {txt} '
                      f'(per run: window_start_s, window_end_s)')
-    reasons = Counter(r.get('reason') for r in rows if r.get('status') != STATUS_OK)
-    if reasons:
-        lines += ['', '## Runs not ok', '']
-        lines += [f'- {n} x {reason or "(no reason)"}' for reason, n in reasons.most_common(5)]
+    groups: dict = defaultdict(list)
+    for r in rows:
+        if r.get('status') != STATUS_OK:
+            # Early ends group by the simulator's end reason (their details differ in time and height).
+            key = f'{r["status"]}: ended early: {r["end_reason"]}' if r.get('status') == 'diverged' and \
+                r.get('end_reason') else f'{r.get("status")}: {r.get("reason") or "(no reason)"}'
+            groups[key].append(r)
+    if groups:
+        lines += ['', f'## Runs not ok: {sum(map(len, groups.values()))} of {len(rows)}', '']
+        for key, rs in sorted(groups.items(), key=lambda kv: -len(kv[1]))[:6]:
+            ex = f' (e.g. #{rs[0]["index"]}: {rs[0]["reason"]})' if rs[0].get('reason') and rs[0]['reason'] not in key else ''
+            lines.append(f'- {len(rs)} x {key}{ex}')
     lines += ['', '## Metrics over ok runs', '', '| metric | n | mean | std | min | median | p95 | max |',
               '|---|---|---|---|---|---|---|---|']
     for m in spec.metrics:
@@ -261,8 +321,15 @@ def summary_markdown(rows: list[dict], spec: SweepSpec, plots: list[Path] | None
                 axes = ', '.join(f'{k}={_fmt(v)}' for k, v in p[0].items())
                 lines.append(f'- {tag}: {axes}: mean {m} {p[1]:.4g} +- {p[2]:.4g} ({p[3]}/{p[4]} runs ok)')
     best, worst = best_worst(rows, spec)
+    not_ok = [r for r in rows if r.get('status') != STATUS_OK and _finite(r.get('sim_time_s'))]
+    if not_ok:
+        # Robustness: among runs that did not finish, which lasted longest and shortest.
+        not_ok.sort(key=lambda r: (r['sim_time_s'], r['index']))
+        for tag, r in (('longest run not ok', not_ok[-1]), ('shortest run not ok', not_ok[0])):
+            lines.append(f'- {tag}: #{r["index"]}: {_params_txt(spec, r)} -> ended at t = '
+                         f'{r["sim_time_s"]:.3g} s ({r["reason"]})')
     if best is None:
-        lines.append('- no run finished ok: no best or worst setting')
+        lines.append('- no run finished ok: no best or worst setting by the objective')
     else:
         for tag, r in (('best run', best), ('worst run', worst)):
             mets = ', '.join(f'{k}={_fmt(r[k])}' for k in spec.metrics)
