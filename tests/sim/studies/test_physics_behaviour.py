@@ -153,3 +153,28 @@ def test_study_writes_csv_png_and_decodable_mcap(tmp_path):
     assert float(dict((kv.key, kv.value) for kv in cases[0].status[0].values)['force_z_N']) == pytest.approx(
         float(rows[0]['force_z_N']), rel=1e-6)
     assert len(seen['/flap/aero/wrench']) > 100 and len(seen['/flap/joint_states']) == len(seen['/flap/aero/wrench'])
+
+
+def test_bias_and_rudder_torque_signs_match_the_allocation():
+    """The averaged_wrench / rudder_wrench cases at f_hover: dorsal biases on both sides pitch the
+    robot positively about body Y (hence config/control.yaml's k_pitch = +1), left-ventral /
+    right-dorsal yaw it positively about Z (k_yaw > 0), a negative rudder angle rolls it positively
+    about X (k_roll < 0, rudder_sign +1)."""
+    from flap_control.allocation import Allocation
+
+    ctx = make_context('averaged_wrench', _quick_params(), progress=False)
+    f = ctx.robot.f_hover_hz
+    q = math.pi / 8
+    cases = {'e': {}, 'b': dict(zip(('bias_left_rad', 'bias_right_rad'), Allocation.biases(q, 0.0, math.pi / 4))),
+             'h': dict(zip(('bias_left_rad', 'bias_right_rad'), Allocation.biases(-q, 0.0, math.pi / 4))),
+             'd': dict(zip(('bias_left_rad', 'bias_right_rad'), Allocation.biases(0.0, -q, math.pi / 4))),
+             'f': dict(zip(('bias_left_rad', 'bias_right_rad'), Allocation.biases(0.0, q, math.pi / 4))),
+             'r-': {'rudder_rad': -math.pi / 4}, 'r+': {'rudder_rad': math.pi / 4}}
+    specs = [ctx.spec(i, k, f, **kw) for i, (k, kw) in enumerate(cases.items())]
+    res = dict(zip(cases, run_cases(specs, jobs=1, progress=False)))
+    tau = {k: np.array([wrench_row(r)[f'torque_{a}_Nm'] for a in 'xyz']) for k, r in res.items()}
+    for k, t in tau.items():
+        print(f'{k:>2}: torque {np.round(1e3 * t, 3)} mN m')
+    assert tau['b'][1] > tau['e'][1] > tau['h'][1]
+    assert tau['f'][2] > tau['e'][2] > tau['d'][2]
+    assert tau['r-'][0] > tau['e'][0] > tau['r+'][0]
