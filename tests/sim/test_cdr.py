@@ -68,3 +68,13 @@ def test_joint_state_encoder_matches_rclpy(names):
         assert cdr.joint_state(123456789012, frame, names, pos, vel).data == _ser(msg)
         msg.velocity = []
         assert cdr.joint_state(123456789012, frame, names, pos).data == _ser(msg)
+
+
+def test_pointcloud_encoder_matches_rclpy():
+    from flap_sim.messages import SimOutputs
+    from flap_sim.simulator import Simulator
+    sim = Simulator(scenario={'name': 'pc', 'duration': 0.01, 'fixed_body': True, 'sensor_noise': False})
+    sim.record_strips = True
+    sim.run(3)
+    out = SimOutputs(sim)
+    assert out.elements(3_000_000, raw=True).data == _ser(out.elements(3_000_000))

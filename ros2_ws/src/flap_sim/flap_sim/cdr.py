@@ -132,3 +132,44 @@ def joint_state(t_ns: int, frame_id: str, names, position, velocity=(), effort=(
         b, off = _double_seq([float(v) for v in seq], off)
         parts.append(b)
     return Serialized('sensor_msgs/msg/JointState', b''.join(parts))
+
+
+@lru_cache(maxsize=8)
+def _pointcloud_head(frame_id: str, field_names: tuple, width: int) -> tuple[bytes, int]:
+    """PointCloud2 after the stamp up to (not including) `data`: frame_id, height=1, width, float32
+    fields, is_bigendian, point_step, row_step; and the offset where the data length goes."""
+    head, off = _string(frame_id, 8)
+    out = [head]
+    pad = (-off) % 4
+    out.append(b'\x00' * pad + struct.pack('<III', 1, width, len(field_names)))
+    off += pad + 12
+    for i, name in enumerate(field_names):
+        s, off = _string(name, off)                   # PointField: name, offset, datatype, count
+        out.append(s)
+        pad = (-off) % 4
+        out.append(b'\x00' * pad + struct.pack('<I', 4 * i))
+        off += pad + 4
+        out.append(struct.pack('<B', 7))              # FLOAT32
+        off += 1
+        pad = (-off) % 4
+        out.append(b'\x00' * pad + struct.pack('<I', 1))
+        off += pad + 4
+    out.append(b'\x00')                               # is_bigendian = false
+    off += 1
+    point_step = 4 * len(field_names)
+    pad = (-off) % 4
+    out.append(b'\x00' * pad + struct.pack('<II', point_step, point_step * width))
+    off += pad + 8
+    return b''.join(out), off
+
+
+def pointcloud2_float32(t_ns: int, frame_id: str, field_names: tuple, data_f32) -> Serialized:
+    """sensor_msgs/PointCloud2 of one row of `width` points, each `len(field_names)` little-endian
+    float32 fields in order (data_f32: C-contiguous float32 array (width, n_fields)); is_dense true."""
+    t_ns = int(t_ns)
+    width = int(data_f32.shape[0])
+    head, off = _pointcloud_head(frame_id, tuple(field_names), width)
+    raw = data_f32.tobytes()
+    pad = (-off) % 4
+    return Serialized('sensor_msgs/msg/PointCloud2', b''.join((
+        _ENCAP, _TIME.pack(t_ns // _NS, t_ns % _NS), head, b'\x00' * pad, struct.pack('<I', len(raw)), raw, b'\x01')))

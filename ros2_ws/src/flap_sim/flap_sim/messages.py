@@ -81,7 +81,7 @@ class SimOutputs:
             if P['aero_wrench'] and k % P['aero_wrench'] == 0:
                 out.extend((topic, t, msg) for topic, msg in self.wrenches(aero_t, raw))
             if P['aero_elements'] and k % P['aero_elements'] == 0 and sim.aero.alpha is not None:
-                out.append((contract.AERO_ELEMENTS.name, t, self.elements(aero_t)))
+                out.append((contract.AERO_ELEMENTS.name, t, self.elements(aero_t, raw)))
             if P['aero_markers'] and k % P['aero_markers'] == 0 and sim.aero.alpha is not None:
                 out.append((contract.AERO_MARKERS.name, t, self.markers(aero_t)))
         if P['induced_velocity'] and k % P['induced_velocity'] == 0:
@@ -191,7 +191,7 @@ class SimOutputs:
             out.append((self._wrench_topics[s], cdr.wrench_stamped(t_ns, self._surface_frames[s], Fb[s], Mb[s])))
         return out
 
-    def elements(self, t_ns: int):
+    def elements(self, t_ns: int, raw: bool = False):
         from sensor_msgs.msg import PointCloud2, PointField
         res = self.sim.aero
         M = res.alpha.shape[-1]
@@ -201,6 +201,8 @@ class SimOutputs:
         cols = [res.point[0], surf[:, None], res.alpha[0][:, None], res.alpha_dot[0][:, None], res.u_w[0],
                 res.lift[0], res.drag[0], res.rotational[0], res.added_mass[0], res.cop_translational[0]]
         data = np.ascontiguousarray(np.hstack(cols).astype(np.float32))
+        if raw:
+            return cdr.pointcloud2_float32(t_ns, contract.FRAME_WORLD, ELEMENT_FIELDS, data)
         msg = PointCloud2()
         msg.header.stamp = ns_to_stamp(t_ns)
         msg.header.frame_id = contract.FRAME_WORLD
