@@ -90,6 +90,11 @@ def metric_vs_param(rows: list[dict], spec: SweepSpec, metric: str, param: Param
     if bad:
         ax.scatter(xb, [0.02] * len(xb), marker='x', color='red', s=30, transform=ax.get_xaxis_transform(),
                    label=f'not ok ({len(bad)})', zorder=4, clip_on=False)
+    allx = [v for v in list(x) + list(xb) if math.isfinite(v)]
+    if allx:  # the crosses are drawn in axes coordinates: make the x range cover them too
+        lo, hi = min(allx), max(allx)
+        pad = 0.05 * (hi - lo) if hi > lo else 0.5
+        ax.set_xlim(lo - pad, hi + pad)
     if cats is not None:
         ax.set_xticks(cats[0], cats[1])
     ax.set_xlabel(param.path)
