@@ -168,7 +168,8 @@ def run_one(spec: RunSpec) -> RunOutcome:
             t = a['t_s']
             err = psi(a['R'], a['R_d']) if spec.kind == 'attitude' else position_error(a['p'], a['p_d'])
             a['err'] = err
-            win = steady_state_window(t, err, span=(0.0, spec.duration_s))
+            # a lost run is scored over what it flew (the window rule needs a span with data)
+            win = steady_state_window(t, err, span=(0.0, min(spec.duration_s, float(t[-1]))))
             out.window_s, out.window_rule = (win.start_s, win.end_s), win.rule
             out.max, out.rms = max_rms(err, t, win.as_list())
             inside = (t >= win.start_s) & (t <= win.end_s)
