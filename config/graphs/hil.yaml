@@ -41,7 +41,9 @@ nodes:
     executable: sim_node
     end_of_run: true
     parameters:
-      - {scenario: $(arg scenario), duration_s: $(arg duration_s), pacing: $(arg pacing)}
+      # hold t = 0 until the recorder and the bridge (+ recorder) subscribe to the sim's outputs
+      - {scenario: $(arg scenario), duration_s: $(arg duration_s), pacing: $(arg pacing),
+         wait_for_subscribers: 1, wait_for: ['/flap/pose:2'], wait_timeout_s: 30.0}
     remaps:
       /flap/pose: $(arg mocap_topic)
       /flap/imu: /flap/hil/sim_imu
