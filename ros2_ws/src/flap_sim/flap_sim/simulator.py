@@ -166,6 +166,13 @@ class Simulator:
             hinges = [(h, m.joint(h.joint).id, int(m.jnt_qposadr[m.joint(h.joint).id]))
                       for h in self.robot.passive_hinges if h.bias_servo == s.name]
             self.servos.append((s, lim, act, hinges, (s.kv / s.kp) if s.kp > 0 else 0.0, [math.nan]))
+        # flat views of the drives for the per-substep loops
+        self._crank_fast = [(kin, ff, pj) for (c, kin, acts, qadr, vadr, sign, off, ff, pj) in self.cranks]
+        self._crank_cmd = [(kin, c.command) for (c, kin, *_r) in self.cranks]
+        self._servo_cmd = [(lim, s.command) for (s, lim, *_r) in self.servos]
+        self._servo_ctrl = [(lim, act, s.kind == 'position', ff) for (s, lim, act, hinges, ff, last) in self.servos
+                            if act >= 0]
+        self._servo_hinges = [(lim, hinges, last) for (s, lim, act, hinges, ff, last) in self.servos if hinges]
         self.fixed_hinges = [(h, m.joint(h.joint).id, int(m.jnt_qposadr[m.joint(h.joint).id]))
                              for h in self.robot.passive_hinges if not h.bias_servo]
 
@@ -336,18 +343,18 @@ class Simulator:
         d.qvel[va + 3:va + 6] = w
 
     def _apply_drives(self) -> None:
-        ctrl, spring, rng = self._ctrl, self._qpos_spring, self._jnt_range
-        for (c, kin, acts, qadr, vadr, sign, off, ff, per_joint) in self.cranks:
+        ctrl = self._ctrl
+        for kin, ff, per_joint in self._crank_fast:
             target = kin.phi_rad + ff * kin.phi_dot_rad_s
             for (a, _v, sg, of) in per_joint:
                 ctrl[a] = sg * target + of
-        for entry in self.servos:
-            s, lim, act, hinges, ff = entry[:5]
+        for lim, act, position, ff in self._servo_ctrl:
+            ctrl[act] = lim.value + ff * lim.rate if position else lim.value
+        spring, rng = self._qpos_spring, self._jnt_range
+        for lim, hinges, last in self._servo_hinges:
             v = lim.value
-            if act >= 0:
-                ctrl[act] = v + ff * lim.rate if s.kind == 'position' else v
-            if hinges and v != entry[5][0]:          # move springs and stoppers only when the bias moved
-                entry[5][0] = v
+            if v != last[0]:                     # move springs and stoppers only when the bias moved
+                last[0] = v
                 for (h, j, qa) in hinges:
                     b = h.bias_sign * v
                     spring[qa] = b
@@ -356,10 +363,12 @@ class Simulator:
 
     def _advance_drives(self) -> None:
         cmds, dt = self.commands, self.sub_dt_s
-        for (c, kin, *_rest) in self.cranks:
-            kin.step(cmds[c.command], dt)
-        for (s, lim, *_rest) in self.servos:
-            lim.step(cmds[s.command], dt)
+        for kin, name in self._crank_cmd:
+            kin.step(cmds[name], dt)
+        for lim, name in self._servo_cmd:
+            target = cmds[name]
+            if lim.rate != 0.0 or lim.value != min(max(target, lim.low), lim.high):
+                lim.step(target, dt)             # a servo at rest on its target stays there
 
     def _accelerations(self) -> None:
         """cacc for the next step's aerodynamics: the crank joints' accelerations are the prescribed
