@@ -108,6 +108,9 @@ def main(args: list[str] | None = None) -> int:
     status_pub = node.create_publisher(DiagnosticArray, BRIDGE_STATUS.name, topic_qos(BRIDGE_STATUS))
 
     def publish_sample(stamp_ns: int, sample) -> None:
+        if sample.dropout:
+            log.warning(f'mocap dropout ({"body untracked" if not sample.valid else "frame gap"}; '
+                        f'{core.processor.dropouts} so far)', throttle_duration_sec=1.0)
         if not sample.valid:
             return                                   # untracked: nothing to publish, safety already knows
         stamp_ns = max(0, stamp_ns)
