@@ -14,7 +14,7 @@ import pytest
 from flap_bridge.channel_map import ChannelMap
 from flap_bridge.protocols import get_protocol
 
-from conftest import PtyPort
+from bridge_pty import PtyPort
 
 pytestmark = pytest.mark.ros
 

@@ -16,7 +16,7 @@ from flap_bridge.core import BridgeCore
 from flap_bridge.serial_tx import open_port
 from flap_bridge.protocols import get_protocol
 
-from conftest import PtyPort
+from bridge_pty import PtyPort
 
 TCGETS2 = 0x802C542A   # Linux ioctl: struct termios2 with the exact (custom) speeds
 HOVER = {'wing_bias_left': 0.2, 'wing_bias_right': -0.1, 'rudder': 0.05, 'flap_frequency': 18.0}
