@@ -11,14 +11,33 @@ r_i = o + R p_i:
 - Strip velocity (strip_velocity='strip_point', default): v_i = v_o + omega x (r_i - o), the velocity
   of the strip's own point. 'wing_com_plus_offset' (the authors' convention, only to reproduce the
   published figures): v_i = v_com + omega x (r_i - o), i.e. each strip displaced by (com - o).
-  Point acceleration a_i = a_o + omega_dot x d + omega x (omega x d), d = r_i - o (+ com - o for the
-  authors' convention).
+  Point acceleration a_i = a_o + omega_dot x d + omega x (omega x d), d = r_i - o; for the authors'
+  convention a_i = a_o + omega_dot x d + omega_dot' x e + omega x (omega x (d + e)), e = com - o,
+  omega_dot' = omega_dot without its span (hinge) component. Why: the wing's com lies 0.039 m aft of
+  the hinge, so with the full omega_dot x e every strip's added-mass force carried the hinge's pitch
+  acceleration, an added pitch inertia of 1.41e-6 kg m^2 against the wing's own 1.59e-6 kg m^2, fed
+  back from the simulator's one-step-old accelerations: an explicit added-mass loop near its
+  stability limit (gain 0.89; 3.3 with the old rotational-force rate), which the stopper impacts
+  drove into a blow-up (5.47 N at 14 Hz). With the strip point convention omega_dot's span part never
+  enters (the strips lie on the hinge axis). Cost: in this reproduction convention the added-mass
+  force is not an exact momentum derivative and keeps a cycle mean (about -0.1 N at 11 Hz).
 - Relative flow u_r = U_inf - v_i (free flow steady: du_r/dt = -a_i); spanwise part removed:
   u_w = u_r - n_S (n_S . u_r).
 - alpha = arccos(u_w . c_hat / |u_w|) in [0, pi], evaluated as atan2(|u_w x c_hat|, u_w . c_hat)
-  (same angle, accurate near 0 and pi). alpha_dot from the state (no finite differences):
-  alpha_dot = sgn(u_w . n) d/dt atan2(u_w . n, u_w . c_hat), with d/dt(u_w . e) = du_w/dt . e +
-  u_w . (omega x e) and du_w/dt = du_r/dt - n_S_dot (n_S . u_r) - n_S (n_S_dot . u_r + n_S . du_r/dt).
+  (same angle, accurate near 0 and pi). Rates from the state (no finite differences): the normal
+  flow's rate y_dot = d/dt(u_w . n) = du_w/dt . n + u_w . (omega x n), with du_w/dt = du_r/dt -
+  n_S_dot (n_S . u_r) - n_S (n_S_dot . u_r + n_S . du_r/dt).
+- alpha_dot (the rate in the rotational force, and the per-strip output): the plate's own pitch rate
+  relative to the flow, alpha_dot = -sgn(u_w . n) (omega . n_S), omega the surface's angular velocity
+  in the world (hinge pitch, stroke and body rotation alike: the air sees only the plate). It is the
+  part of d(alpha)/dt that the plate's rotation makes; the part from turning of the flow direction
+  (the point's own acceleration: heave, stroke reversal, a stopper impact) is left out: it is no
+  rotation of the plate, it makes no rotational (Kramer) circulation, and the quasi-steady
+  translational term already follows the new flow direction. Kept in, it acted like an added mass
+  C_r / (pi / 4) = 3 times the real one, fed by the simulator's one-step-old accelerations: an
+  explicit added-mass loop that blew up with the authors' strip velocity and with fast body
+  rotation. With this alpha_dot the rotational force always does negative work on the pitch motion
+  (hinge power -(c/2) rho c^2 C_r |u_w| dr (omega . n_S)^2 per strip, axis on the leading edge).
 - Translational lift |F_L| = 1/2 rho c |u_w|^2 C_L dr, perpendicular to u_w in the chord plane:
   F_L = 1/2 rho c |u_w|^2 C_L(alpha) dr sgn(u_w . n) (n_S x u_w / |u_w|). With C_L signed (negative
   past pi/2 by the mirror) this points to the side the flow pushes the plate.
@@ -26,12 +45,21 @@ r_i = o + R p_i:
 - Rotational force F_r = rho c^2 alpha_dot |u_w| C_r dr sgn(u_w . n) n: magnitude
   rho c^2 |alpha_dot| |u_w| C_r dr, normal to the wing, signed by the pitch rate (on the side of the
   translational normal force when the angle of attack grows); C_r = pi (0.75 - x0_hat).
-- Added mass (standard form, Sane & Dickinson 2002):
-  F_a = (rho pi c^2 / 4) ((u_w . du_w/dt) / |u_w| sin alpha + |u_w| alpha_dot cos alpha) dr sgn(u_w . n) n,
-  i.e. (rho pi c^2 / 4) dr d/dt(|u_w| sin alpha) along the normal flow: the time derivative of the
-  normal relative velocity. The published paper prints the second term as |du_w/dt| alpha cos alpha,
-  which is dimensionally inconsistent (an angle where a rate belongs) and not the standard form; we
-  use Sane & Dickinson's. At |u_w| = 0 the expression is its limit (rho pi c^2/4) dr d(u_w . n)/dt n.
+- Added mass: the section's added momentum is P = -m_a (u_w . n) n per strip (m_a = rho pi c^2 / 4
+  dr, the flat plate's 2-D added mass, normal to the plate), and the force on the plate is -dP/dt:
+  F_a = m_a d/dt((u_w . n) n) = m_a (y_dot n - (omega . n_S) (u_w . n) c_hat).
+  The normal part m_a y_dot n = (rho pi c^2 / 4) dr d/dt(|u_w| sin alpha) sgn(u_w . n) n is Sane &
+  Dickinson's (2002) standard form, (u_w . du_w/dt) / |u_w| sin alpha + |u_w| alpha_dot cos alpha with
+  alpha_dot the full rate of alpha (the published paper prints |du_w/dt| alpha cos alpha, dimensionally
+  inconsistent). The chordwise part is the turning of the added momentum with the plate (the
+  flat-plate Kirchhoff term m_22 v_n omega of falling-plate models). Why it is kept, against the
+  'normal to the wing' of the spec: without it the force is not a time derivative of a periodic
+  quantity and rectifies; for the X-wing's passive pitch at 11 Hz the normal-only form gave a cycle
+  mean of 0.077 N upward (29 % of the weight) from a non-circulatory term, whose flow carries no
+  vorticity and so cannot give a mean force. With it, the cycle mean of F_a is zero for any periodic
+  motion. Both parts act at the added-mass centre of pressure; the chordwise part has no moment about
+  the hinge (it acts along the chord line). The added momentum's rotation about the chord and normal
+  axes (a spanwise force) is left out, as spanwise flow is in this strip model.
 - Centres of pressure, fraction d of the chord from the leading edge: translational d_t = alpha/pi for
   alpha <= pi/2, mirrored past pi/2 ('chord': (pi - alpha)/pi from the trailing edge, = alpha/pi from
   the leading edge; 'angle': (pi - alpha)/pi from the leading edge); rotational 1/2; added mass 9/16.
@@ -69,12 +97,16 @@ def reference_evaluate(geo, prm, kin, flow_surface, flow_strip, point):
     r = o + d
     if prm.authors_velocity:
         v_base = kin['v_com'][:, surf]
-        d_eff = d + (kin['com'][:, surf] - o)
+        e = kin['com'][:, surf] - o
+        # the offset's acceleration without the angular acceleration about the span (hinge) axis
+        wd_off = wd - n_s * _dot(wd, n_s)[..., None]
     else:
         v_base = kin['v'][:, surf]
-        d_eff = d
+        e = np.zeros_like(d)
+        wd_off = wd
+    d_eff = d + e
     vel = v_base + _cross(w, d)
-    acc = kin['acc'][:, surf] + _cross(wd, d_eff) + _cross(w, _cross(w, d_eff))
+    acc = kin['acc'][:, surf] + _cross(wd, d) + _cross(wd_off, e) + _cross(w, _cross(w, d_eff))
     u_r = flow_surface[:, surf] + flow_strip - vel
     du_r = -acc
     u_w = u_r - n_s * _dot(n_s, u_r)[..., None]
@@ -89,7 +121,9 @@ def reference_evaluate(geo, prm, kin, flow_surface, flow_strip, point):
     x_dot = _dot(du_w, c_hat) + _dot(u_w, _cross(w, c_hat))
     y_dot = _dot(du_w, n) + _dot(u_w, _cross(w, n))
     sgn = np.where(y >= 0.0, 1.0, -1.0)
-    alpha_dot = np.where(moving, sgn * (x * y_dot - y * x_dot) / safe ** 2, 0.0)
+    omega_s = _dot(w, n_s)
+    alpha_dot_flow = np.where(moving, sgn * (x * y_dot - y * x_dot) / safe ** 2, 0.0)   # full d(alpha)/dt
+    alpha_dot = np.where(moving, -sgn * omega_s, 0.0)                                  # plate's pitch rate
 
     c = geo.chord[None, :]
     dr = geo.width[None, :]
@@ -101,8 +135,9 @@ def reference_evaluate(geo, prm, kin, flow_surface, flow_strip, point):
     rot = (prm.rho * c ** 2 * alpha_dot * speed * prm.c_r * dr * sgn)[..., None] * n
     sin_a, cos_a = np.sin(alpha), np.cos(alpha)
     am_scale = np.pi * prm.rho * c ** 2 / 4.0 * dr
-    am_moving = (_dot(u_w, du_w) / safe * sin_a + speed * alpha_dot * cos_a) * sgn
-    am = (am_scale * np.where(moving, am_moving, y_dot))[..., None] * n
+    am_moving = (_dot(u_w, du_w) / safe * sin_a + speed * alpha_dot_flow * cos_a) * sgn
+    am = ((am_scale * np.where(moving, am_moving, y_dot))[..., None] * n
+          - (am_scale * omega_s * y)[..., None] * c_hat)
 
     d_t = alpha / np.pi
     if prm.cop_mirror_angle:

@@ -6,12 +6,14 @@ n = n_S x c_hat, all turned to world by R). Every per-surface vector (omega, fre
 is projected once per surface; per strip, with d the strip point in that basis:
   u_r = (U_inf - v) - omega x d,  x = u_r . c_hat,  y = u_r . n,  z = u_r . n_S
   a_d = a + (omega_dot x) d + (omega x)(omega x) d   (the point's acceleration; du_r/dt = -a_d)
-  x_dot = -a_d . c_hat - omega_n z + omega_S y,  y_dot = -a_d . n + omega_c z - omega_S x
-  |u_w|^2 = x^2 + y^2, alpha = atan2(|y|, x), theta_dot = (x y_dot - y x_dot) / |u_w|^2,
-  alpha_dot = sgn(y) theta_dot,
+  y_dot = -a_d . n + omega_c z - omega_S x   (omega_S, omega_c, omega_n: omega's span/chord/normal parts)
+  |u_w|^2 = x^2 + y^2, alpha = atan2(|y|, x), theta_dot = -omega_S (the plate's pitch rate; see
+  blade_element.py for why the flow-direction rate is left out), alpha_dot = sgn(y) theta_dot,
   lift = 1/2 rho c dr |u_w| C_L sgn(y) (x n - y c_hat), drag = 1/2 rho c dr |u_w| C_D (x c_hat + y n),
-  rotational = rho c^2 C_r |u_w| theta_dot dr n, added mass = (rho pi c^2 / 4) dr y_dot n,
-  moment about the origin = d x F + c (d_t (L + D)_n + d_r F_r + d_a F_a) n_S.
+  rotational = rho c^2 C_r |u_w| theta_dot dr n,
+  added mass = (rho pi c^2 / 4) dr d/dt(y n) = (rho pi c^2 / 4) dr (y_dot n - omega_S y c_hat),
+  moment about the origin = d x F + c (d_t (L + D)_n + d_r F_r + d_a F_a,n) n_S (chordwise parts act
+  along the chord line: no hinge moment).
 For the Lee form (C_L = A_L sin 2alpha, C_D = C_D0 + A_D (1 - cos 2alpha)) sin 2alpha and cos 2alpha
 come from x, y without trigonometric calls, and alpha = atan2(|y|, x) is a branch-free polynomial
 (Chebyshev fit, ~7e-16 rad) so that LLVM vectorises the strip loop (numba has no vector libm here).
@@ -106,9 +108,8 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
                 z = U0 - (w1 * p2 - w2 * p1) + f0
                 x = U1 - (w2 * p0 - w0 * p2) + f1
                 y = U2 - (w0 * p1 - w1 * p0) + f2
-                pa1 = a1 + K10 * p0 + K11 * p1 + K12 * p2
+                # (the chordwise rate x_dot is not needed: the rotational force uses the pitch rate)
                 pa2 = a2 + K20 * p0 + K21 * p1 + K22 * p2
-                xd = -pa1 - w2 * z + w0 * y
                 yd = -pa2 + w1 * z - w0 * x
                 c = chord[i]
                 dr = width[i]
@@ -154,7 +155,9 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
                     c_l = l0 + l1 * math.sin(l2 * am_ + l3)
                     c_l = -c_l if mirrored else c_l
                     c_d = d0 - d1 * math.cos(d2 * am_ + d3)
-                td = (x * yd - y * xd) * inv
+                # rotational force: the plate's own pitch rate relative to the flow, -omega . n_S (body
+                # rotation included, flow-direction changes from the point's acceleration excluded)
+                td = -w0
                 q = 0.5 * rho * c * dr * u
                 kl = q * c_l * sg
                 kd = q * c_d
@@ -165,12 +168,13 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
                 fdn = kd * y * fmv
                 frn = rho * c * c * c_r * u * td * dr * fmv
                 am = 0.25 * _PI * rho * c * c * dr * yd
+                amc = -0.25 * _PI * rho * c * c * dr * y * w0     # d/dt of the added momentum's direction
                 alpha = alpha if moving else 0.0
                 td = td if moving else 0.0
                 ad = sg * td
                 flip = mirror_angle & (alpha > 0.5 * _PI)       # bitwise: a select, not a branch
                 d_t = ((_PI - alpha) if flip else alpha) * (1.0 / _PI)
-                f_c = flc + fdc
+                f_c = flc + fdc + amc
                 f_n = fln + fdn + frn + am
                 m0 = p1 * f_n - p2 * f_c + c * (d_t * (fln + fdn) + cop_r * frn + cop_a * am)
                 m1 = -p0 * f_n
@@ -189,7 +193,8 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
                     loc[9 * CHUNK + j] = flc * cx + fln * nx; loc[10 * CHUNK + j] = flc * cy + fln * ny; loc[11 * CHUNK + j] = flc * cz + fln * nz
                     loc[12 * CHUNK + j] = fdc * cx + fdn * nx; loc[13 * CHUNK + j] = fdc * cy + fdn * ny; loc[14 * CHUNK + j] = fdc * cz + fdn * nz
                     loc[15 * CHUNK + j] = frn * nx; loc[16 * CHUNK + j] = frn * ny; loc[17 * CHUNK + j] = frn * nz
-                    loc[18 * CHUNK + j] = am * nx; loc[19 * CHUNK + j] = am * ny; loc[20 * CHUNK + j] = am * nz
+                    loc[18 * CHUNK + j] = am * nx + amc * cx; loc[19 * CHUNK + j] = am * ny + amc * cy
+                    loc[20 * CHUNK + j] = am * nz + amc * cz
                     loc[21 * CHUNK + j] = m0 * sx + m1 * cx + m2 * nx
                     loc[22 * CHUNK + j] = m0 * sy + m1 * cy + m2 * ny
                     loc[23 * CHUNK + j] = m0 * sz + m1 * cz + m2 * nz
@@ -279,9 +284,11 @@ def blade_elements(pbT, chord, width, start, par, flags, kin, flow_m, out_strip,
             K10 = g2 + w1 * w0; K11 = -(w0 * w0 + w2 * w2); K12 = -g0 + w1 * w2
             K20 = -g1 + w2 * w0; K21 = g0 + w2 * w1; K22 = -(w0 * w0 + w1 * w1)
             if authors:
+                # the com offset's acceleration without the span (hinge) part g0 of omega_dot: an explicit
+                # added-inertia loop otherwise (blade_element.py's docstring)
                 q0 = ex * sx + ey * sy + ez * sz; q1 = ex * cx + ey * cy + ez * cz; q2 = ex * nx + ey * ny + ez * nz
-                a1 += K10 * q0 + K11 * q1 + K12 * q2
-                a2 += K20 * q0 + K21 * q1 + K22 * q2
+                a1 += K10 * q0 + K11 * q1 + (w1 * w2) * q2
+                a2 += K20 * q0 + (w2 * w1) * q1 + K22 * q2
             lo = start[s]
             hi = start[s + 1]
             # (a tuple: CPython passes calls with more than 30 arguments as *args, which numba cannot inline)
