@@ -389,6 +389,7 @@ def ros_main(argv: list[str] | None = None) -> int:
                        duration_s=args.duration)
         scenario = spec.scenario()
         scenario['name'] = f'bench_ros_{args.task}'
+        scenario['ground'] = {'enabled': False, 'end_on_contact': False}   # time the whole span
         scenario['publish'] = dict(QUIET_PUBLISH, clock=1000.0, ground_truth=100.0) if args.quiet else {}
     out = Path(args.out)
     if out.exists():
@@ -396,7 +397,10 @@ def ros_main(argv: list[str] | None = None) -> int:
         shutil.rmtree(out)
     res = run_graph(scenario, out, task=args.task, attitude_controller=args.attitude_controller,
                     trajectory_controller=args.trajectory_controller, pacing='lockstep', timeout_s=args.timeout)
-    held = sum('holding the last commands' in ln for ln in res['output'].splitlines())
+    held_lines = [ln for ln in res['output'].splitlines() if 'holding the last commands' in ln]
+    held = len(held_lines)
+    for ln in held_lines:
+        print(ln.strip())
     print(f'flap bench ros: {res["scenario"]}: exit {res["exit_code"]}, sim {res["sim_time_s"]:.3f} s in '
           f'{res["wall_s"]:.2f} s wall (from the first to the last /clock message; graph start-up '
           f'{res["startup_s"]:.2f} s not counted); {held} lockstep tick(s) timed out; 6 processes + recorder on '

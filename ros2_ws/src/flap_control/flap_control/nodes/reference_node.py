@@ -1,6 +1,6 @@
-"""reference_node: task of config/tasks.yaml -> setpoints, computed on the first sensor message
-(/flap/imu or /flap/pose) stamped at or after each control period boundary (data-driven), stamped
-with that message's stamp. Parameters: control.yaml reference_node (task, control_period_s), `robot`."""
+"""reference_node: task of config/tasks.yaml -> setpoints, computed on the first message (/flap/imu,
+/flap/pose or, under sim time, /clock) stamped at or after each control period boundary (data-driven),
+stamped with that time. Parameters: control.yaml reference_node (task, control_period_s), `robot`."""
 from __future__ import annotations
 
 import sys
@@ -27,11 +27,17 @@ def main(argv=None) -> int:
         return on_sensor(unit, msg)
 
     def on_sensor(unit, msg):
-        t = M.stamp_ns(msg.header)
+        return at(unit, M.stamp_ns(msg.header))
+
+    def on_clock(unit, msg):
+        # /clock is reliable: under sim time a lost best-effort IMU sample cannot skip a tick
+        return at(unit, int(msg.clock.sec) * 1_000_000_000 + int(msg.clock.nanosec))
+
+    def at(unit, t):
         return unit.tick(t) if gate['g'].due(t) else []
 
     return run_unit_node('reference_node', build, extra=('robot',), argv=argv,
-                         hooks={C.POSE.name: on_pose, C.IMU.name: on_sensor})
+                         hooks={C.POSE.name: on_pose, C.IMU.name: on_sensor, C.CLOCK.name: on_clock})
 
 
 if __name__ == '__main__':
