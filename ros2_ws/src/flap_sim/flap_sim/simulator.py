@@ -29,6 +29,7 @@ the time of the state they describe.
 """
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass
@@ -67,6 +68,17 @@ class TrueState:
     omega_dot_body: np.ndarray
 
 
+_LOG = logging.getLogger('flap_sim.mujoco')
+MUJOCO_WARNINGS: list = []          # the last MuJoCo warnings of this process (text), newest last
+
+
+def _mujoco_warning(text: str) -> None:
+    """MuJoCo's warnings go to the 'flap_sim.mujoco' logger (instead of MUJOCO_LOG.TXT in the cwd)."""
+    MUJOCO_WARNINGS.append(text)
+    del MUJOCO_WARNINGS[:-20]
+    _LOG.warning('MuJoCo: %s', text)
+
+
 def _default_scenario(robot_name: str) -> Scenario:
     return scenario_from_dict({'name': 'default', 'robot': robot_name, 'duration': 1e6}, '<default scenario>')
 
@@ -85,6 +97,8 @@ class Simulator:
 
     def __init__(self, robot=None, scenario=None, seed: int | None = None, aero_params=None, settings: dict | None = None):
         from .aero import AeroSystem, load_aero_params, load_strip_table
+        if mujoco.get_mju_user_warning() is None:
+            mujoco.set_mju_user_warning(_mujoco_warning)
         if scenario is None:
             sc = _default_scenario(robot.name if isinstance(robot, RobotDescription) else (robot or 'default'))
         else:
@@ -442,7 +456,8 @@ class Simulator:
         # MuJoCo resets the data (time back to 0) when it meets a bad qpos/qvel/qacc: a clock that
         # does not match the step count means that happened (cheaper than reading the warnings)
         if code == 1 or abs(d.time - self._time0 - self.step_count * self.dt_s) > 0.5 * self.sub_dt_s:
-            self.end_reason, self.end_detail = END_NAN, f'non-finite state at t = {self.time_s:.3f} s'
+            last = f' (MuJoCo: {MUJOCO_WARNINGS[-1]})' if MUJOCO_WARNINGS else ''
+            self.end_reason, self.end_detail = END_NAN, f'non-finite state at t = {self.time_s:.3f} s{last}'
             return
         if code == 2:
             v = d.qvel[va:va + 3]
