@@ -47,19 +47,19 @@ r_i = o + R p_i:
   translational normal force when the angle of attack grows); C_r = pi (0.75 - x0_hat).
 - Added mass: the section's added momentum is P = -m_a (u_w . n) n per strip (m_a = rho pi c^2 / 4
   dr, the flat plate's 2-D added mass, normal to the plate), and the force on the plate is -dP/dt:
-  F_a = m_a d/dt((u_w . n) n) = m_a (y_dot n - (omega . n_S) (u_w . n) c_hat).
+  F_a = m_a d/dt((u_w . n) n) = m_a (y_dot n + (u_w . n) omega x n).
   The normal part m_a y_dot n = (rho pi c^2 / 4) dr d/dt(|u_w| sin alpha) sgn(u_w . n) n is Sane &
   Dickinson's (2002) standard form, (u_w . du_w/dt) / |u_w| sin alpha + |u_w| alpha_dot cos alpha with
   alpha_dot the full rate of alpha (the published paper prints |du_w/dt| alpha cos alpha, dimensionally
-  inconsistent). The chordwise part is the turning of the added momentum with the plate (the
-  flat-plate Kirchhoff term m_22 v_n omega of falling-plate models). Why it is kept, against the
-  'normal to the wing' of the spec: without it the force is not a time derivative of a periodic
+  inconsistent). The rest is the turning of the added momentum with the plate: chordwise, the
+  flat-plate Kirchhoff term m_22 v_n omega of falling-plate models; spanwise (rotation about the
+  chord, e.g. the stroke at zero pitch), the outward 'centrifugal' force of the added mass. Why
+  these are kept, against the 'normal to the wing' of the spec: without them the force is not a time derivative of a periodic
   quantity and rectifies; for the X-wing's passive pitch at 11 Hz the normal-only form gave a cycle
   mean of 0.077 N upward (29 % of the weight) from a non-circulatory term, whose flow carries no
   vorticity and so cannot give a mean force. With it, the cycle mean of F_a is zero for any periodic
-  motion. Both parts act at the added-mass centre of pressure; the chordwise part has no moment about
-  the hinge (it acts along the chord line). The added momentum's rotation about the chord and normal
-  axes (a spanwise force) is left out, as spanwise flow is in this strip model.
+  motion. All parts act at the added-mass centre of pressure; the chordwise part has no moment about
+  the hinge (it acts along the chord line).
 - Centres of pressure, fraction d of the chord from the leading edge: translational d_t = alpha/pi for
   alpha <= pi/2, mirrored past pi/2 ('chord': (pi - alpha)/pi from the trailing edge, = alpha/pi from
   the leading edge; 'angle': (pi - alpha)/pi from the leading edge); rotational 1/2; added mass 9/16.
@@ -136,8 +136,7 @@ def reference_evaluate(geo, prm, kin, flow_surface, flow_strip, point):
     sin_a, cos_a = np.sin(alpha), np.cos(alpha)
     am_scale = np.pi * prm.rho * c ** 2 / 4.0 * dr
     am_moving = (_dot(u_w, du_w) / safe * sin_a + speed * alpha_dot_flow * cos_a) * sgn
-    am = ((am_scale * np.where(moving, am_moving, y_dot))[..., None] * n
-          - (am_scale * omega_s * y)[..., None] * c_hat)
+    am = am_scale[..., None] * (np.where(moving, am_moving, y_dot)[..., None] * n + y[..., None] * _cross(w, n))
 
     d_t = alpha / np.pi
     if prm.cop_mirror_angle:

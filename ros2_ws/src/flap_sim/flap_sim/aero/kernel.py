@@ -11,9 +11,9 @@ is projected once per surface; per strip, with d the strip point in that basis:
   blade_element.py for why the flow-direction rate is left out), alpha_dot = sgn(y) theta_dot,
   lift = 1/2 rho c dr |u_w| C_L sgn(y) (x n - y c_hat), drag = 1/2 rho c dr |u_w| C_D (x c_hat + y n),
   rotational = rho c^2 C_r |u_w| theta_dot dr n,
-  added mass = (rho pi c^2 / 4) dr d/dt(y n) = (rho pi c^2 / 4) dr (y_dot n - omega_S y c_hat),
-  moment about the origin = d x F + c (d_t (L + D)_n + d_r F_r + d_a F_a,n) n_S (chordwise parts act
-  along the chord line: no hinge moment).
+  added mass = (rho pi c^2 / 4) dr d/dt(y n) = (rho pi c^2 / 4) dr (y_dot n + y (omega_c n_S - omega_S c_hat)),
+  moment about the origin = d x F + c (d_t (L + D)_n + d_r F_r + d_a F_a,n) n_S - c d_a F_a,S n (the
+  added mass's chordwise part acts along the chord line: no hinge moment).
 For the Lee form (C_L = A_L sin 2alpha, C_D = C_D0 + A_D (1 - cos 2alpha)) sin 2alpha and cos 2alpha
 come from x, y without trigonometric calls, and alpha = atan2(|y|, x) is a branch-free polynomial
 (Chebyshev fit, ~7e-16 rad) so that LLVM vectorises the strip loop (numba has no vector libm here).
@@ -90,7 +90,7 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
     def surface_strips(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co):
         (U0, U1, U2, w0, w1, w2, a1, a2, K10, K11, K12, K20, K21, K22, sx, sy, sz, cx, cy, cz,
          nx, ny, nz, ox, oy, oz, rho, c_r, cop_r, cop_a, min2, l0, l1, l2, l3, d0, d1, d2, d3) = sc
-        tfc = 0.0; tfn = 0.0; tlc = 0.0; tln = 0.0
+        tfc = 0.0; tfn = 0.0; tfs = 0.0; tlc = 0.0; tln = 0.0
         tm0 = 0.0; tm1 = 0.0; tm2 = 0.0
         for c0 in range(lo, hi, CHUNK):
             c1 = min(c0 + CHUNK, hi)
@@ -168,7 +168,9 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
                 fdn = kd * y * fmv
                 frn = rho * c * c * c_r * u * td * dr * fmv
                 am = 0.25 * _PI * rho * c * c * dr * yd
-                amc = -0.25 * _PI * rho * c * c * dr * y * w0     # d/dt of the added momentum's direction
+                # the added momentum's direction turns with the plate: d n/dt = omega x n = w1 n_S - w0 c_hat
+                amc = -0.25 * _PI * rho * c * c * dr * y * w0
+                ams = 0.25 * _PI * rho * c * c * dr * y * w1
                 alpha = alpha if moving else 0.0
                 td = td if moving else 0.0
                 ad = sg * td
@@ -177,9 +179,9 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
                 f_c = flc + fdc + amc
                 f_n = fln + fdn + frn + am
                 m0 = p1 * f_n - p2 * f_c + c * (d_t * (fln + fdn) + cop_r * frn + cop_a * am)
-                m1 = -p0 * f_n
-                m2 = p0 * f_c
-                tfc += f_c; tfn += f_n; tlc += flc; tln += fln
+                m1 = -p0 * f_n + p2 * ams
+                m2 = p0 * f_c - (p1 + cop_a * c) * ams
+                tfc += f_c; tfn += f_n; tfs += ams; tlc += flc; tln += fln
                 tm0 += m0; tm1 += m1; tm2 += m2
                 if per_strip:
                     dx = p0 * sx + p1 * cx + p2 * nx
@@ -193,8 +195,9 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
                     loc[9 * CHUNK + j] = flc * cx + fln * nx; loc[10 * CHUNK + j] = flc * cy + fln * ny; loc[11 * CHUNK + j] = flc * cz + fln * nz
                     loc[12 * CHUNK + j] = fdc * cx + fdn * nx; loc[13 * CHUNK + j] = fdc * cy + fdn * ny; loc[14 * CHUNK + j] = fdc * cz + fdn * nz
                     loc[15 * CHUNK + j] = frn * nx; loc[16 * CHUNK + j] = frn * ny; loc[17 * CHUNK + j] = frn * nz
-                    loc[18 * CHUNK + j] = am * nx + amc * cx; loc[19 * CHUNK + j] = am * ny + amc * cy
-                    loc[20 * CHUNK + j] = am * nz + amc * cz
+                    loc[18 * CHUNK + j] = am * nx + amc * cx + ams * sx
+                    loc[19 * CHUNK + j] = am * ny + amc * cy + ams * sy
+                    loc[20 * CHUNK + j] = am * nz + amc * cz + ams * sz
                     loc[21 * CHUNK + j] = m0 * sx + m1 * cx + m2 * nx
                     loc[22 * CHUNK + j] = m0 * sy + m1 * cy + m2 * ny
                     loc[23 * CHUNK + j] = m0 * sz + m1 * cz + m2 * nz
@@ -204,7 +207,7 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
                 for kk in range(STRIP_COLS):
                     for i in range(c0, c1):
                         o[kk, i] = loc[kk * CHUNK + i - c0]
-        return tfc, tfn, tlc, tln, tm0, tm1, tm2
+        return tfc, tfn, tfs, tlc, tln, tm0, tm1, tm2
 
     return surface_strips
 
@@ -314,9 +317,9 @@ def blade_elements(pbT, chord, width, start, par, flags, kin, flow_m, out_strip,
                 t = _S_GEN_TO_SF(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co)
             else:
                 t = _S_GEN_TO_NF(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co)
-            tfc, tfn, tlc, tln, tm0, tm1, tm2 = t
+            tfc, tfn, tfs, tlc, tln, tm0, tm1, tm2 = t
             r = out_surf[b, s]
-            Fx = tfc * cx + tfn * nx; Fy = tfc * cy + tfn * ny; Fz = tfc * cz + tfn * nz
+            Fx = tfc * cx + tfn * nx + tfs * sx; Fy = tfc * cy + tfn * ny + tfs * sy; Fz = tfc * cz + tfn * nz + tfs * sz
             Mx = tm0 * sx + tm1 * cx + tm2 * nx
             My = tm0 * sy + tm1 * cy + tm2 * ny
             Mz = tm0 * sz + tm1 * cz + tm2 * nz
