@@ -54,8 +54,11 @@ def _lockstep_run(repo_root, tmp_path, tag):
 def test_two_lockstep_runs_give_identical_command_sequences(tmp_path, repo_root):
     a, rec_a = _lockstep_run(repo_root, tmp_path, 'a')
     b, rec_b = _lockstep_run(repo_root, tmp_path, 'b')
-    assert len(a) == 31                          # ticks 0, 10, ..., 300 ms answered
-    assert [t for t, _ in a] == [i * 10_000_000 for i in range(31)]
+    # the simulator waits for ticks 0, 10, ..., 290 ms; the answer for 300 ms (the end) may or may not
+    # be sent before the responder sees the final status, so it is left out of the comparison
+    a = [c for c in a if c[0] < 300_000_000]
+    b = [c for c in b if c[0] < 300_000_000]
+    assert [t for t, _ in a] == [i * 10_000_000 for i in range(30)]
     assert a == b                                # same stamps, same values (computed from the sim's poses)
     freqs = {round(v['flap_frequency'], 9) for _, v in a}
     assert len(freqs) > 5                        # the commands really depend on the simulated state
