@@ -163,8 +163,8 @@ robot:
   # IMU at the torso origin (body frame = IMU frame, contract FRAME_IMU).
   imu_site: {body: torso, pos: [0.0, 0.0, 0.0]}
   flight:
-    # Found by the trim study (flap study trim --robot xwing --strip-velocity strip_point, 2026-12-13T14:45Z): mean thrust = weight
+    # Found by the trim study (flap study trim --robot xwing --strip-velocity strip_point, 2026-12-13T15:20Z): mean thrust = weight
     # (0.264723 N) at zero bias, body fixed, strip velocity strip_point.
     # Band = f_hover - 2 .. f_hover + 4 Hz (MODEL.md section 1).
-    f_hover: 11.688 Hz
-    frequency_band: [9.688, 15.688]     # Hz
+    f_hover: 14.102 Hz
+    frequency_band: [12.102, 18.102]     # Hz

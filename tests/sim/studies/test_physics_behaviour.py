@@ -136,7 +136,7 @@ def test_study_writes_csv_png_and_decodable_mcap(tmp_path):
     from flap_sim.studies.output import read_csv
 
     p = _quick_params()
-    p['trim'] = dict(p['trim'], freq_min_hz=11.0, freq_max_hz=13.0, freq_step_hz=2.0)
+    p['trim'] = dict(p['trim'], freq_min_hz=11.0, freq_max_hz=13.0, freq_step_hz=2.0, search_max_hz=13.0)
     p['record_cycles'] = 1
     ctx = make_context('trim', p, out_dir=tmp_path, jobs=1, progress=False)
     out = run_study(ctx, write_config=False)

@@ -115,6 +115,8 @@ def run_study(ctx: StudyContext, write_config: bool = True, bag: bool = True) ->
         summary['table'] = trim.thrust_table(rows, ctx.robot.weight_N)
         if snippet and write_config and ctx.strip_velocity == 'strip_point':
             summary['trim_file'] = trim.write_flight_block(Path(ctx.robot.config_path), snippet)
+            from .harness import _robot
+            _robot.cache_clear()   # later studies of this process read the new f_hover
         by_case = {r.spec.label: row for r, row in zip(results, rows)}
     else:
         extra = {'averaged_wrench': ['pitch_cmd_rad', 'yaw_cmd_rad', 'bias_left_rad', 'bias_right_rad'],
