@@ -6,7 +6,7 @@
 #
 # THE NUMBERS ARE ILLUSTRATIVE (published-like, not any robot's measured data): 12.0 g total,
 # wing length 70 mm, max chord 25 mm (mean 21.9 mm, area 1.53e-3 m^2 per wing, aspect ratio 3.2),
-# stroke 120 deg peak-to-peak, flapping near 25-30 Hz, chosen so that the mean lift of the two
+# stroke 120 deg peak-to-peak, flapping near 30 Hz, chosen so that the mean lift of the two
 # wings is of the order of the weight at the nominal frequency (the trim study measures it).
 # Body frame FLU (X ventral, Y left, Z up): hovering upright, the stroke plane is horizontal.
 robot:
@@ -66,7 +66,7 @@ robot:
         rgba: [0.85, 0.85, 0.95, 0.6]
   # Passive pitch: a torsional spring at each wing root about a fixed (unservoed) equilibrium, the
   # wing plane vertical; stoppers at +-stop (60 deg: such wings rotate further than the X-wing's 45).
-  # k chosen so the pitch stays within the stoppers (~47 deg at 28 Hz; illustrative, not measured).
+  # k chosen so the pitch stays within the stoppers (55 deg at f_hover; illustrative, not measured).
   passive_hinges:
     - {joint: pitch_L, stiffness: 0.006 N m/rad, stop: 1.0471975512 rad}
     - {joint: pitch_R, stiffness: 0.006 N m/rad, stop: 1.0471975512 rad}
