@@ -141,3 +141,22 @@ def test_authors_convention_does_not_blow_up_at_14_hz():
     assert 0.0 < r.force_N[:, 2].mean() < 2 * weight
     assert max(np.abs(p).max() for p in r.pitch_dev_rad.values()) < math.pi / 4 + 0.1
     assert max(np.abs(v).max() for v in r.components_N.values()) < 3.0
+
+
+@pytest.mark.parametrize('strip_velocity', ['strip_point', 'wing_com_plus_offset'])
+def test_passive_wing_in_a_steady_stream_settles(strip_velocity):
+    """The X-wing held, cranks at rest, a 3 m/s side wind switched on at t = 0: the passive wings swing to
+    a new equilibrium and the aerodynamics (the only damping: the hinges have none) bring the swing to
+    rest instead of pumping it up."""
+    from flap_sim.robot import robot_file
+    from flap_sim.studies.core import CaseSpec
+    from flap_sim.studies.harness import simulate_case
+    spec = CaseSpec('review', 0, 'wind', str(robot_file('xwing')), strip_velocity, 0.0, settle_s=0.002,
+                    average_s=0.4, wind_world_mps=(0.0, 3.0, 0.0))
+    r = simulate_case(spec)
+    for joint, dev in r.pitch_dev_rad.items():
+        final = dev[-50:].mean()
+        first = np.abs(dev[:100] - final).max()
+        last = np.abs(dev[-100:] - final).max()
+        assert abs(final) > 0.05, joint                     # the wind does deflect the wing
+        assert last < 1e-2 * first, (joint, first, last)
