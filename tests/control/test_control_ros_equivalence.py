@@ -40,8 +40,9 @@ def _embedded(scenario: dict, out_dir, task, att, traj, prime: bool):
     return run_scenario(sim.scenario, simulator=sim, controller=stack, out_dir=out_dir)
 
 
-@pytest.mark.skip(reason='not yet within 1 %: measured pos_err_rms 0.917 (embedded) vs 0.939 m (ROS lockstep) over '
-                         '1 s of hover. Missing for bit-equal runs: (1) sim_node publishes the t = 0 state once, '
+@pytest.mark.skip(reason='not yet reliably within 1 %: measured pos_err_rms 0.917 (embedded) vs 0.939 m (ROS '
+                         'lockstep) over 1 s of hover, 1.1035 vs 1.1276 m on the ventral circle (while the '
+                         '`make demo` run agreed to 0.3 %: 1.7261 vs 1.7317 m). Missing for bit-equal runs: (1) sim_node publishes the t = 0 state once, '
                          'before DDS discovery has matched the control nodes, so it reaches some nodes and not '
                          'others; (2) best-effort sensor samples (/flap/pose, /flap/imu) are occasionally lost on '
                          'this loaded 2-core machine, and the lockstep tick waiting for them times out and holds; '
