@@ -73,6 +73,7 @@ class CaseResult:
     wall_s: float = 0.0
     pitch_drive: dict = field(default_factory=dict)  # {hinge joint: crank name driving it}
     tails: tuple = ()                                # names of the induced-flow receivers
+    pitch_sign: dict = field(default_factory=dict)  # {hinge joint: +-1}, see harness.pitch_signs
     components_N: dict = field(default_factory=dict)  # {translational|rotational|added_mass: (n, 3)} body
 
 

@@ -61,6 +61,48 @@ def _hinge_drive(robot: RobotDescription) -> dict:
     return out
 
 
+def pitch_signs(sim, robot: RobotDescription, drive_of: dict, delta_rad: float = 1e-4) -> dict:
+    """{hinge joint: +1 or -1}: the sign that makes a positive pitch deviation move the wing's centre
+    of mass (behind the leading-edge hinge, i.e. towards the trailing edge) the way a positive stroke
+    moves it, from the model's geometry at the current state (finite displacement of delta_rad)."""
+    m = sim.model
+    d = mujoco.MjData(m)
+    crank_joint = {c.name: (c.joints[0].joint, c.joints[0].sign) for c in robot.cranks}
+    out = {}
+    for h in robot.passive_hinges:
+        jid = m.joint(h.joint).id
+        body = int(m.jnt_bodyid[jid])
+        crank = drive_of.get(h.joint)
+        # the crank joint above this wing (its sign maps +stroke phi to the joint angle)
+        cj = None
+        for cname, (jn, sg) in crank_joint.items():
+            if cname == crank:
+                for c in robot.cranks:
+                    if c.name == cname:
+                        for j in c.joints:
+                            b = body
+                            while b > 0:
+                                if m.body_jntnum[b] and any(m.jnt_bodyid[k] == b and m.joint(k).name == j.joint
+                                                             for k in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])):
+                                    cj = (j.joint, j.sign)
+                                b = int(m.body_parentid[b])
+        if cj is None:
+            out[h.joint] = 1.0
+            continue
+
+        def com_after(joint, dq):
+            d.qpos[:] = sim.data.qpos
+            d.qpos[m.jnt_qposadr[m.joint(joint).id]] += dq
+            mujoco.mj_kinematics(m, d)
+            return d.xipos[body].copy()
+
+        p0 = com_after(h.joint, 0.0)
+        dp_pitch = com_after(h.joint, delta_rad) - p0
+        dp_stroke = com_after(cj[0], cj[1] * delta_rad) - p0
+        out[h.joint] = 1.0 if float(dp_pitch @ dp_stroke) >= 0.0 else -1.0
+    return out
+
+
 def robot_facts(name_or_path: str) -> RobotFacts:
     """The robot facts the studies need, from its description."""
     from ..robot import robot_file
@@ -177,6 +219,7 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
               'force_N': force[rec_sl].copy(), 'torque_Nm': torque[rec_sl].copy(),
               'induced_mps': induced[rec_sl].copy()} if n_rec > 0 else {}
     drive_of = _hinge_drive(robot)
+    signs = pitch_signs(sim, robot, drive_of)
     return CaseResult(
         spec=spec, dt_s=dt, t_s=t_rel,
         stroke_rad={c: stroke[i] for i, c in enumerate(cranks)},
@@ -185,5 +228,5 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
         surface_force_N={n: surf[i] for i, n in enumerate(sim.surface_names)},
         induced_mps=induced, delay_s=delay, record=record,
         wall_s=time.perf_counter() - t_wall,
-        pitch_drive=drive_of, components_N=comp, tails=tuple(robot.surfaces[i].name for i in tails),
+        pitch_drive=drive_of, components_N=comp, pitch_sign=signs, tails=tuple(robot.surfaces[i].name for i in tails),
     )

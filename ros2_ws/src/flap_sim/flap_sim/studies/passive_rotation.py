@@ -46,7 +46,7 @@ def summarize(res) -> list[dict]:
     first = next(iter(res.stroke_rad))
     for wing, dev in res.pitch_dev_rad.items():
         stroke = res.stroke_rad[res.pitch_drive.get(wing) or first]
-        lag = pitch_lag(stroke, dev, res.t_s, f)
+        lag = pitch_lag(stroke, dev, res.t_s, f, sign=res.pitch_sign.get(wing))
         rows.append({'case': res.spec.label, 'freq_hz': f, 'wind_z_mps': res.spec.wind_world_mps[2], 'wing': wing,
                      'pitch_amplitude_rad': lag['amplitude_rad'], 'pitch_amplitude_deg': math.degrees(lag['amplitude_rad']),
                      'pitch_fundamental_rad': lag['fundamental_rad'],

@@ -51,16 +51,20 @@ def dominant_harmonic(x: np.ndarray, t_s: np.ndarray, freq_hz: float, n_harmonic
     return int(np.argmax(harmonic_spectrum(x, t_s, freq_hz, n_harmonics))) + 1
 
 
-def pitch_lag(stroke_rad: np.ndarray, pitch_dev_rad: np.ndarray, t_s: np.ndarray, freq_hz: float) -> dict:
+def pitch_lag(stroke_rad: np.ndarray, pitch_dev_rad: np.ndarray, t_s: np.ndarray, freq_hz: float,
+              sign: float | None = None) -> dict:
     """How the passive pitch deviation (pitch minus its bias) follows the stroke angle.
 
     Both signals are fitted with their fundamental at freq_hz (whole cycles). The sign of a pitch
-    deflection relative to the stroke depends on the hinge axis (left and right wings are mirrored),
-    so it is taken from the data: s in {+1, -1} puts s * pitch within 90 deg of the stroke. The lag
-    is the phase by which s * pitch trails the stroke angle (> 0: the pitch peaks after the stroke
-    does). Two limits bracket it: 0 deg, a deflection in phase with the stroke angle (driven by the
-    wing's inertia against the stroke acceleration), and 90 deg, in phase with the stroke velocity
-    (driven by the quasi-steady aerodynamic load; the wing flips exactly at stroke reversal).
+    deflection relative to the stroke depends on the hinge axis (left and right wings are mirrored):
+    `sign` (+1 or -1) makes s * pitch > 0 mean "trailing edge (wing com) displaced towards +stroke";
+    the simulator harness computes it from the model's geometry (harness.pitch_signs). Without it,
+    s is taken from the data (s * pitch within 90 deg of the stroke). The lag is the phase by which
+    s * pitch trails the stroke angle (> 0: the pitch peaks after the stroke does), in (-180, 180].
+    Two limits bracket a passive wing: 0 deg, a deflection in phase with the stroke angle (the wing's
+    inertia against the stroke acceleration), and 90 deg, opposite to the stroke velocity (the
+    quasi-steady aerodynamic load turns the trailing edge back; the wing flips exactly at stroke
+    reversal).
 
     Returns amplitude_rad (half peak-to-peak of the deviation), fundamental_rad (its fundamental's
     amplitude), stroke_amplitude_rad, lag_rad, lag_s (lag as time), sign.
@@ -68,9 +72,12 @@ def pitch_lag(stroke_rad: np.ndarray, pitch_dev_rad: np.ndarray, t_s: np.ndarray
     amp_s, ph_s = fundamental(stroke_rad, t_s, freq_hz)
     amp_p, ph_p = fundamental(pitch_dev_rad, t_s, freq_hz)
     d = wrap_pi(ph_p - ph_s)
-    sign = 1.0
-    if abs(d) > math.pi / 2.0:
-        sign = -1.0
+    if sign is None:
+        sign = 1.0
+        if abs(d) > math.pi / 2.0:
+            sign = -1.0
+            d = wrap_pi(d + math.pi)
+    elif sign < 0:
         d = wrap_pi(d + math.pi)
     lag = -d
     return {
@@ -79,5 +86,5 @@ def pitch_lag(stroke_rad: np.ndarray, pitch_dev_rad: np.ndarray, t_s: np.ndarray
         'stroke_amplitude_rad': amp_s,
         'lag_rad': lag,
         'lag_s': lag / (2.0 * math.pi * freq_hz),
-        'sign': sign,
+        'sign': float(sign),
     }
