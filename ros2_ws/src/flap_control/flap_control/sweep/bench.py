@@ -2,11 +2,13 @@
 
 Measured in one invocation, on the same runs:
 1. serial: the runs one after another in this process (the baseline);
-2. local pool: the same runs on LocalPoolExecutor with every core (pool start-up included, and
-   reported apart); speed-up = pool runs/min / serial runs/min (ideal: the number of cores);
+2. local pool: the same runs on LocalPoolExecutor with every core, warm (and the first, cold sweep
+   reported apart); speed-up = serial wall / pool wall (ideal: the number of cores);
 3. Dask: a LocalCluster on 127.0.0.1 with as many single-thread workers, warmed up, then the same short
-   runs on it and on a warm local pool: overhead per run = (Dask wall - pool wall) / runs; and the
+   runs on it and on the warm local pool: overhead per run = (Dask wall - pool wall) / runs; and the
    round trip of an empty task on both.
+Each timing is repeated (--repeat, serial and pool interleaved); the fastest repetitions are compared
+(least disturbed on a shared machine) and the medians printed beside them.
 
 Workloads: `runner` (default): the real embedded runner on a short scenario (the spec
 config/sweeps/bench.yaml unless --spec); `cpu`: a fixed numpy computation of about --cpu-ms, to measure the
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import sys
 import time
 from dataclasses import replace
@@ -82,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--noop-tasks', type=int, default=200, help='empty tasks for the round-trip figure')
     ap.add_argument('--cpu-ms', type=float, default=300.0, help='cpu workload: milliseconds per run')
     ap.add_argument('--no-dask', action='store_true', help='skip the Dask part')
+    ap.add_argument('--repeat', type=int, default=3, help='repetitions of each timing (fastest and median shown)')
     args = ap.parse_args(argv)
     from flap_msgs_py.env import ensure_local_dds
 
@@ -104,53 +108,66 @@ def main(argv: list[str] | None = None) -> int:
     print(f'flap bench sweep: {n} runs of {what}; {cores} cores, {workers} workers, '
           f'load average {os.getloadavg()[0]:.2f}')
 
-    # 1. serial baseline (first call warms imports: not timed)
-    SerialExecutor().map_unordered(fn, items[:1]).__next__()
-    t_serial, bad_s = _timed(SerialExecutor(), fn, items)
-    print(f'serial:      runs={n} failed={bad_s} wall_s={t_serial:.3f} runs_per_min={_rpm(n, t_serial):.1f}')
+    # The machine may be shared: each timing is repeated, serial and pool interleaved, and the
+    # fastest repetition of each is compared (the one least disturbed), the median given beside it.
+    reps = max(1, args.repeat)
+    SerialExecutor().map_unordered(fn, items[:1]).__next__()  # imports and JIT here: not timed
 
-    # 2. local pool, cold (as a user sees it) with its start-up reported apart
+    # local pool, cold (as a user sees it: process start-up, imports and JIT included)
     t0 = time.perf_counter()
     pool = LocalPoolExecutor(workers)
-    t_pool, bad_p = _timed(pool, fn, items)
-    t_pool_total = time.perf_counter() - t0
-    t_pool_warm, _ = _timed(pool, fn, items)  # the same runs again on the now warm pool
-    ratio = t_serial / t_pool_total
-    ratio_warm = t_serial / t_pool_warm
-    print(f'local pool:  runs={n} failed={bad_p} wall_s={t_pool_total:.3f} runs_per_min={_rpm(n, t_pool_total):.1f} '
-          f'(cold: process start-up and imports included)')
-    print(f'local pool:  runs={n} wall_s={t_pool_warm:.3f} runs_per_min={_rpm(n, t_pool_warm):.1f} (warm: the same runs again)')
-    print(f'speedup_local_vs_serial={ratio:.2f} cold, {ratio_warm:.2f} warm '
-          f'(cores={cores}, workers={workers}, ideal {min(workers, cores)})')
+    _, bad_p = _timed(pool, fn, items)
+    t_cold = time.perf_counter() - t0
+    serial, warm_pool = [], []
+    bad_s = 0
+    for _ in range(reps):
+        t, bad_s = _timed(SerialExecutor(), fn, items)
+        serial.append(t)
+        warm_pool.append(_timed(pool, fn, items)[0])
+    s_min, p_min = min(serial), min(warm_pool)
+    ratio, ratio_med = s_min / p_min, statistics.median(serial) / statistics.median(warm_pool)
+    print(f'serial:      runs={n} failed={bad_s} wall_s={s_min:.3f} (median {statistics.median(serial):.3f} '
+          f'of {reps}) runs_per_min={_rpm(n, s_min):.1f}')
+    print(f'local pool:  runs={n} failed={bad_p} wall_s={p_min:.3f} (median {statistics.median(warm_pool):.3f} '
+          f'of {reps}) runs_per_min={_rpm(n, p_min):.1f} (warm)')
+    print(f'local pool:  first sweep on a fresh pool wall_s={t_cold:.3f} runs_per_min={_rpm(n, t_cold):.1f} '
+          f'(cold: worker start-up, imports and JIT included)')
+    print(f'speedup_local_vs_serial={ratio:.2f} (median {ratio_med:.2f}; cold {s_min / t_cold:.2f}) '
+          f'cores={cores} workers={workers} ideal={min(workers, cores)}')
     if args.no_dask:
         pool.close()
         return 0
 
-    # 3. Dask overhead on short runs, both executors warm
+    # Dask overhead on short runs, both executors warm, interleaved
     m = args.dask_runs or n
     short = items[:m] if m <= n else [replace(items[i % n], index=i) for i in range(m)]
     t0 = time.perf_counter()
     dask = DaskExecutor(None, workers)
     t_dask_start = time.perf_counter() - t0
     try:
-        _timed(dask, fn, short[:workers])  # warm: imports in each worker
-        _timed(pool, fn, short[:workers])
-        t_dask, bad_d = _timed(dask, fn, short)
-        t_pool2, _ = _timed(pool, fn, short)
+        warm = [replace(short[i % len(short)], index=i) for i in range(3 * workers)]
+        _timed(dask, fn, warm)  # warm: imports and JIT in every worker
+        t_dask, t_pool2 = [], []
+        bad_d = 0
+        for _ in range(reps):
+            t, bad_d = _timed(dask, fn, short)
+            t_dask.append(t)
+            t_pool2.append(_timed(pool, fn, short)[0])
         k = args.noop_tasks
         t_noop_dask, _ = _timed(dask, noop, list(range(k)))
         t_noop_pool, _ = _timed(pool, noop, list(range(k)))
     finally:
         dask.close()
         pool.close()
-    over = (t_dask - t_pool2) / m
+    over = (min(t_dask) - min(t_pool2)) / m
+    over_med = (statistics.median(t_dask) - statistics.median(t_pool2)) / m
     print(f'dask:        LocalCluster at {dask.address} ({workers} workers), start-up {t_dask_start:.2f} s')
-    print(f'dask:        runs={m} failed={bad_d} wall_s={t_dask:.3f} vs local pool wall_s={t_pool2:.3f} '
-          f'-> dask_overhead_per_run_ms={1000 * over:.1f}')
+    print(f'dask:        runs={m} failed={bad_d} wall_s={min(t_dask):.3f} vs local pool wall_s={min(t_pool2):.3f} '
+          f'-> dask_overhead_per_run_ms={1000 * over:.1f} (median {1000 * over_med:.1f})')
     print(f'empty task round trip ({k} tasks): dask {1000 * t_noop_dask / k:.2f} ms/task, '
           f'local pool {1000 * t_noop_pool / k:.2f} ms/task')
-    print(f'bench_sweep: speedup_local_vs_serial={ratio:.2f} speedup_warm={ratio_warm:.2f} dask_overhead_per_run_ms={1000 * over:.1f} '
-          f'serial_runs_per_min={_rpm(n, t_serial):.1f} local_runs_per_min={_rpm(n, t_pool_total):.1f}')
+    print(f'bench_sweep: speedup_local_vs_serial={ratio:.2f} dask_overhead_per_run_ms={1000 * over:.1f} '
+          f'serial_runs_per_min={_rpm(n, s_min):.1f} local_runs_per_min={_rpm(n, p_min):.1f}')
     return 0
 
 

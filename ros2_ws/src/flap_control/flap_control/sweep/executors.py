@@ -204,9 +204,14 @@ class DaskExecutor(Executor):
             else:
                 self.client = Client(address, timeout=timeout)
         else:
-            self._cluster = LocalCluster(n_workers=int(workers or cpu_count()), threads_per_worker=1,
-                                         processes=True, host='127.0.0.1', dashboard_address=None,
-                                         scheduler_port=0, silence_logs=40)
+            import dask
+
+            # The workers' statistical profiler samples the task thread every 10 ms: a cost on
+            # Python-heavy runs that a sweep has no use for (a dashboard is off anyway).
+            with dask.config.set({'distributed.worker.profile.enabled': False}):
+                self._cluster = LocalCluster(n_workers=int(workers or cpu_count()), threads_per_worker=1,
+                                             processes=True, host='127.0.0.1', dashboard_address=None,
+                                             scheduler_port=0, silence_logs=40)
             self.client = Client(self._cluster, timeout='30s')
         self.address = self.client.scheduler.address
         self.workers = max(1, sum(self.client.nthreads().values()))
