@@ -1,6 +1,7 @@
 """`flap sweep` command line: errors, --list; the runs themselves are in test_sweep_end_to_end.py."""
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -82,3 +83,15 @@ def test_unreachable_dask_address_fails_cleanly(tmp_path, capsys):
     assert main([str(GAIN), '--out', str(tmp_path / 'o'), '--address', f'tcp://127.0.0.1:{port}',
                  '--connect-timeout-s', '2']) == 2
     assert 'cannot start the dask executor' in capsys.readouterr().err
+
+
+def test_bench_prints_its_figures(capsys):
+    """`flap bench sweep` runs (executor-only workload here; figures are printed, not asserted)."""
+    from flap_control.sweep.bench import main as bench
+
+    assert bench(['--workload', 'cpu', '--cpu-ms', '20', '--runs', '4', '--repeat', '1', '--noop-tasks', '20']) == 0
+    out = capsys.readouterr().out
+    last = out.strip().splitlines()[-1]
+    assert re.match(r'^bench_sweep: speedup_local_vs_serial=\d+\.\d+ dask_overhead_per_run_ms=-?\d+\.\d+ '
+                    r'serial_runs_per_min=\d+\.\d+ local_runs_per_min=\d+\.\d+$', last), last
+    assert 'LocalCluster at tcp://127.0.0.1:' in out
