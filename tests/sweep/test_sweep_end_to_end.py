@@ -114,7 +114,7 @@ def test_sigterm_keeps_finished_runs_and_resume_completes(tmp_path):
     spec = {'sweep': {'name': 'stop', 'seed': 9,
                       'base': {'inline': {'name': 'stop', 'robot': 'default', 'duration': '0.2 s', 'task': 'a',
                                           'attitude_controller': 'tau3', 'ground': {'enabled': False}}},
-                      'draws': 10,
+                      'draws': 30,
                       'parameters': {'control.attitude_node.k_R': {'distribution': 'uniform', 'low': 1.0, 'high': 3.0}},
                       'metrics': ['psi_max']}}
     p = tmp_path / 'stop.yaml'
@@ -136,12 +136,9 @@ def test_sigterm_keeps_finished_runs_and_resume_completes(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(timeout=10)
     done = len(journal.read_text().splitlines())
-    if proc.returncode == 0:  # it finished before the signal landed: nothing to check about stopping
-        assert done == 10
-        return
-    assert proc.returncode == 130 and 'continue with --resume' in stderr
-    assert 2 <= done < 10
+    assert proc.returncode == 130 and 'continue with --resume' in stderr, (proc.returncode, stderr[-2000:])
+    assert 2 <= done < 30
     rows = read_results(out, load_spec(p))
     assert len(rows) == done and all(r['status'] == 'ok' for r in rows)
     assert main([str(p), '--out', str(out), '--workers', '2', '--resume', '--no-progress', '--no-plots']) == 0
-    assert len(read_results(out, load_spec(p))) == 10
+    assert len(read_results(out, load_spec(p))) == 30
