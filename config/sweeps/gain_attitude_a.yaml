@@ -21,7 +21,9 @@ sweep:
   design: grid
   draws: 1
   parameters:
-    control.attitude_node.k_R: {values: [0.5, 1.0, 2.0, 3.0, 4.0]}
-    control.attitude_node.k_Omega: {values: [0.05, 0.1, 0.2, 0.3, 0.4]}
+    # Octave steps around the paper's gains (k_R = 2, k_Omega = 0.2), down to where flap_control's
+    # README finds the closed loop holds attitude better on this robot.
+    control.attitude_node.k_R: {values: [0.25, 0.5, 1.0, 2.0, 4.0]}
+    control.attitude_node.k_Omega: {values: [0.025, 0.05, 0.1, 0.2, 0.4]}
   metrics: [psi_max, psi_rms]
   objective: {metric: psi_rms, goal: min}

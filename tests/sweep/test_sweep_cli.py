@@ -30,7 +30,7 @@ def test_list_prints_every_run(capsys):
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith('gain_attitude_a: 25 runs (25 points x 1 draws)')
     assert len(out) == 26 and out[1].startswith('0\tseed=')
-    assert 'control.attitude_node.k_R=0.5\tcontrol.attitude_node.k_Omega=0.05' in out[1]
+    assert 'control.attitude_node.k_R=0.25\tcontrol.attitude_node.k_Omega=0.025' in out[1]
 
 
 def test_out_is_required(capsys):
