@@ -27,7 +27,7 @@ robot:
         mass: 0.0113 kg
         com: [0.0, 0.0, -0.005]
         inertia: [3.2e-06, 2.73e-06, 1.22e-06, 0.0, 0.0, 0.0]   # 20 x 30 x 50 mm box of 11.3 g
-        mesh: robots/hummingbird_body.obj
+        mesh: robots/hummingbird/body.obj
         rgba: [0.35, 0.45, 0.35, 1.0]
         collision: true
       - name: hub_L                 # left motor output (stroke joint about body Z)
@@ -45,7 +45,7 @@ robot:
         com: [0.028, -0.009, 0.0]
         inertia: [1.0e-08, 1.02e-07, 1.12e-07, 0.0, 0.0, 0.0]   # thin plate 70 x 22 mm of 0.25 g
         joint: {name: pitch_L, axis: [0.0, 1.0, 0.0]}       # along the leading edge (parent frame)
-        mesh: robots/hummingbird_wing.obj
+        mesh: robots/hummingbird/wing.obj
         rgba: [0.85, 0.85, 0.95, 0.6]
       - name: hub_R
         parent: torso
@@ -62,7 +62,7 @@ robot:
         com: [0.028, -0.009, 0.0]
         inertia: [1.0e-08, 1.02e-07, 1.12e-07, 0.0, 0.0, 0.0]
         joint: {name: pitch_R, axis: [0.0, -1.0, 0.0]}
-        mesh: robots/hummingbird_wing.obj
+        mesh: robots/hummingbird/wing.obj
         rgba: [0.85, 0.85, 0.95, 0.6]
   # Passive pitch: a torsional spring at each wing root about a fixed (unservoed) equilibrium, the
   # wing plane vertical; stoppers at +-stop (60 deg: such wings rotate further than the X-wing's 45).
@@ -97,9 +97,9 @@ robot:
           - {joint: stroke_R, sign: 1.0}
     servos: []
   surfaces:
-    - {name: wing_L, body: wing_L, table: [robots/hummingbird_wing.csv], origin: [0.0, 0.0, 0.0],
+    - {name: wing_L, body: wing_L, table: [robots/hummingbird/wing.csv], origin: [0.0, 0.0, 0.0],
        span_axis: [1.0, 0.0, 0.0], chord_axis: [0.0, -1.0, 0.0], induced: none}
-    - {name: wing_R, body: wing_R, table: [robots/hummingbird_wing.csv], origin: [0.0, 0.0, 0.0],
+    - {name: wing_R, body: wing_R, table: [robots/hummingbird/wing.csv], origin: [0.0, 0.0, 0.0],
        span_axis: [1.0, 0.0, 0.0], chord_axis: [0.0, -1.0, 0.0], induced: none}
   imu_site: {body: torso, pos: [0.0, 0.0, 0.0]}
   flight:

@@ -110,3 +110,16 @@ def test_flight_block_written_in_place_and_rest_kept(tmp_path, repo_root):
     after = cfg.read_text().splitlines()
     assert after[:len(before)] == before
     assert any('f_hover: 27.345 Hz' in ln for ln in after[len(before):])
+
+
+def test_hummingbird_strip_table_is_made_from_its_outline(tmp_path, repo_root):
+    from flap_sim.studies.outline import load_outline, write_table
+    out = write_table(load_outline('robots/hummingbird/wing_outline.yaml'), tmp_path / 'wing.csv')
+    assert out.read_text() == (repo_root / 'config' / 'robots' / 'hummingbird' / 'wing.csv').read_text()
+
+
+def test_cli_bad_robot_names_the_fix(capsys):
+    from flap_sim.studies import main
+    assert main(['trim', '--robot', 'no_such_robot', '--quiet']) == 2
+    err = capsys.readouterr().err
+    assert 'no_such_robot' in err and 'Fix' in err

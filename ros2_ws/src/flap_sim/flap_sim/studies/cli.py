@@ -11,6 +11,8 @@ from . import induced_delay, passive_rotation, trim, wrench
 from .context import StudyContext
 from .core import CaseFailure, default_jobs, run_cases
 from .output import write_csv, write_study_bag
+from flap_msgs_py.config import ConfigError
+
 from .params import STRIP_VELOCITY_CHOICES, load_study_params
 
 class StudyError(RuntimeError):
@@ -136,6 +138,14 @@ def run_study(ctx: StudyContext, write_config: bool = True, bag: bool = True) ->
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    try:
+        return _main(args)
+    except ConfigError as exc:   # bad robot name, bad study config: say which key and the fix
+        print(f'flap study: {exc}', file=sys.stderr)
+        return 2
+
+
+def _main(args) -> int:
     params = load_study_params(args.config)
     names = (['trim'] + [s for s in STUDIES if s != 'trim']) if args.name == 'all' else [args.name]
     for name in names:

@@ -7,7 +7,7 @@ a flat-fronted wing whose chord stays near chord_max over most of the span and r
 tip (tip_exponent 4: mean chord ~0.87 chord_max). Strip i of N sits at the centre of the i-th of N
 equal span intervals (MODEL.md section 2: strips tile the span exactly).
 
-    python -m flap_sim.studies.outline config/robots/hummingbird_wing_outline.yaml config/robots/hummingbird_wing.csv
+    python -m flap_sim.studies.outline config/robots/hummingbird/wing_outline.yaml config/robots/hummingbird/wing.csv
 """
 from __future__ import annotations
 
