@@ -1,11 +1,11 @@
 trim:
-  f_hover: 32.449
+  f_hover: 32.448
   frequency_band:
-  - 30.449
-  - 36.449
+  - 30.448
+  - 36.448
   band_below: 2.0
   band_above: 4.0
   weight: 0.11772
   strip_velocity: strip_point
   found_by: flap study trim --robot hummingbird --strip-velocity strip_point
-  date_utc: 2026-12-13T15:20Z
+  date_utc: 2026-12-13T15:34Z

@@ -8,4 +8,4 @@ trim:
   weight: 0.264723
   strip_velocity: strip_point
   found_by: flap study trim --robot xwing --strip-velocity strip_point
-  date_utc: 2026-12-13T15:20Z
+  date_utc: 2026-12-13T15:32Z
