@@ -130,17 +130,24 @@ def test_launch_records_talkers_decoded_by_two_decoders(tmp_path):
     assert sorted(p.name for p in bag.iterdir()) == ['metadata.yaml', 'rec.mcap']
 
     a, b = decode_both(bag)
+    # /chatter is reliable: every message arrives. /flap/pose is best effort (sensor-data QoS, as the
+    # contract says): on a loaded machine DDS may drop a sample, so each recorded pose must be one
+    # that was sent, in order, and nearly all must be there.
+    n_pose = len(a['/flap/pose'])
+    assert 38 <= n_pose <= 40, n_pose
     for decoded in (a, b):
-        assert len(decoded['/chatter']) == 40 and len(decoded['/flap/pose']) == 40
+        assert len(decoded['/chatter']) == 40 and len(decoded['/flap/pose']) == n_pose
         assert [m.data for m in decoded['/chatter']] == [f'hello {i}' for i in range(40)]
-        xs = [m.pose.position.x for m in decoded['/flap/pose']]
-        assert xs == pytest.approx([0.01 * i for i in range(40)])
+        idx = [round(m.pose.position.x / 0.01) for m in decoded['/flap/pose']]
+        assert idx == sorted(set(idx)) and 0 <= idx[0] and idx[-1] <= 39
+        assert [m.pose.position.x for m in decoded['/flap/pose']] == pytest.approx([0.01 * i for i in idx])
         assert all(m.header.frame_id == 'world' for m in decoded['/flap/pose'])
         # yaw of message i is 0.01 i rad: quaternion (0, 0, sin(i*0.005), cos(i*0.005))
-        assert decoded['/flap/pose'][20].pose.orientation.z == pytest.approx(math.sin(0.1))
+        for m, i in zip(decoded['/flap/pose'], idx):
+            assert m.pose.orientation.z == pytest.approx(math.sin(0.005 * i))
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     counts = {t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']}
-    assert counts['/chatter'] == 40 and counts['/flap/pose'] == 40
+    assert counts['/chatter'] == 40 and counts['/flap/pose'] == n_pose
     assert info['message_count'] == sum(counts.values()) == sum(len(v) for v in a.values()) == sum(len(v) for v in b.values())
     qos = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles'][0]
            for t in info['topics_with_message_count']}
