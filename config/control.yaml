@@ -63,6 +63,17 @@ trajectory_node:
       G_f: [1.0, 1.0, 1.0]
       dt_s: 0.001                   # s, 1 kHz
     g_m_s2: 9.81
+    frequency_max_hz: 0.0           # Hz, controller's top frequency; 0 = the robot's band top (trim study)
+    # Gain sets (flap_control.params.resolve_gain_set): the values above are the paper's ('paper');
+    # a set lists only what it changes. 'xwing_sim' is for the shipped simulated X-wing (measured in
+    # free flight, README flap_control "What flies"): the trim study's band top (f_hover + 4 =
+    # 18.1 Hz, thrust = weight with the body HELD) is too low in free flight, where the body's recoil
+    # takes ~40 % of the thrust (cycle-mean thrust 0.22-0.24 N < weight 0.265 N at 14-18 Hz, held:
+    # 0.27-0.42 N); ~19 Hz lifts it and attitude is lost above ~19.5 Hz (stroke rocking), so 19 Hz.
+    gain_set: xwing_sim
+    gain_sets:
+      xwing_sim:
+        frequency_max_hz: 19.0
 attitude_node:
   ros__parameters:
     controller: tau3                # tau1 | tau2 | tau3 (MODEL.md 4.3)
@@ -95,3 +106,23 @@ attitude_node:
       rudder_limit: 0.7853981633974483   # rad, pi/4 (roll torque monotonic)
       bias_limit: 0.7853981633974483     # rad, pi/4
       rudder_sign: 1.0              # +1: roll_cmd > 0 -> positive rudder joint angle
+      differential_axis: 2          # body axis the left/right bias difference serves (paper: 2 = Z, yaw)
+      rudder_axis: 0                # body axis the rudder serves (paper: 0 = X, roll)
+      pitch_trim: 0.0               # rad, both biases at zero torque
+      rudder_trim: 0.0              # rad, rudder at zero torque
+    # Gain sets (see trajectory_node): the values above are the paper's ('paper'). 'xwing_sim' keeps
+    # the paper's controller gains and changes only the allocation, for the simulated X-wing as
+    # measured in FREE flight (README flap_control "What flies"; tests/control/test_control_closed_loop.py):
+    #  * axes: a left/right bias difference rolls the free robot about body X (right - left = +0.2 rad:
+    #    +0.22 rad about X after 71 ms, ~0 about Z) and the rudder yaws it about Z (+0.3 rad: +0.17 rad
+    #    about Z, -0.07 about X), the reverse of the paper's allocation (the held-body mean aero moments,
+    #    +12.8 mN m about Z for the difference and -0.49 mN m about X for the rudder, do not predict
+    #    the free response); so differential_axis 0, rudder_axis 2 and k_roll > 0 (rudder + -> +Z).
+    #  * scale: with the paper's k_R 2, k_Omega 0.2 and allocation gains 1, 0.3, 0.5 the body rocks
+    #    +-5..10 rad/s at the flapping frequency and the biases saturate on it (servo slew pi/3 per
+    #    0.1 s); 1/20 (pitch) and 1/40 (roll, yaw) of the paper's allocation gains fly 10 s with tau1
+    #    (larger scales or tau2/tau3's extra terms lose the attitude within 1-4 s).
+    gain_set: xwing_sim
+    gain_sets:
+      xwing_sim:
+        allocation: {differential_axis: 0, rudder_axis: 2, k_pitch: 0.05, k_yaw: 0.0075, k_roll: 0.0125}

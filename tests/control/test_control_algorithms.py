@@ -251,8 +251,11 @@ def test_allocation_reproduces_published_table(case, pitch, yaw, left, right):
     assert (l, r) == (pytest.approx(left * q), pytest.approx(right * q)), case
 
 
+PAPER = {'attitude_node': {'gain_set': 'paper'}, 'trajectory_node': {'gain_set': 'paper'}}
+
+
 def test_allocation_gains_signs_and_limits_from_config():
-    g = allocation_gains(load_all()['attitude_node'])
+    g = allocation_gains(load_all(overrides=PAPER)['attitude_node'])      # the paper's set
     a = Allocation(g)
     # pitch = k_pitch tau_y: +1 here (the simulation's sign check, config/control.yaml), authors' -1
     assert g.k_pitch in (1.0, -1.0)
@@ -264,3 +267,42 @@ def test_allocation_gains_signs_and_limits_from_config():
     assert a.commands([-5.0, 0.0, 0.0])[2] == pytest.approx(math.pi / 4)       # 0.8, then pi/4
     out = a([0.0, 0.7 * g.k_pitch, 1.0])
     assert out['wing_bias_left'] == pytest.approx(0.7 - 0.3) and out['wing_bias_right'] == pytest.approx(math.pi / 4)
+
+
+def test_gain_sets_paper_base_and_xwing_sim_allocation():
+    """control.yaml keeps the paper's values as the base ('paper'); the default set for the shipped
+    robot changes only the allocation (axes and scale, measured in free flight) and the top frequency."""
+    paper, sim = load_all(overrides=PAPER), load_all()
+    assert sim['attitude_node']['gain_set'] == 'xwing_sim'
+    for k in ('k_R', 'k_Omega', 'delta_b', 'k_v', 'c'):                         # controller gains untouched
+        assert sim['attitude_node'][k] == paper['attitude_node'][k]
+    assert (paper['attitude_node']['k_R'], paper['attitude_node']['k_Omega']) == (2.0, 0.2)
+    gp, gs = allocation_gains(paper['attitude_node']), allocation_gains(sim['attitude_node'])
+    assert (gp.differential_axis, gp.rudder_axis, gp.k_yaw, gp.k_roll) == (2, 0, 0.3, -0.5)
+    assert (gs.differential_axis, gs.rudder_axis) == (0, 2) and gs.k_roll > 0 and gs.k_yaw > 0
+    assert 0 < gs.k_pitch < gp.k_pitch
+    assert paper['trajectory_node']['frequency_max_hz'] == 0.0
+    assert sim['trajectory_node']['frequency_max_hz'] > 0.0
+    a = Allocation(gs)
+    out = a([1.0, 0.0, 0.0])                       # +X torque -> right bias above left (rolls +X in free flight)
+    assert out['wing_bias_right'] > out['wing_bias_left'] and out['rudder'] == 0.0
+    out = a([0.0, 0.0, 1.0])                       # +Z torque -> positive rudder (yaws +Z in free flight)
+    assert out['rudder'] > 0 and out['wing_bias_left'] == out['wing_bias_right'] == 0.0
+
+
+def test_gain_set_errors_name_the_key_and_the_fix():
+    from flap_msgs_py.config import ConfigError
+    with pytest.raises(ConfigError, match=r"gain_set.*unknown gain set 'nope'.*xwing_sim"):
+        load_all(overrides={'attitude_node': {'gain_set': 'nope'}})
+    with pytest.raises(ConfigError, match='k_pich'):
+        load_all(overrides={'attitude_node': {'gain_sets': {'xwing_sim': {'allocation': {'k_pich': 1.0}}}}})
+    with pytest.raises(ValueError, match='differential_axis'):
+        AllocationGains(differential_axis=0, rudder_axis=0)
+
+
+def test_allocation_trims_offset_the_zero_torque_actuators():
+    a = Allocation(AllocationGains(pitch_trim=0.1, rudder_trim=-0.05))
+    out = a([0.0, 0.0, 0.0])
+    assert out['wing_bias_left'] == pytest.approx(0.1) and out['wing_bias_right'] == pytest.approx(0.1)
+    assert out['rudder'] == pytest.approx(-0.05)
+    assert a([0.0, -10.0, 0.0])['wing_bias_left'] == pytest.approx(math.pi / 4)  # k_pitch -1: 0.7 + 0.1, limited

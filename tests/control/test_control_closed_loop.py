@@ -35,19 +35,54 @@ def _mean_aero_moment(commands: dict, duration_s: float = 0.5, skip_s: float = 0
     return np.mean(M, axis=0)
 
 
+def _free_rotation(commands: dict, t_s: float) -> np.ndarray:
+    """Free flight from the upright start (ground off, no noise) with constant actuator commands:
+    the body's rotation vector (rad, body frame) at t_s."""
+    from flap_sim.simulator import Simulator
+    sc = {'name': 'alloc_free', 'duration': t_s, 'ground': {'enabled': False}, 'sensor_noise': False,
+          'start': {'position': [0.0, 0.0, 1.5], 'rpy': [0.0, 0.0, 0.0]}, 'commands': commands, 'publish': {}}
+    sim = Simulator(scenario=sc)
+    while not sim.step():
+        pass
+    return sim.true_state().R
+
+
+def _rotvec(R: np.ndarray) -> np.ndarray:
+    """Rotation vector (rad) of R (angle < pi)."""
+    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    th = np.arccos(c)
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return w * (0.5 / np.sinc(th / np.pi)) if th > 1e-9 else 0.5 * w
+
+
 def test_allocation_signs_in_simulation():
-    """A positive torque command about each body axis makes a positive aerodynamic moment about it
-    (MODEL.md 4.7: 'a positive pitch torque command must pitch the robot positively about body Y')."""
+    """The shipped allocation (config/control.yaml, gain set xwing_sim) turns the free robot the right
+    way about each body axis (MODEL.md 4.7: 'a positive pitch torque command must pitch the robot
+    positively about body Y'): a torque command +tau vs -tau about axis i, held from the start, leaves
+    the body rotated more positively about i after two flapping cycles, and about i more than about
+    the other roll/yaw axis. With the paper's axes (difference -> Z, rudder -> X) the X and Z cases fail:
+    the difference rolls the free body about X and the rudder yaws it about Z. Also the held-body
+    cycle-mean pitch moment of the common bias is positive (+5 mN m per +0.2 rad at f_hover)."""
     from flap_control.allocation import Allocation
     from flap_control.params import allocation_gains, load_all
-    alloc = Allocation(allocation_gains(load_all()['attitude_node']))
-    base = _mean_aero_moment({})
-    for axis, tau in ((1, 0.2), (2, 0.5), (0, 0.5)):              # pitch, yaw, roll commands
+    g = allocation_gains(load_all()['attitude_node'])
+    alloc = Allocation(g)
+    t_s = 0.142                                     # two cycles at f_hover 14.1 Hz
+    base = _free_rotation({}, t_s)
+    # torques that ask for a 0.1 rad common bias, a 0.2 rad bias difference, a 0.3 rad rudder
+    sizes = {1: 0.1 / abs(g.k_pitch), g.differential_axis: 0.1 / abs(g.k_yaw), g.rudder_axis: 0.3 / abs(g.k_roll)}
+    for axis, tau in sizes.items():
         t = np.zeros(3)
         t[axis] = tau
-        plus = _mean_aero_moment(alloc(t)) - base
-        minus = _mean_aero_moment(alloc(-t)) - base
-        assert plus[axis] > 0 > minus[axis], (axis, plus, minus)
+        plus = _rotvec(base.T @ _free_rotation(alloc(t), t_s))
+        minus = _rotvec(base.T @ _free_rotation(alloc(-t), t_s))
+        d = plus - minus
+        assert d[axis] > 0.05, (axis, plus, minus)
+        if axis != 1:
+            other = 2 if axis == 0 else 0
+            assert d[axis] > abs(d[other]), (axis, plus, minus)
+    held = _mean_aero_moment(alloc([0.0, sizes[1] * 2.0, 0.0])) - _mean_aero_moment({})
+    assert held[1] > 0, held
 
 
 def test_embedded_closed_loop_runs_every_controller_and_reports_loss():

@@ -50,10 +50,22 @@ TRAJECTORY = {
     'tracker': {'K_wf': Field(float, range=POS), 'k_Rf': Field(float, range=POS), 'G_f': VEC3,
                 'dt_s': Field(float, unit='s', range=(1e-6, 0.1))},
     'g_m_s2': Field(float, unit='m/s^2', range=(0.0, 100.0)),
+    'frequency_max_hz': Field(float, unit='Hz', range=POS, default=0.0,
+                              doc="controller's upper flapping-frequency limit; 0 = the robot's band top"),
 }
+# Named gain sets (config/control.yaml): `gain_set: NAME` selects one; `gain_sets: {NAME: {key: value}}`
+# holds each set as changes on top of the node's base values, which are the paper's (MODEL.md 4), so
+# the set 'paper' is the base itself and needs no entry.
+GAIN_SET_KEYS = {'gain_set': Field(str, default='paper', doc="'paper' (the base values) or a key of gain_sets"),
+                 'gain_sets': Field(dict, default={}, doc='named changes on top of the base values')}
+TRAJECTORY.update(GAIN_SET_KEYS)
 ALLOCATION = {k: Field(float) for k in ('k_pitch', 'k_yaw', 'k_roll', 'rudder_sign')}
 ALLOCATION.update({k: Field(float, unit='rad', range=POS) for k in
                    ('pitch_limit', 'yaw_limit', 'roll_limit', 'rudder_limit', 'bias_limit')})
+ALLOCATION.update({k: Field(int, choices=(0, 2), default=d, doc='body axis (0 X, 2 Z) this actuator answers')
+                   for k, d in (('differential_axis', 2), ('rudder_axis', 0))})
+ALLOCATION.update({k: Field(float, unit='rad', range=(-0.8, 0.8), default=0.0, doc='actuator trim at zero torque')
+                   for k in ('pitch_trim', 'rudder_trim')})
 ATTITUDE = {
     'controller': Field(str, choices=('tau1', 'tau2', 'tau3')),
     'control_period_s': Field(float, unit='s', range=(1e-4, 1.0)),
@@ -67,6 +79,7 @@ ATTITUDE = {
     'k_v': Field(float, range=POS), 'rho_v': Field(float, range=(0.0, 1.0)),
     'allocation': ALLOCATION,
 }
+ATTITUDE.update(GAIN_SET_KEYS)
 SCHEMAS = {'filter_node': FILTER, 'eso_node': ESO, 'reference_node': REFERENCE,
            'trajectory_node': TRAJECTORY, 'attitude_node': ATTITUDE}
 
@@ -77,7 +90,24 @@ def load_node_params(node: str, path=None, overrides: dict | None = None) -> dic
     data = load_config(p, {node: {'ros__parameters': SCHEMAS[node]}}, allow_extra=True)[node]['ros__parameters']
     if overrides:
         data = validate(_deep_merge(data, overrides), SCHEMAS[node], f'{p} (+ overrides)', node)
-    return data
+    return resolve_gain_set(node, data, str(p))
+
+
+def resolve_gain_set(node: str, params: dict, source: str = '<parameters>') -> dict:
+    """The node's parameters with its selected gain set applied (`gain_set` names it; 'paper' = the base
+    values). The set's keys win over the base (and over overrides of the base: to change a key the set
+    defines, override `gain_sets.<set>.<key>` or select `gain_set: paper`). Idempotent."""
+    if 'gain_set' not in SCHEMAS[node]:
+        return params
+    name = params['gain_set']
+    if name == 'paper':
+        return params
+    sets = params.get('gain_sets') or {}
+    if name not in sets:
+        from flap_msgs_py.config import ConfigError
+        raise ConfigError(f"{source}: key '{node}.gain_set': unknown gain set {name!r}. Fix: use 'paper' or one of "
+                          f"{sorted(sets)} (defined under {node}.gain_sets)")
+    return validate(_deep_merge(params, sets[name]), SCHEMAS[node], f'{source} (gain set {name})', node)
 
 
 def load_all(path=None, overrides: dict | None = None) -> dict:
@@ -87,8 +117,9 @@ def load_all(path=None, overrides: dict | None = None) -> dict:
 
 
 def validate_node_params(node: str, params: dict, source: str = '<ros parameters>') -> dict:
-    """Validate a nested parameter dict (e.g. rebuilt from ROS parameters) against the node's schema."""
-    return validate(params, SCHEMAS[node], source, node)
+    """Validate a nested parameter dict (e.g. rebuilt from ROS parameters) against the node's schema,
+    then apply its selected gain set."""
+    return resolve_gain_set(node, validate(params, SCHEMAS[node], source, node), source)
 
 
 def _deep_merge(base: dict, over: dict) -> dict:

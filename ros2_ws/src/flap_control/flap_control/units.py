@@ -307,7 +307,8 @@ class TrajectoryUnit(_TickUnit):
         tr = p['tracker']
         self.tracker = DifferentialTracker(tr['K_wf'], tr['k_Rf'], tr['G_f'], tr['dt_s'])
         self.tracker_dt_ns = int(round(tr['dt_s'] * 1e9))
-        self.thrust = ThrustToFrequency(robot.f_hover_hz, robot.f_min_hz, robot.f_max_hz, robot.g_m_s2)
+        f_max = p['frequency_max_hz'] or robot.f_max_hz       # 0: the robot's band top (trim study)
+        self.thrust = ThrustToFrequency(robot.f_hover_hz, robot.f_min_hz, f_max, robot.g_m_s2)
         self.odom = None
         self.odom_ns = -1
         self.dist = np.zeros(3)
