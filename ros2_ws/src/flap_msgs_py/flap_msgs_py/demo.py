@@ -3,12 +3,13 @@
 config/graphs/closed_loop.yaml through `flap launch`: sim_node (lockstep: the simulator waits for
 each control tick's commands, so the run is deterministic), filter, ESO, reference, trajectory and
 attitude nodes, each its own process, and the recorder. Default: task v_circle (MODEL.md 5: p_d =
-(2 - 2 cos 0.2 pi t, 2 sin 0.2 pi t, 0) from the start point, d_T = [1 0 0]) with u_t1 + tau3 for
-30 s simulated. Afterwards the bag is analysed with the analysis engineer's `analyze_run`
+(2 - 2 cos 0.2 pi t, 2 sin 0.2 pi t, 0) from the start point, d_T = [1 0 0]) with u_t2 + tau1 for
+30 s simulated: with control.yaml's default gain set (xwing_sim) that pair keeps the simulated X-wing
+up longest (README flap_control "What flies"); the paper's proposed u_t1 + tau3 are a flag away. Afterwards the bag is analysed with the analysis engineer's `analyze_run`
 (flap_control.analysis: metrics over the steady-state window + plots + report) and the tracking
 metrics and the paths of the log and plots are printed.
 
-    flap demo [--task v_circle] [--duration 30] [--attitude-controller tau3] [--trajectory-controller u_t1]
+    flap demo [--task v_circle] [--duration 30] [--attitude-controller tau1] [--trajectory-controller u_t2]
               [--pacing lockstep] [--out runs/demo_<UTC time>]
 """
 from __future__ import annotations
@@ -23,8 +24,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='flap demo', description=__doc__.split('\n\n')[0])
     ap.add_argument('--task', default='v_circle', help='config/tasks.yaml task')
     ap.add_argument('--duration', type=float, default=30.0, help='simulated seconds')
-    ap.add_argument('--attitude-controller', default='tau3')
-    ap.add_argument('--trajectory-controller', default='u_t1')
+    ap.add_argument('--attitude-controller', default='tau1')
+    ap.add_argument('--trajectory-controller', default='u_t2')
     ap.add_argument('--pacing', default='lockstep', choices=('lockstep', 'realtime', 'free'))
     ap.add_argument('--out', default=None, help='bag folder (default runs/demo_<UTC time>)')
     ap.add_argument('--timeout', type=float, default=1800.0, help='s of wall time before the run is stopped')
