@@ -98,13 +98,41 @@ def test_embedded_closed_loop_runs_every_controller_and_reports_loss():
         assert len(o.series['t_s']) >= 50 * o.sim_time_s
 
 
-@pytest.mark.skip(reason='not yet met: with the paper gains the simulated X-wing loses its attitude within '
-                         '~1-2 s (roll: the rudder makes ~0.24 mN m per 0.3 rad at f_hover against several mN m '
-                         'of flapping-induced roll/yaw disturbance; see README flap_control "status"), so it '
-                         'cannot hold 1.5 m for 10 s yet. Enable once the simulated robot is controllable.')
+@pytest.mark.skip(reason='not yet met (measured 2026-12-13, gain set xwing_sim, tau1 + u_t2, 10 s): 4 of 6 '
+                         'seeds stay up 10 s but |e_p| after 3 s is 1.3-3.7 m max, 1.0-1.9 m RMS (target < 0.3 m): the '
+                         'robot sags 0.4-0.8 m because free-flight thrust at the 19 Hz cap barely equals the weight '
+                         '(body recoil: 0.22-0.24 N vs 0.27-0.42 N held at 14-18 Hz) and above ~19.5 Hz the nose-down '
+                         'pitch and stroke rocking overpower the biases; it drifts ~1 m sideways while yawing slowly. '
+                         'tau3/u_t1 (the paper pair) land within ~2-4 s. See README flap_control "What flies".')
 def test_embedded_closed_loop_hovers_at_start_point():
     from flap_control.bench import RunSpec, run_one
-    o = run_one(RunSpec('hover', 'position', 'tau3', 'u_t1', duration_s=10.0))
+    o = run_one(RunSpec('hover', 'position', 'tau1', 'u_t2', duration_s=10.0))
     assert o.finished, o.end_detail
     t, err = o.series['t_s'], o.series['err']
     assert np.all(err[t > 3.0] < 0.3), float(err[t > 3.0].max())
+
+
+def test_xwing_sim_gain_set_keeps_the_robot_up_longer_than_the_paper_set():
+    """The shipped gain set (xwing_sim) is why the closed loop stays in the air: tau1 + u_t2 hovering
+    from 1.5 m, three seeds, 6 s each, total time before ground contact vs the paper's set (measured:
+    18 s vs 3.6 s)."""
+    from flap_control.bench import RunSpec, TickRecorder
+    from flap_control.stack import ControlStack
+    from flap_sim.runner import run_scenario
+    from flap_sim.simulator import Simulator
+
+    def flown(seed: int, gain_set: str | None) -> float:
+        spec = RunSpec('hover', 'position', 'tau1', 'u_t2', duration_s=6.0, seed=seed)
+        sim = Simulator(scenario=spec.scenario())
+        ov = None if gain_set is None else {'attitude_node': {'gain_set': gain_set},
+                                            'trajectory_node': {'gain_set': gain_set}}
+        stack = ControlStack.from_config(task='hover', attitude_controller='tau1', trajectory_controller='u_t2',
+                                         robot=sim.robot.source, overrides=ov)
+        res = run_scenario(sim.scenario, simulator=sim, controller=TickRecorder(stack, sim), log=lambda s: None)
+        return res.sim_time_s
+
+    sim_t = [flown(s, None) for s in (1, 2, 3)]
+    paper_t = [flown(s, 'paper') for s in (1, 2, 3)]
+    print('time in the air (s): xwing_sim', sim_t, 'paper', paper_t)
+    assert sum(sim_t) > 2.0 * sum(paper_t), (sim_t, paper_t)
+    assert min(sim_t) > max(paper_t), (sim_t, paper_t)
