@@ -50,6 +50,11 @@ def test_sweep_with_the_real_runner(spec_file, tmp_path, capsys):
     assert main([str(spec_file), '--out', str(out), '--workers', '2', '--limit', '2', '--no-progress',
                  '--keep-bags']) == 0
     assert last_line(capsys)[:2] == (2, 1)
+    # Run 0 alone, in this process, reproduces its recorded row (right away: the configs it reads
+    # are shared files of a working tree).
+    assert main([str(spec_file), '--out', str(out), '--only', '0']) == 0
+    runs, failed, text = last_line(capsys)
+    assert (runs, failed) == (1, 0) and 'matches the recorded row' in text, [t for t in text if 'recorded' in t]
     assert main([str(spec_file), '--out', str(out), '--workers', '2', '--resume', '--no-progress',
                  '--keep-bags']) == 0
     runs, failed, text = last_line(capsys)
@@ -72,10 +77,6 @@ def test_sweep_with_the_real_runner(spec_file, tmp_path, capsys):
         'psi_max_vs_attitude_controller.png', 'psi_max_vs_start.position_2.png', 'heatmap_psi_max.png',
         'psi_rms_vs_attitude_controller.png', 'psi_rms_vs_start.position_2.png', 'heatmap_psi_rms.png',
         'ok_fraction_vs_attitude_controller.png', 'ok_fraction_vs_start.position_2.png'])
-    # Run 0 alone, in this process, reproduces its recorded row.
-    assert main([str(spec_file), '--out', str(out), '--only', '0']) == 0
-    runs, failed, text = last_line(capsys)
-    assert (runs, failed) == (1, 0) and 'matches the recorded row' in text
 
 
 @pytest.mark.slow  # two pools of simulator processes; the Dask machinery itself is in test_sweep_machinery.py
