@@ -64,13 +64,17 @@ trajectory_node:
       dt_s: 0.001                   # s, 1 kHz
     g_m_s2: 9.81
     frequency_max_hz: 0.0           # Hz, controller's top frequency; 0 = the robot's band top (trim study)
+    # Default: the paper's values ('paper'). With the simulator's converged integration (8 substeps,
+    # config/robot.yaml) they hover the simulated X-wing (tau1 + u_t2: |e_p| RMS 0.18-0.20 m after 4 s,
+    # seeds 1-3). 'xwing_sim' below was found while the simulator ran 4 substeps, which was not
+    # converged in free flight (thrust 0.80 of held); kept for comparison only, not the default.
     # Gain sets (flap_control.params.resolve_gain_set): the values above are the paper's ('paper');
     # a set lists only what it changes. 'xwing_sim' is for the shipped simulated X-wing (measured in
     # free flight, README flap_control "What flies"): the trim study's band top (f_hover + 4 =
     # 18.1 Hz, thrust = weight with the body HELD) is too low in free flight, where the body's recoil
     # takes ~40 % of the thrust (cycle-mean thrust 0.22-0.24 N < weight 0.265 N at 14-18 Hz, held:
     # 0.27-0.42 N); ~19 Hz lifts it and attitude is lost above ~19.5 Hz (stroke rocking), so 19 Hz.
-    gain_set: xwing_sim
+    gain_set: paper
     gain_sets:
       xwing_sim:
         frequency_max_hz: 19.0
@@ -110,6 +114,9 @@ attitude_node:
       rudder_axis: 0                # body axis the rudder serves (paper: 0 = X, roll)
       pitch_trim: 0.0               # rad, both biases at zero torque
       rudder_trim: 0.0              # rad, rudder at zero torque
+    # Default 'paper' (see trajectory_node): with the converged simulator the paper's axes and gains
+    # fly (hover test in tests/control). 'xwing_sim' was measured at 4 substeps (unconverged free
+    # flight) and is kept for comparison only.
     # Gain sets (see trajectory_node): the values above are the paper's ('paper'). 'xwing_sim' keeps
     # the paper's controller gains and changes only the allocation, for the simulated X-wing as
     # measured in FREE flight (README flap_control "What flies"; tests/control/test_control_closed_loop.py):
@@ -122,7 +129,7 @@ attitude_node:
     #    +-5..10 rad/s at the flapping frequency and the biases saturate on it (servo slew pi/3 per
     #    0.1 s); 1/20 (pitch) and 1/40 (roll, yaw) of the paper's allocation gains fly 10 s with tau1
     #    (larger scales or tau2/tau3's extra terms lose the attitude within 1-4 s).
-    gain_set: xwing_sim
+    gain_set: paper
     gain_sets:
       xwing_sim:
         allocation: {differential_axis: 0, rudder_axis: 2, k_pitch: 0.05, k_yaw: 0.0075, k_roll: 0.0125}

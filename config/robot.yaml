@@ -16,7 +16,14 @@ robot:
     # (wing inertia 1.6e-6 kg m^2 about the leading edge) coupled explicitly to the blade-element
     # forces goes unstable at one 1 ms step above ~12 Hz (pitch overruns the stoppers, forces of
     # ~10 N); at 0.25 ms it stays within its stoppers and symmetric (checked at 19 Hz).
-    substeps: 4
+    # In free flight 0.25 ms is not enough: the body's own rocking (wing momentum along X, from the
+    # proto's 150 deg spar geometry) couples back through the explicit aerodynamics and at 4 substeps
+    # inflates the wings' X force 4x (std 0.71 N vs 0.18 N held) and cuts the mean thrust to 0.80 of
+    # the held value at 14.1 Hz. Measured free/held thrust ratio at 14.1 Hz, zero bias, over cycles 2-8
+    # of an open-loop start: 4 substeps 0.80, 6: 0.95, 8: 0.965, 12..32: 0.96; held thrust 0.264 /
+    # 0.271 / 0.281 / 0.286 N at 4 / 8 / 16 / 32 (first-order convergence). 8 is the cheapest count at
+    # which free flight agrees with 16..32 (about 1.5-2x the wall time of 4).
+    substeps: 8
     integrator: implicitfast       # the stiff crank servo's damping is integrated implicitly
     gravity: [0.0, 0.0, -9.81]     # m/s^2, world ENU
   multibody:
@@ -163,8 +170,8 @@ robot:
   # IMU at the torso origin (body frame = IMU frame, contract FRAME_IMU).
   imu_site: {body: torso, pos: [0.0, 0.0, 0.0]}
   flight:
-    # Found by the trim study (flap study trim --robot xwing --strip-velocity strip_point, 2026-12-13T15:20Z): mean thrust = weight
+    # Found by the trim study (flap study trim --robot xwing --strip-velocity strip_point, 2026-12-13T16:01Z): mean thrust = weight
     # (0.264723 N) at zero bias, body fixed, strip velocity strip_point.
     # Band = f_hover - 2 .. f_hover + 4 Hz (MODEL.md section 1).
-    f_hover: 14.102 Hz
-    frequency_band: [12.102, 18.102]     # Hz
+    f_hover: 13.927 Hz
+    frequency_band: [11.927, 17.927]     # Hz

@@ -269,24 +269,26 @@ def test_allocation_gains_signs_and_limits_from_config():
     assert out['wing_bias_left'] == pytest.approx(0.7 - 0.3) and out['wing_bias_right'] == pytest.approx(math.pi / 4)
 
 
-def test_gain_sets_paper_base_and_xwing_sim_allocation():
-    """control.yaml keeps the paper's values as the base ('paper'); the default set for the shipped
-    robot changes only the allocation (axes and scale, measured in free flight) and the top frequency."""
-    paper, sim = load_all(overrides=PAPER), load_all()
-    assert sim['attitude_node']['gain_set'] == 'xwing_sim'
+def test_gain_sets_paper_default_and_xwing_sim_allocation():
+    """control.yaml keeps the paper's values as the base and the default ('paper', which flies the
+    converged simulator); the 'xwing_sim' comparison set changes only the allocation (axes and scale)
+    and the top frequency."""
+    default = load_all()
+    sim = load_all(overrides={'attitude_node': {'gain_set': 'xwing_sim'}, 'trajectory_node': {'gain_set': 'xwing_sim'}})
+    assert default['attitude_node']['gain_set'] == 'paper' == default['trajectory_node']['gain_set']
     for k in ('k_R', 'k_Omega', 'delta_b', 'k_v', 'c'):                         # controller gains untouched
-        assert sim['attitude_node'][k] == paper['attitude_node'][k]
-    assert (paper['attitude_node']['k_R'], paper['attitude_node']['k_Omega']) == (2.0, 0.2)
-    gp, gs = allocation_gains(paper['attitude_node']), allocation_gains(sim['attitude_node'])
+        assert sim['attitude_node'][k] == default['attitude_node'][k]
+    assert (default['attitude_node']['k_R'], default['attitude_node']['k_Omega']) == (2.0, 0.2)
+    gp, gs = allocation_gains(default['attitude_node']), allocation_gains(sim['attitude_node'])
     assert (gp.differential_axis, gp.rudder_axis, gp.k_yaw, gp.k_roll) == (2, 0, 0.3, -0.5)
     assert (gs.differential_axis, gs.rudder_axis) == (0, 2) and gs.k_roll > 0 and gs.k_yaw > 0
     assert 0 < gs.k_pitch < gp.k_pitch
-    assert paper['trajectory_node']['frequency_max_hz'] == 0.0
+    assert default['trajectory_node']['frequency_max_hz'] == 0.0
     assert sim['trajectory_node']['frequency_max_hz'] > 0.0
     a = Allocation(gs)
-    out = a([1.0, 0.0, 0.0])                       # +X torque -> right bias above left (rolls +X in free flight)
+    out = a([1.0, 0.0, 0.0])                       # xwing_sim: +X torque -> right bias above left
     assert out['wing_bias_right'] > out['wing_bias_left'] and out['rudder'] == 0.0
-    out = a([0.0, 0.0, 1.0])                       # +Z torque -> positive rudder (yaws +Z in free flight)
+    out = a([0.0, 0.0, 1.0])                       # xwing_sim: +Z torque -> positive rudder
     assert out['rudder'] > 0 and out['wing_bias_left'] == out['wing_bias_right'] == 0.0
 
 
@@ -295,7 +297,8 @@ def test_gain_set_errors_name_the_key_and_the_fix():
     with pytest.raises(ConfigError, match=r"gain_set.*unknown gain set 'nope'.*xwing_sim"):
         load_all(overrides={'attitude_node': {'gain_set': 'nope'}})
     with pytest.raises(ConfigError, match='k_pich'):
-        load_all(overrides={'attitude_node': {'gain_sets': {'xwing_sim': {'allocation': {'k_pich': 1.0}}}}})
+        load_all(overrides={'attitude_node': {'gain_set': 'xwing_sim',
+                                               'gain_sets': {'xwing_sim': {'allocation': {'k_pich': 1.0}}}}})
     with pytest.raises(ValueError, match='differential_axis'):
         AllocationGains(differential_axis=0, rudder_axis=0)
 
