@@ -4,8 +4,10 @@ config/graphs/closed_loop.yaml through `flap launch`: sim_node (lockstep: the si
 each control tick's commands, so the run is deterministic), filter, ESO, reference, trajectory and
 attitude nodes, each its own process, and the recorder. Default: task v_circle (MODEL.md 5: p_d =
 (2 - 2 cos 0.2 pi t, 2 sin 0.2 pi t, 0) from the start point, d_T = [1 0 0]) with u_t2 + tau1 for
-30 s simulated: with control.yaml's default gain set (xwing_sim) that pair keeps the simulated X-wing
-up longest (README flap_control "What flies"); the paper's proposed u_t1 + tau3 are a flag away. Afterwards the bag is analysed with the analysis engineer's `analyze_run`
+30 s simulated, with control.yaml's default (paper) gains: the pair that hovers the simulated X-wing
+(README flap_control); the paper's proposed u_t1 + tau3 are a flag away. The exit code is 0 when the
+run and its analysis completed, whether or not the robot stayed up; a lost robot is printed as the
+run's result (end reason and time), not hidden. Afterwards the bag is analysed with the analysis engineer's `analyze_run`
 (flap_control.analysis: metrics over the steady-state window + plots + report) and the tracking
 metrics and the paths of the log and plots are printed.
 
@@ -70,7 +72,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f'  {key:<12} {"n/a" if v is None else f"{v:.4f}"} {unit}')
     print(f'\nlog:   {out}  (open {out.name}.mcap in Foxglove, or `flap analyze {out}`)')
     print(f'plots: {analysis["out_dir"]}' + (f'  (report {analysis["report"]["html"]})' if analysis.get('report') else ''))
-    return 0 if res['exit_code'] == 0 else 1
+    if res['exit_code'] == 0:
+        print(f'\nresult: flew the full {args.duration:g} s')
+    else:
+        print(f'\nresult: the robot was LOST after {res["sim_time_s"]:.2f} s of {args.duration:g} s '
+              f'(sim_node ended the run: ground contact or runaway; see its log above)')
+    return 0
 
 
 if __name__ == '__main__':
