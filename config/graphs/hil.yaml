@@ -22,8 +22,8 @@ graph:
     duration_s: 5.0             # s
     pacing: realtime            # the bridge's TX loop and timeouts run on wall time
     task: hover                 # config/tasks.yaml
-    attitude_controller: tau3
-    trajectory_controller: u_t1
+    attitude_controller: tau1   # the pair that hovers the simulated X-wing (README flap_control)
+    trajectory_controller: u_t2
     use_rate_filter: true
     robot: default
     protocol: multiprotocol     # multiprotocol | sbus | crsf
