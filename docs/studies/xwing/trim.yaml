@@ -1,11 +1,11 @@
 trim:
-  f_hover: 14.102
+  f_hover: 13.927
   frequency_band:
-  - 12.102
-  - 18.102
+  - 11.927
+  - 17.927
   band_below: 2.0
   band_above: 4.0
   weight: 0.264723
   strip_velocity: strip_point
   found_by: flap study trim --robot xwing --strip-velocity strip_point
-  date_utc: 2026-12-13T15:32Z
+  date_utc: 2026-12-13T16:32Z
