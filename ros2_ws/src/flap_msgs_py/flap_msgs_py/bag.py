@@ -561,6 +561,7 @@ class BagReader:
         self.truncated = False
         self._topics: dict[str, TopicInfo] | None = None
         self.profile: str | None = None
+        self._classes: dict[str, Any] = {}      # type name -> installed message class
 
     # -- low level: records in file order, stopping at an incomplete tail
     def _records(self):
@@ -648,19 +649,22 @@ class BagReader:
             elif isinstance(rec, Schema):
                 types[rec.id] = rec.name
 
+    def decode(self, topic: str, type_name: str, t_ns: int, data: bytes) -> Any:
+        """One raw message (as raw_messages yields it) decoded into its installed rclpy class; a
+        message that does not decode is a BagError naming the file, topic and time."""
+        from rclpy.serialization import deserialize_message
+        cls = self._classes.get(type_name)
+        if cls is None:
+            cls = self._classes[type_name] = message_class(type_name)
+        try:
+            return deserialize_message(data, cls)
+        except Exception as exc:
+            raise BagError(f'{self.path}: topic {topic} at {t_ns} ns: cannot decode as {type_name}: {exc}') from None
+
     def messages(self, topics: Iterable[str] | str | None = None) -> Iterator[tuple[str, int, Any]]:
         """(topic, log time ns, message) with the message decoded into its installed rclpy class."""
-        from rclpy.serialization import deserialize_message
-        classes: dict[str, Any] = {}
         for topic, type_name, t_ns, data in self.raw_messages(topics):
-            cls = classes.get(type_name)
-            if cls is None:
-                cls = classes[type_name] = message_class(type_name)
-            try:
-                msg = deserialize_message(data, cls)
-            except Exception as exc:
-                raise BagError(f'{self.path}: topic {topic} at {t_ns} ns: cannot decode as {type_name}: {exc}') from None
-            yield topic, t_ns, msg
+            yield topic, t_ns, self.decode(topic, type_name, t_ns, data)
 
     def count(self, topics: Iterable[str] | str | None = None) -> dict[str, int]:
         """{topic: number of readable messages} by reading the file."""

@@ -45,10 +45,8 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
                trajectory_controller: str | None = None, robot=None, label: str | None = None,
                tick_on: str | None = None) -> dict:
     """Replay one bag; returns the comparison dict (also saved as replay.json in out_dir)."""
-    from rclpy.serialization import deserialize_message
-
     from flap_control.stack import ControlStack
-    from flap_msgs_py.bag import BagWriter, message_class, open_bag
+    from flap_msgs_py.bag import BagWriter, open_bag
 
     from .runlog import IMPORT_REPORT
 
@@ -70,7 +68,6 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
                                      trajectory_controller=trajectory_controller, robot=robot, **kw)
     out_dir = Path(out_dir) if out_dir is not None else src.parent / f'replay_{label}'
     types = reader.topics()
-    classes: dict = {}
     replayed: list = []      # (t_ns, topic, msg)
     skipped_dupes = 0
     last_stamp: dict = {}
@@ -87,8 +84,7 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
             bag.write_serialized(topic, type_name, data, t_ns)
             if topic not in (C.IMU.name, C.POSE.name) and not (mode == 'attitude' and topic == C.SETPOINT_ATTITUDE.name):
                 continue
-            cls = classes.get(type_name) or classes.setdefault(type_name, message_class(type_name))
-            msg = deserialize_message(data, cls)
+            msg = reader.decode(topic, type_name, t_ns, data)
             if mode == 'attitude':
                 st = _stamp_ns(msg)
                 if last_stamp.get(topic) == st:

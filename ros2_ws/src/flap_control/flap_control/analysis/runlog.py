@@ -108,10 +108,6 @@ def load_run(path) -> RunData:
         acc[name][0].append(t_ns)
         acc[name][1].append(row)
 
-    from rclpy.serialization import deserialize_message
-
-    from flap_msgs_py.bag import BagError, message_class
-    classes: dict = {}
     for topic, type_name, t_ns, data in reader.raw_messages():
         t_ns = int(t_ns)
         if t0 is None or t_ns < t0:
@@ -119,11 +115,7 @@ def load_run(path) -> RunData:
         times.setdefault(topic, []).append(t_ns)
         if topic not in DECODED_TOPICS:      # only counted (rates); per-strip clouds: read_elements
             continue
-        cls = classes.get(type_name) or classes.setdefault(type_name, message_class(type_name))
-        try:
-            msg = deserialize_message(data, cls)
-        except Exception as exc:  # noqa: BLE001 - rclpy raises several types
-            raise BagError(f'{mcap_path}: topic {topic} at {t_ns} ns: cannot decode as {type_name}: {exc}') from None
+        msg = reader.decode(topic, type_name, t_ns, data)
         if topic == C.POSE.name:
             p = msg.pose.position
             add('pose', t_ns, (p.x, p.y, p.z) + tuple(quaternion_msg_to_rot(msg.pose.orientation).ravel()))
