@@ -64,20 +64,12 @@ trajectory_node:
       dt_s: 0.001                   # s, 1 kHz
     g_m_s2: 9.81
     frequency_max_hz: 0.0           # Hz, controller's top frequency; 0 = the robot's band top (trim study)
-    # Default: the paper's values ('paper'). With the simulator's converged integration (8 substeps,
-    # config/robot.yaml) they hover the simulated X-wing (tau1 + u_t2: |e_p| RMS 0.18-0.20 m after 4 s,
-    # seeds 1-3). 'xwing_sim' below was found while the simulator ran 4 substeps, which was not
-    # converged in free flight (thrust 0.80 of held); kept for comparison only, not the default.
     # Gain sets (flap_control.params.resolve_gain_set): the values above are the paper's ('paper');
-    # a set lists only what it changes. 'xwing_sim' is for the shipped simulated X-wing (measured in
-    # free flight, README flap_control "What flies"): the trim study's band top (f_hover + 4 =
-    # 18.1 Hz, thrust = weight with the body HELD) is too low in free flight, where the body's recoil
-    # takes ~40 % of the thrust (cycle-mean thrust 0.22-0.24 N < weight 0.265 N at 14-18 Hz, held:
-    # 0.27-0.42 N); ~19 Hz lifts it and attitude is lost above ~19.5 Hz (stroke rocking), so 19 Hz.
-    gain_set: paper
+    # a set lists only what it changes. The default 'xwing_sim' (see attitude_node) changes only the
+    # attitude node's allocation; the trajectory laws keep the paper's gains in both sets.
+    gain_set: xwing_sim
     gain_sets:
-      xwing_sim:
-        frequency_max_hz: 19.0
+      xwing_sim: {}
 attitude_node:
   ros__parameters:
     controller: tau3                # tau1 | tau2 | tau3 (MODEL.md 4.3)
@@ -114,22 +106,21 @@ attitude_node:
       rudder_axis: 0                # body axis the rudder serves (paper: 0 = X, roll)
       pitch_trim: 0.0               # rad, both biases at zero torque
       rudder_trim: 0.0              # rad, rudder at zero torque
-    # Default 'paper' (see trajectory_node): with the converged simulator the paper's axes and gains
-    # fly (hover test in tests/control). 'xwing_sim' was measured at 4 substeps (unconverged free
-    # flight) and is kept for comparison only.
-    # Gain sets (see trajectory_node): the values above are the paper's ('paper'). 'xwing_sim' keeps
-    # the paper's controller gains and changes only the allocation, for the simulated X-wing as
-    # measured in FREE flight (README flap_control "What flies"; tests/control/test_control_closed_loop.py):
-    #  * axes: a left/right bias difference rolls the free robot about body X (right - left = +0.2 rad:
-    #    +0.22 rad about X after 71 ms, ~0 about Z) and the rudder yaws it about Z (+0.3 rad: +0.17 rad
-    #    about Z, -0.07 about X), the reverse of the paper's allocation (the held-body mean aero moments,
-    #    +12.8 mN m about Z for the difference and -0.49 mN m about X for the rudder, do not predict
-    #    the free response); so differential_axis 0, rudder_axis 2 and k_roll > 0 (rudder + -> +Z).
-    #  * scale: with the paper's k_R 2, k_Omega 0.2 and allocation gains 1, 0.3, 0.5 the body rocks
-    #    +-5..10 rad/s at the flapping frequency and the biases saturate on it (servo slew pi/3 per
-    #    0.1 s); 1/20 (pitch) and 1/40 (roll, yaw) of the paper's allocation gains fly 10 s with tau1
-    #    (larger scales or tau2/tau3's extra terms lose the attitude within 1-4 s).
-    gain_set: paper
+    # Gain sets: the values above are the paper's ('paper', MODEL.md 4.3 and 4.7). The default
+    # 'xwing_sim' keeps every controller gain and the paper's axes and limits, and scales the pitch and
+    # yaw allocation gains down (k_pitch 1 -> 0.25, k_yaw 0.3 -> 0.05; roll -0.5 kept). Why, measured
+    # on the simulated X-wing (README flap_control "Allocation gains"): with the paper's gains the
+    # wing biases run a limit cycle, bang-bang between about +-0.79 rad at 5-7 Hz (tau1 + u_t2 hover:
+    # bias std 0.57 rad, 93 % of its power at 3-10 Hz): the loop gain is too high for this plant and
+    # only the bias limits and the servo slew (pi/3 per 0.1 s) bound the oscillation (with a 10x faster
+    # servo the paper set loses the robot in 1.4 s). tau1 + u_t2 still hovers through the limit cycle,
+    # tau3 + u_t1 and tau1 + u_t1 do not (lost after 3.8-4.4 s). With this set the bias std falls to
+    # 0.03-0.07 rad and tau3 + u_t1 hovers (|e_p| RMS 0.009 m after 4 s) and flies the 30 s ventral
+    # circle (|e_p| RMS 0.17 m). Grid behind the choice (tau3 + u_t1, seeds 1-2): hover flies for
+    # k_pitch 0.12..0.4, k_yaw 0.05..0.2, k_roll -0.1..-0.35 except high k_yaw with low |k_roll|; the
+    # ventral circle flies for k_pitch 0.2..0.3 with k_roll -0.35 or -0.5 and loses the robot at 0.12
+    # and 0.4. Select the paper's with gain_set: paper.
+    gain_set: xwing_sim
     gain_sets:
       xwing_sim:
-        allocation: {differential_axis: 0, rudder_axis: 2, k_pitch: 0.05, k_yaw: 0.0075, k_roll: 0.0125}
+        allocation: {k_pitch: 0.25, k_yaw: 0.05}

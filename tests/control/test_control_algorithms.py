@@ -269,27 +269,24 @@ def test_allocation_gains_signs_and_limits_from_config():
     assert out['wing_bias_left'] == pytest.approx(0.7 - 0.3) and out['wing_bias_right'] == pytest.approx(math.pi / 4)
 
 
-def test_gain_sets_paper_default_and_xwing_sim_allocation():
-    """control.yaml keeps the paper's values as the base and the default ('paper', which flies the
-    converged simulator); the 'xwing_sim' comparison set changes only the allocation (axes and scale)
-    and the top frequency."""
+def test_gain_sets_paper_base_and_xwing_sim_default():
+    """control.yaml keeps the paper's values as the base (gain set 'paper'); the default 'xwing_sim'
+    keeps every controller gain, the paper's axes, limits and roll gain, and only scales the pitch
+    and yaw allocation gains down (the measured limit cycle, config/control.yaml)."""
     default = load_all()
-    sim = load_all(overrides={'attitude_node': {'gain_set': 'xwing_sim'}, 'trajectory_node': {'gain_set': 'xwing_sim'}})
-    assert default['attitude_node']['gain_set'] == 'paper' == default['trajectory_node']['gain_set']
-    for k in ('k_R', 'k_Omega', 'delta_b', 'k_v', 'c'):                         # controller gains untouched
-        assert sim['attitude_node'][k] == default['attitude_node'][k]
-    assert (default['attitude_node']['k_R'], default['attitude_node']['k_Omega']) == (2.0, 0.2)
-    gp, gs = allocation_gains(default['attitude_node']), allocation_gains(sim['attitude_node'])
-    assert (gp.differential_axis, gp.rudder_axis, gp.k_yaw, gp.k_roll) == (2, 0, 0.3, -0.5)
-    assert (gs.differential_axis, gs.rudder_axis) == (0, 2) and gs.k_roll > 0 and gs.k_yaw > 0
-    assert 0 < gs.k_pitch < gp.k_pitch
-    assert default['trajectory_node']['frequency_max_hz'] == 0.0
-    assert sim['trajectory_node']['frequency_max_hz'] > 0.0
-    a = Allocation(gs)
-    out = a([1.0, 0.0, 0.0])                       # xwing_sim: +X torque -> right bias above left
-    assert out['wing_bias_right'] > out['wing_bias_left'] and out['rudder'] == 0.0
-    out = a([0.0, 0.0, 1.0])                       # xwing_sim: +Z torque -> positive rudder
-    assert out['rudder'] > 0 and out['wing_bias_left'] == out['wing_bias_right'] == 0.0
+    paper = load_all(overrides={'attitude_node': {'gain_set': 'paper'}, 'trajectory_node': {'gain_set': 'paper'}})
+    assert default['attitude_node']['gain_set'] == 'xwing_sim' == default['trajectory_node']['gain_set']
+    for k in ('k_R', 'k_Omega', 'delta_b', 'k_v', 'c', 'rho_v', 'eps'):          # controller gains untouched
+        assert default['attitude_node'][k] == paper['attitude_node'][k]
+    assert (paper['attitude_node']['k_R'], paper['attitude_node']['k_Omega']) == (2.0, 0.2)
+    assert default['trajectory_node'] == {**paper['trajectory_node'], 'gain_set': 'xwing_sim'}
+    gp, gs = allocation_gains(paper['attitude_node']), allocation_gains(default['attitude_node'])
+    assert (gp.differential_axis, gp.rudder_axis, gp.k_pitch, gp.k_yaw, gp.k_roll) == (2, 0, 1.0, 0.3, -0.5)
+    assert (gs.differential_axis, gs.rudder_axis, gs.k_roll) == (2, 0, -0.5)
+    assert 0 < gs.k_pitch < gp.k_pitch and 0 < gs.k_yaw < gp.k_yaw
+    assert (gs.pitch_limit, gs.yaw_limit, gs.bias_limit) == (gp.pitch_limit, gp.yaw_limit, gp.bias_limit)
+    out = Allocation(gs)([0.0, 1.0, 0.0])          # +Y torque -> both biases dorsal, equal
+    assert out['wing_bias_left'] == out['wing_bias_right'] == gs.k_pitch and out['rudder'] == 0.0
 
 
 def test_gain_set_errors_name_the_key_and_the_fix():

@@ -56,7 +56,7 @@ def _rotvec(R: np.ndarray) -> np.ndarray:
 
 
 def test_allocation_signs_in_simulation():
-    """The shipped allocation (config/control.yaml, default gain set 'paper': difference -> Z yaw,
+    """The shipped allocation (config/control.yaml, default gain set 'xwing_sim': difference -> Z yaw,
     rudder -> X roll) turns the free robot the right way about each body axis (MODEL.md 4.7: 'a
     positive pitch torque command must pitch the robot positively about body Y'): a torque command +tau
     vs -tau about axis i, held from the start, leaves the body rotated more positively about i after two
@@ -100,14 +100,38 @@ def test_embedded_closed_loop_runs_every_controller_and_reports_loss():
 
 
 @pytest.mark.slow
-def test_embedded_closed_loop_hovers_at_start_point():
-    from flap_control.bench import RunSpec, run_one
+@pytest.mark.parametrize('attitude, trajectory, rms_bound', [('tau3', 'u_t1', 0.05), ('tau1', 'u_t2', 0.3)])
+def test_embedded_closed_loop_hovers_at_start_point(attitude, trajectory, rms_bound):
     """MODEL.md / issue 5: the embedded closed loop hovers at 1.5 m for 10 s with position error below
-    0.3 m after settling (here: RMS of |e_p| over t > 4 s; measured seeds 1-3: RMS 0.18-0.20 m, max
-    0.29-0.32 m, Psi RMS 0.02), with the default (paper) gains and the converged simulator."""
-    o = run_one(RunSpec('hover', 'position', 'tau1', 'u_t2', duration_s=10.0))
+    0.3 m after settling (t > 4 s), with the default gains (set 'xwing_sim'). Measured, seeds 1-3: the
+    proposed tau3 + u_t1 |e_p| RMS 0.0085-0.0087 m, max 0.017-0.019 m; tau1 + u_t2 (no disturbance
+    feed-forward, so it sags under the thrust-to-frequency model error) RMS 0.248 m, max 0.26 m."""
+    from flap_control.bench import RunSpec, run_one
+    o = run_one(RunSpec('hover', 'position', attitude, trajectory, duration_s=10.0))
     assert o.finished, o.end_detail
     t, err = o.series['t_s'], o.series['err']
     settled = err[t > 4.0]
-    assert float(np.sqrt(np.mean(settled ** 2))) < 0.3, settled
-    assert float(settled.max()) < 0.45, float(settled.max())
+    assert float(settled.max()) < 0.3, float(settled.max())
+    assert float(np.sqrt(np.mean(settled ** 2))) < rms_bound, settled
+
+
+def test_paper_allocation_runs_a_bias_limit_cycle_the_default_does_not():
+    """Why the default gain set scales the allocation (config/control.yaml attitude_node): with the
+    paper's allocation gains the wing biases swing bang-bang at 5-7 Hz while tau1 + u_t2 hovers
+    (measured bias std 0.57 rad over t > 1 s), with 'xwing_sim' they stay nearly still (0.03-0.07)."""
+    from flap_control.bench import RunSpec, TickRecorder
+    from flap_control.stack import ControlStack
+    from flap_sim.runner import run_scenario
+    from flap_sim.simulator import Simulator
+    std = {}
+    for name in ('paper', 'xwing_sim'):
+        spec = RunSpec('hover', 'position', 'tau1', 'u_t2', duration_s=3.0)
+        sim = Simulator(scenario=spec.scenario())
+        stack = ControlStack.from_config(task='hover', attitude_controller='tau1', trajectory_controller='u_t2',
+                                         robot=sim.robot.source, overrides={'attitude_node': {'gain_set': name}})
+        rec = TickRecorder(stack, sim)
+        res = run_scenario(sim.scenario, simulator=sim, controller=rec, out_dir=None, log=lambda s: None)
+        assert res.success, (name, res.end_reason)
+        a = rec.arrays()
+        std[name] = float(a['cmd'][a['t_s'] > 1.0, :2].std(axis=0).max())
+    assert std['paper'] > 0.3 > 0.15 > std['xwing_sim'], std
