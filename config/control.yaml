@@ -85,6 +85,14 @@ attitude_node:
     k_J: 0.1
     sigma: 20.0
     J0: 1.0e-4                      # kg m^2, Jbar(0) = J0 I
+    # tau2 projection (not in MODEL.md 4.3; flap_control/attitude.py): after each step Jbar's eigenvalues
+    # are clipped to [J_min, J_max]. Without it the law drives Jbar indefinite (negative eigenvalue
+    # after 0.3 s) and to 0.7..4.6 kg m^2, the term Omega x Jbar Omega reaches |tau| ~ 400 and the
+    # robot falls. J_min ~ 1/10 of the body's smallest principal inertia (9.3e-6, robot.yaml) keeps it
+    # positive definite; J_max = 10 J0 (~50x the largest, 2.0e-5) bounds |Omega x Jbar Omega| to 0.1 at
+    # 10 rad/s. Hover (u_t2, seeds 1-3) flies 10 s with these.
+    J_min: 1.0e-6                   # kg m^2, smallest eigenvalue of Jbar
+    J_max: 1.0e-3                   # kg m^2, largest eigenvalue of Jbar
     k_v: 0.15
     rho_v: 0.5
     allocation:                     # MODEL.md 4.7 (authors' gains and limits; pitch sign checked, below)

@@ -158,6 +158,80 @@ def test_tau2_tau3_reduce_to_tau1_with_extra_gains_zero():
         make_attitude_controller('tau9', base)
 
 
+def _hat(w):
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def test_tau2_jbar_update_is_the_model_law_term_by_term():
+    """One step inside the projection bounds is J + dt k_J/2 (-a e^T - e a^T + W W^T hat(e) - hat(e) W W^T
+    - 2 sigma J) (MODEL.md 4.3), written here independently of attitude.py; tau uses the Jbar before it."""
+    base = attitude_gains(load_all()['attitude_node'])
+    g = AttitudeGains(G=base.G, c=base.c, k_R=base.k_R, k_Omega=base.k_Omega, delta_b=base.delta_b, eps=base.eps,
+                      k_J=base.k_J, sigma=base.sigma, J0=1.0, J_min=1e-9, J_max=1e3, k_v=base.k_v, rho_v=base.rho_v)
+    ctl = Tau2(g)                               # J0 = 1: ten steps stay well inside the bounds
+    J = np.eye(3)
+    dt = 0.01
+    for _ in range(10):
+        R, Rd = random_rotation(), random_rotation()
+        Om, Omd, Omdd = RNG.normal(size=3), RNG.normal(size=3), RNG.normal(size=3)
+        tau = ctl.torque(R, Om, Rd, Omd, Omdd, dt)
+        e = ctl.last_errors
+        Q = R.T @ Rd
+        assert np.allclose(e.alpha_d, Q @ Omdd - np.cross(Om, Q @ Omd))
+        assert np.allclose(e.e_A, e.e_Omega + g.c * e.e_R)
+        eA, ad = e.e_A, e.alpha_d
+        v1 = -g.delta_b ** 2 * eA / (g.delta_b * np.linalg.norm(eA) + g.eps)
+        assert np.allclose(tau, Tau1(g).pd(e) + v1 + np.cross(Om, J @ Om) + J @ ad)
+        WW = np.outer(Om, Om)
+        J = J + dt * g.k_J / 2 * (-np.outer(ad, eA) - np.outer(eA, ad) + WW @ _hat(eA) - _hat(eA) @ WW
+                                  - 2 * g.sigma * J)
+        assert np.allclose(ctl.Jbar, J, rtol=1e-9, atol=1e-15)
+
+
+def test_tau2_jbar_stays_positive_definite_and_bounded_under_rocking_rate():
+    """The closed-loop failure: the filtered body rate rocks +-3..10 rad/s at the flapping frequency and
+    e_A with it; the unprojected law then makes Jbar indefinite and large (in the simulator its largest
+    eigenvalue reached 4.6 kg m^2 and Omega x Jbar Omega |tau| ~ 400). The projected Jbar must stay
+    symmetric with eigenvalues in [J_min, J_max] and keep the feed-forward terms small."""
+    g = attitude_gains(load_all()['attitude_node'])
+    assert 0.0 < g.J_min <= g.J0 <= g.J_max
+    dt, f = 0.01, 16.0                        # control period; flapping frequency (Hz)
+    ctl = Tau2(g)
+    raw = g.J0 * np.eye(3)                    # the law without the projection, for comparison
+    raw_min, raw_max = np.inf, -np.inf
+    for k in range(1000):
+        t = k * dt
+        ph = 2 * math.pi * f * t
+        Om = np.array([3.0 * math.sin(ph), 10.0 * math.sin(ph + 1.0), 6.0 * math.sin(ph + 2.0)]) + [0.3, -0.2, 0.1]
+        R = so3.expm_so3([0.2 * math.sin(ph + 0.5), 0.3 * math.sin(ph), 0.1 * math.cos(0.7 * t)])
+        Omd = np.array([0.5 * math.sin(t), 0.0, 0.2])
+        Omdd = np.array([0.5 * math.cos(t), 2.0 * math.sin(3.0 * t), 0.0])
+        tau = ctl.torque(R, Om, np.eye(3), Omd, Omdd, dt)
+        e = ctl.last_errors
+        ff = tau - Tau1(g).pd(e) - ctl.robust_term(e.e_A)             # Omega x Jbar Omega + Jbar alpha_d
+        assert np.linalg.norm(ff) <= g.J_max * (np.linalg.norm(Om) ** 2 + np.linalg.norm(e.alpha_d)) + 1e-12
+        assert np.allclose(ctl.Jbar, ctl.Jbar.T, atol=0.0)
+        w = np.linalg.eigvalsh(ctl.Jbar)
+        assert w[0] >= g.J_min * (1 - 1e-9) and w[-1] <= g.J_max * (1 + 1e-9), (t, w)
+        WW, H = np.outer(Om, Om), _hat(e.e_A)
+        raw = raw + dt * g.k_J / 2 * (-np.outer(e.alpha_d, e.e_A) - np.outer(e.e_A, e.alpha_d) + WW @ H - H @ WW
+                                      - 2 * g.sigma * raw)
+        wr = np.linalg.eigvalsh(raw)
+        raw_min, raw_max = min(raw_min, wr[0]), max(raw_max, wr[-1])
+    # the input does drive the unprojected law out of the bounds (so this test exercises the projection)
+    assert raw_min < 0.0 and raw_max > 10 * g.J_max, (raw_min, raw_max)
+
+
+def test_attitude_gains_reject_inertia_bounds_that_do_not_hold_J0():
+    from flap_msgs_py.config import ConfigError
+    p = dict(load_all()['attitude_node'])
+    for bad in ({'J_min': 2 * p['J0']}, {'J_max': 0.5 * p['J0']}):
+        with pytest.raises(ConfigError, match='J0'):
+            attitude_gains({**p, **bad})
+    with pytest.raises(ValueError, match='J_min'):
+        AttitudeGains(J_min=1e-3, J_max=1e-4)
+
+
 def test_tau1_restores_attitude_on_rigid_body():
     g = attitude_gains(load_all()['attitude_node'])
     J = np.diag([1.5e-5, 1.5e-5, 0.6e-5])

@@ -7,11 +7,27 @@ desired R_d, Omega_d (rad/s, body of R_d) and Omega_d_dot (rad/s^2). Output: tor
     tau2 (robust adaptive):    tau1 + v1 + Omega x Jbar Omega + Jbar alpha_d,
                                v1 = -delta_b^2 e_A / (delta_b |e_A| + eps),
                                Jbar' = k_J/2 (-alpha_d e_A^T - e_A alpha_d^T + Omega Omega^T hat(e_A)
-                                              - hat(e_A) Omega Omega^T - 2 sigma Jbar),  Jbar(0) = J0 I
+                                              - hat(e_A) Omega Omega^T - 2 sigma Jbar),  Jbar(0) = J0 I,
+                               Jbar projected onto J_min I <= Jbar <= J_max I after every step
     tau3 (robust sliding mode): tau1 + v2, v2 = -k_v sgn(e_A)|e_A|^rho_v - delta_b^2 e_A / (delta_b |e_A| + eps)
 
 e_R, e_Omega, alpha_d, e_A come from flap_control.so3 (MODEL.md 4.2). tau2's Jbar is integrated
 with the real controller step dt_s (explicit Euler, kept symmetric).
+
+tau2's projection (not in MODEL.md; config/control.yaml attitude_node J_min, J_max, kg m^2): after each
+Euler step Jbar's eigenvalues are clipped to [J_min, J_max] (the nearest matrix, in the Frobenius norm,
+of the convex set J_min I <= J <= J_max I). The law alone keeps Jbar neither positive definite nor
+small on this plant: its forcing is the product of e_A (= e_Omega + c e_R, several rad/s with the
+flapping-frequency rocking of the filtered rate) with alpha_d and Omega Omega^T, indefinite, which
+the sigma leak (k_J sigma = 2 1/s) balances only far above the body inertia (~1e-5 kg m^2,
+config/robot.yaml). Measured (hover, u_t2, allocation k_pitch 0.25, k_yaw 0.1, k_roll -0.2): fed
+the inputs of a calm tau1 flight (|Omega| < 1.7 rad/s), Jbar has a negative eigenvalue after 0.32 s
+and its largest reaches 0.03 kg m^2; in closed loop the rocking grows with it (|Omega| 3-11 rad/s),
+the largest eigenvalue reaches 0.7 after 1.5 s and 4.6 after 5 s, the term Omega x Jbar Omega gives
+|tau| ~ 400 (tau1: < 0.6) and the robot falls (seeds 1-3: ground contact at 9.4, 6.6, 4.2 s). With
+the projection the same runs fly 10 s with |tau| < 1.1. Since the true inertia lies
+inside the bounds, the projection does not increase |Jbar - J| (the Lyapunov argument of the law is
+kept); with k_J = 0 there is no adaptation and Jbar stays J0 I (tau2 = tau1 + v1 + the J0 terms).
 """
 from __future__ import annotations
 
@@ -36,8 +52,14 @@ class AttitudeGains:
     k_J: float = 0.1
     sigma: float = 20.0
     J0: float = 1e-4        # kg m^2, Jbar(0) = J0 I
+    J_min: float = 1e-6     # kg m^2, smallest eigenvalue of tau2's Jbar (projection; ~1/10 of the body's smallest)
+    J_max: float = 1e-3     # kg m^2, largest eigenvalue of tau2's Jbar (projection; 10 J0)
     k_v: float = 0.15
     rho_v: float = 0.5
+
+    def __post_init__(self):
+        if not 0.0 < self.J_min <= self.J_max:
+            raise ValueError(f'AttitudeGains: need 0 < J_min <= J_max (kg m^2), got J_min={self.J_min}, J_max={self.J_max}')
 
 
 class AttitudeErrors:
@@ -92,7 +114,8 @@ class Tau1:
 
 
 class Tau2(Tau1):
-    """Robust adaptive: tau1 + v1 + Omega x Jbar Omega + Jbar alpha_d with the Jbar adaptation law."""
+    """Robust adaptive: tau1 + v1 + Omega x Jbar Omega + Jbar alpha_d with the Jbar adaptation law,
+    Jbar kept symmetric with eigenvalues in [J_min, J_max] (see the module docstring)."""
 
     name = 'tau2'
 
@@ -111,15 +134,25 @@ class Tau2(Tau1):
         gyro = np.array([Omega[1] * JO[2] - Omega[2] * JO[1], Omega[2] * JO[0] - Omega[0] * JO[2],
                          Omega[0] * JO[1] - Omega[1] * JO[0]])
         tau = self.pd(err) + self.robust_term(err.e_A) + gyro + J @ err.alpha_d
-        if dt_s > 0.0:
-            g = self.gains
+        g = self.gains
+        if dt_s > 0.0 and g.k_J != 0.0:
             eA, ad = err.e_A, err.alpha_d
             H = so3.hat(eA)
             OO = np.outer(Omega, Omega)
             Jdot = 0.5 * g.k_J * (-np.outer(ad, eA) - np.outer(eA, ad) + OO @ H - H @ OO - 2.0 * g.sigma * J)
             J = J + dt_s * Jdot
-            self.Jbar = 0.5 * (J + J.T)
+            self.Jbar = project_inertia(0.5 * (J + J.T), g.J_min, g.J_max)
         return tau
+
+
+def project_inertia(J: np.ndarray, J_min: float, J_max: float) -> np.ndarray:
+    """Symmetric J (kg m^2) with its eigenvalues clipped to [J_min, J_max]: the nearest matrix (Frobenius
+    norm) with J_min I <= J <= J_max I. J itself when it is already inside."""
+    w, V = np.linalg.eigh(J)
+    if w[0] >= J_min and w[-1] <= J_max:
+        return J
+    w = np.clip(w, J_min, J_max)
+    return (V * w) @ V.T
 
 
 class Tau3(Tau1):

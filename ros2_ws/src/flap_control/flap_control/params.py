@@ -76,6 +76,9 @@ ATTITUDE = {
     'delta_b': Field(float, range=POS), 'eps': Field(float, range=(1e-12, None)),
     'k_J': Field(float, range=POS), 'sigma': Field(float, range=POS),
     'J0': Field(float, unit='kg m^2', range=POS),
+    'J_min': Field(float, unit='kg m^2', range=(1e-12, None),
+                   doc="tau2: smallest eigenvalue of Jbar (projection keeps it positive definite)"),
+    'J_max': Field(float, unit='kg m^2', range=(1e-12, None), doc="tau2: largest eigenvalue of Jbar (projection)"),
     'k_v': Field(float, range=POS), 'rho_v': Field(float, range=(0.0, 1.0)),
     'allocation': ALLOCATION,
 }
@@ -155,8 +158,13 @@ def unflatten(flat: dict[str, Any]) -> dict:
 
 def attitude_gains(p: dict) -> AttitudeGains:
     """AttitudeGains from attitude_node parameters."""
+    if not p['J_min'] <= p['J0'] <= p['J_max']:
+        from flap_msgs_py.config import ConfigError
+        raise ConfigError(f"attitude_node: J0 {p['J0']} kg m^2 is outside [J_min, J_max] = [{p['J_min']}, {p['J_max']}]. "
+                          "Fix: choose J_min <= J0 <= J_max (tau2's Jbar starts at J0 I inside its projection bounds)")
     return AttitudeGains(G=tuple(p['G']), c=p['c'], k_R=p['k_R'], k_Omega=p['k_Omega'], delta_b=p['delta_b'],
-                         eps=p['eps'], k_J=p['k_J'], sigma=p['sigma'], J0=p['J0'], k_v=p['k_v'], rho_v=p['rho_v'])
+                         eps=p['eps'], k_J=p['k_J'], sigma=p['sigma'], J0=p['J0'], J_min=p['J_min'], J_max=p['J_max'],
+                         k_v=p['k_v'], rho_v=p['rho_v'])
 
 
 def allocation_gains(p: dict) -> AllocationGains:
