@@ -64,12 +64,11 @@ trajectory_node:
       dt_s: 0.001                   # s, 1 kHz
     g_m_s2: 9.81
     frequency_max_hz: 0.0           # Hz, controller's top frequency; 0 = the robot's band top (trim study)
-    # Gain sets (flap_control.params.resolve_gain_set): the values above are the paper's ('paper');
-    # a set lists only what it changes. The default 'xwing_sim' (see attitude_node) changes only the
-    # attitude node's allocation; the trajectory laws keep the paper's gains in both sets.
-    gain_set: xwing_sim
-    gain_sets:
-      xwing_sim: {}
+    # Gain sets (flap_control.params.resolve_gain_set): `gain_set: NAME` applies `gain_sets.NAME`
+    # (only the keys it changes) on top of the paper's values above ('paper'). The trajectory laws fly
+    # the simulated X-wing with the paper's gains, so this node has no other set; the default set of
+    # attitude_node ('xwing_sim') changes only its allocation.
+    gain_set: paper
 attitude_node:
   ros__parameters:
     controller: tau3                # tau1 | tau2 | tau3 (MODEL.md 4.3)

@@ -349,11 +349,12 @@ def test_gain_sets_paper_base_and_xwing_sim_default():
     and yaw allocation gains down (the measured limit cycle, config/control.yaml)."""
     default = load_all()
     paper = load_all(overrides={'attitude_node': {'gain_set': 'paper'}, 'trajectory_node': {'gain_set': 'paper'}})
-    assert default['attitude_node']['gain_set'] == 'xwing_sim' == default['trajectory_node']['gain_set']
+    assert default['attitude_node']['gain_set'] == 'xwing_sim'
+    assert default['trajectory_node']['gain_set'] == 'paper'
     for k in ('k_R', 'k_Omega', 'delta_b', 'k_v', 'c', 'rho_v', 'eps'):          # controller gains untouched
         assert default['attitude_node'][k] == paper['attitude_node'][k]
     assert (paper['attitude_node']['k_R'], paper['attitude_node']['k_Omega']) == (2.0, 0.2)
-    assert default['trajectory_node'] == {**paper['trajectory_node'], 'gain_set': 'xwing_sim'}
+    assert default['trajectory_node'] == paper['trajectory_node']
     gp, gs = allocation_gains(paper['attitude_node']), allocation_gains(default['attitude_node'])
     assert (gp.differential_axis, gp.rudder_axis, gp.k_pitch, gp.k_yaw, gp.k_roll) == (2, 0, 1.0, 0.3, -0.5)
     assert (gs.differential_axis, gs.rudder_axis, gs.k_roll) == (2, 0, -0.5)
@@ -361,6 +362,22 @@ def test_gain_sets_paper_base_and_xwing_sim_default():
     assert (gs.pitch_limit, gs.yaw_limit, gs.bias_limit) == (gp.pitch_limit, gp.yaw_limit, gp.bias_limit)
     out = Allocation(gs)([0.0, 1.0, 0.0])          # +Y torque -> both biases dorsal, equal
     assert out['wing_bias_left'] == out['wing_bias_right'] == gs.k_pitch and out['rudder'] == 0.0
+
+
+def test_overrides_win_over_the_gain_set_and_ros_parameters_keep_user_changes():
+    """An override of a key the selected set changes is applied (not undone by the set); a node's ROS
+    parameters (declared with the resolved defaults) are taken as given, and switching gain_set there
+    applies the new set to the file's base while keeping the user's other changes."""
+    from flap_control.params import flatten, load_node_params, unflatten, validate_node_params
+    p = load_node_params('attitude_node', overrides={'allocation': {'k_yaw': 0.2}})
+    assert p['gain_set'] == 'xwing_sim' and p['allocation']['k_yaw'] == 0.2
+    assert p['allocation']['k_pitch'] == load_node_params('attitude_node')['allocation']['k_pitch']
+    declared = flatten(load_node_params('attitude_node'))
+    user = dict(declared, **{'allocation.k_yaw': 0.2})
+    assert validate_node_params('attitude_node', unflatten(user))['allocation']['k_yaw'] == 0.2
+    user = dict(declared, **{'gain_set': 'paper', 'k_R': 1.5})
+    q = validate_node_params('attitude_node', unflatten(user))
+    assert (q['allocation']['k_pitch'], q['allocation']['k_yaw'], q['k_R']) == (1.0, 0.3, 1.5)
 
 
 def test_gain_set_errors_name_the_key_and_the_fix():

@@ -88,18 +88,25 @@ SCHEMAS = {'filter_node': FILTER, 'eso_node': ESO, 'reference_node': REFERENCE,
 
 
 def load_node_params(node: str, path=None, overrides: dict | None = None) -> dict:
-    """Validated ros__parameters of `node` from config/control.yaml, with optional nested overrides."""
+    """Validated ros__parameters of `node` from config/control.yaml, with its selected gain set applied
+    to the file's values and then the optional nested overrides on top (an override always wins, also
+    over a key the gain set changes; overriding `gain_set` itself selects another set)."""
     p = config_path(path or 'control.yaml')
     data = load_config(p, {node: {'ros__parameters': SCHEMAS[node]}}, allow_extra=True)[node]['ros__parameters']
-    if overrides:
-        data = validate(_deep_merge(data, overrides), SCHEMAS[node], f'{p} (+ overrides)', node)
-    return resolve_gain_set(node, data, str(p))
+    if not overrides:
+        return resolve_gain_set(node, data, str(p))
+    select = {k: overrides[k] for k in GAIN_SET_KEYS if k in overrides}
+    if select:
+        data = validate(_deep_merge(data, select), SCHEMAS[node], f'{p} (+ overrides)', node)
+    data = resolve_gain_set(node, data, str(p))
+    return validate(_deep_merge(data, overrides), SCHEMAS[node], f'{p} (+ overrides)', node)
 
 
 def resolve_gain_set(node: str, params: dict, source: str = '<parameters>') -> dict:
     """The node's parameters with its selected gain set applied (`gain_set` names it; 'paper' = the base
-    values). The set's keys win over the base (and over overrides of the base: to change a key the set
-    defines, override `gain_sets.<set>.<key>` or select `gain_set: paper`). Idempotent."""
+    values): the set's keys replace the base values. Apply it to the file's values only (as
+    load_node_params does); applied to parameters a user has changed, it would undo their changes to
+    the set's keys."""
     if 'gain_set' not in SCHEMAS[node]:
         return params
     name = params['gain_set']
@@ -119,10 +126,21 @@ def load_all(path=None, overrides: dict | None = None) -> dict:
     return {n: load_node_params(n, path, overrides.get(n)) for n in SCHEMAS}
 
 
-def validate_node_params(node: str, params: dict, source: str = '<ros parameters>') -> dict:
-    """Validate a nested parameter dict (e.g. rebuilt from ROS parameters) against the node's schema,
-    then apply its selected gain set."""
-    return resolve_gain_set(node, validate(params, SCHEMAS[node], source, node), source)
+def validate_node_params(node: str, params: dict, source: str = '<ros parameters>', path=None) -> dict:
+    """Validate a node's nested parameters rebuilt from its ROS parameters. The node declared them with
+    load_node_params' values (gain set applied) as defaults, so every value is taken as given; only
+    when the user selected another `gain_set` are that set's values applied to the file's base, with
+    the user's other changes kept on top."""
+    params = validate(params, SCHEMAS[node], source, node)
+    if 'gain_set' not in SCHEMAS[node]:
+        return params
+    default = load_node_params(node, path)
+    if params['gain_set'] == default['gain_set']:
+        return params
+    base_flat = flatten(default)
+    changed = {k: v for k, v in flatten(params).items() if base_flat.get(k) != v}
+    chosen = load_node_params(node, path, {'gain_set': params['gain_set'], 'gain_sets': params['gain_sets']})
+    return validate(_deep_merge(chosen, unflatten(changed)), SCHEMAS[node], source, node)
 
 
 def _deep_merge(base: dict, over: dict) -> dict:

@@ -3,15 +3,15 @@
 config/graphs/closed_loop.yaml through `flap launch`: sim_node (lockstep: the simulator waits for
 each control tick's commands, so the run is deterministic), filter, ESO, reference, trajectory and
 attitude nodes, each its own process, and the recorder. Default: task v_circle (MODEL.md 5: p_d =
-(2 - 2 cos 0.2 pi t, 2 sin 0.2 pi t, 0) from the start point, d_T = [1 0 0]) with u_t2 + tau1 for
-30 s simulated, with control.yaml's default (paper) gains: the pair that hovers the simulated X-wing
-(README flap_control); the paper's proposed u_t1 + tau3 are a flag away. The exit code is 0 when the
+(2 - 2 cos 0.2 pi t, 2 sin 0.2 pi t, 0) from the start point, d_T = [1 0 0]) with the paper's
+proposed u_t1 + tau3 for 30 s simulated, with control.yaml's default gain set ('xwing_sim', README
+flap_control); other controllers are a flag away. The exit code is 0 when the
 run and its analysis completed, whether or not the robot stayed up; a lost robot is printed as the
 run's result (end reason and time), not hidden. Afterwards the bag is analysed with the analysis engineer's `analyze_run`
 (flap_control.analysis: metrics over the steady-state window + plots + report) and the tracking
 metrics and the paths of the log and plots are printed.
 
-    flap demo [--task v_circle] [--duration 30] [--attitude-controller tau1] [--trajectory-controller u_t2]
+    flap demo [--task v_circle] [--duration 30] [--attitude-controller tau3] [--trajectory-controller u_t1]
               [--pacing lockstep] [--out runs/demo_<UTC time>]
 """
 from __future__ import annotations
@@ -26,8 +26,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='flap demo', description=__doc__.split('\n\n')[0])
     ap.add_argument('--task', default='v_circle', help='config/tasks.yaml task')
     ap.add_argument('--duration', type=float, default=30.0, help='simulated seconds')
-    ap.add_argument('--attitude-controller', default='tau1')
-    ap.add_argument('--trajectory-controller', default='u_t2')
+    ap.add_argument('--attitude-controller', default='tau3', help='tau1 | tau2 | tau3')
+    ap.add_argument('--trajectory-controller', default='u_t1', help='u_t1 | u_t2 | u_t3')
     ap.add_argument('--pacing', default='lockstep', choices=('lockstep', 'realtime', 'free'))
     ap.add_argument('--out', default=None, help='bag folder (default runs/demo_<UTC time>)')
     ap.add_argument('--timeout', type=float, default=1800.0, help='s of wall time before the run is stopped')
