@@ -47,6 +47,7 @@ class SimOutputs:
         self._status_level = 0
         self._wrench_topics = [contract.aero_wrench_topic(n) for n in sim.surface_names]
         self._surface_frames = [s.body for s in sim.robot.surfaces]
+        self.sensor_objects: list = []
 
     def strips_due_next(self) -> bool:
         """True when the coming step must produce per-strip aero outputs."""
@@ -57,20 +58,29 @@ class SimOutputs:
         """Call before sim.step(): asks for per-strip outputs when they will be published."""
         self.sim.want_strips(self.strips_due_next())
 
-    def due(self, raw: bool = False) -> list:
+    def due(self, raw: bool = False, objects: bool = False) -> list:
         """[(topic, t_ns, msg)] due now (after a step), sensor samples first. raw=True gives the
         fixed-layout messages (pose, IMU, clock, wrenches, induced velocity, ground truth) as
-        cdr.Serialized bytes instead of rclpy messages (the embedded runner's fast bag path)."""
+        cdr.Serialized bytes instead of rclpy messages (the embedded runner's fast bag path).
+        objects=True (with raw): the pose and IMU samples are also built as rclpy messages, in
+        `self.sensor_objects` [(topic, msg)] in the same order (for a controller in the process, while
+        the bag gets the bytes)."""
         sim = self.sim
         k = sim.step_count
         t = sim.time_ns
         out = []
+        if objects:
+            objs = self.sensor_objects = []
         for stamp, p, q in sim.mocap.pop_ready(k):
             out.append((contract.POSE.name, t, cdr.pose_stamped(stamp, contract.FRAME_WORLD, p, q) if raw
                         else self.pose(stamp, p, q)))
+            if objects:
+                objs.append((contract.POSE.name, self.pose(stamp, p, q)))
         for stamp, gyro, acc, q in sim.imu.pop_ready(k):
             out.append((contract.IMU.name, t, cdr.imu(stamp, contract.FRAME_IMU, q, gyro, acc) if raw
                         else self.imu(stamp, gyro, acc, q)))
+            if objects:
+                objs.append((contract.IMU.name, self.imu(stamp, gyro, acc, q)))
         P = self.periods
         aero_t = max(0, t - sim.dt_ns)   # aerodynamics describe the state at the start of the step
         if P['clock'] and k % P['clock'] == 0:
@@ -264,7 +274,6 @@ class SimOutputs:
                 a, b = mk.points
                 a.x, a.y, a.z = p0.tolist()
                 b.x, b.y, b.z = p1.tolist()
-            arr.markers.append(mk)
         return arr
 
     @staticmethod

@@ -94,18 +94,20 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
     rejected_total = 0
     t0 = time.perf_counter()
     try:
-        raw = controller is None            # no consumer of message objects: CDR bytes straight to the bag
-        for topic, t, msg in outputs.due(raw):               # the initial state (t = 0)
+        # CDR bytes straight to the bag; the controller gets the pose and IMU samples as rclpy messages
+        # (outputs.sensor_objects), nothing else it does not read is built as one
+        objects = controller is not None
+        for topic, t, msg in outputs.due(True, objects):     # the initial state (t = 0)
             if writer is not None:
                 _write(writer, topic, msg, t)
         while not sim.done:
             outputs.prepare()
             sim.step()
-            due = outputs.due(raw)
+            due = outputs.due(True, objects)
             t = sim.time_ns
             produced = []
-            if controller is not None:
-                for topic, _t, msg in due:
+            if objects:
+                for topic, msg in outputs.sensor_objects:
                     if topic == imu_topic:
                         produced += controller.on_imu(t, msg)
                     elif topic == pose_topic:

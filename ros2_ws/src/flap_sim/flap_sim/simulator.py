@@ -40,8 +40,8 @@ import numpy as np
 from flap_msgs_py.conversions import merge_joint_values, rot_from_euler_zyx
 
 from .drives import CrankKinematics, SlewLimiter
-from .kinematics import (apply_surface_wrenches, free_flow, induced_velocity, state_check, surface_kinematics,
-                         wake_step)
+from .kinematics import (apply_surface_wrenches, free_flow, induced_velocity, mujoco_functions, simulator_step,
+                         state_check, surface_kinematics, wake_step)
 from .robot import RobotDescription, build_model, load_robot
 from .scenario import Scenario, load_scenario, load_sim_settings, scenario_from_dict
 from .sensors import ImuSensor, MocapSensor
@@ -247,8 +247,13 @@ class Simulator:
         # receivers' wake group (-1: none) and the groups' delayed velocities, for kinematics.free_flow
         self._wake_u = np.zeros((max(len(self._wakes), 1), 3))
         self._wake_of_surface = np.full(S, -1, dtype=np.int64)
+        n_cap = int(round(params.history_capacity_s / self.dt_s)) + 1
+        G = len(self._wakes)
+        self._wake_hist = (np.zeros((G, n_cap, 3)), np.zeros((G, n_cap)), np.tile(np.array([-1, 0], dtype=np.int64), (G, 1)),
+                           np.array([w[6] for w in self._wakes.values()], dtype=float).reshape(G), np.full(G, math.inf))
         for g, w in enumerate(self._wakes.values()):
             w[4] = self._wake_u[g]
+            w[0], w[1], w[2] = self._wake_hist[0][g], self._wake_hist[1][g], self._wake_hist[2][g]   # stacked
             self._wake_of_surface[w[3]] = g
         # argument tuples of the compiled kinematics (MuJoCo's array views are fixed for the model's life)
         k, ka = self._k, self._acc_k
@@ -297,6 +302,66 @@ class Simulator:
         self._R = np.zeros(9)
         self._acc_world = np.zeros(3)
         self._sample_sensors()
+        self._compiled = None if self.fixed_body else self._compiled_step_args()
+
+    def _compiled_step_args(self):
+        """Arrays of kinematics.simulator_step (the whole step compiled, MuJoCo called from it): the
+        drives' state is held in arrays there, copied back into the drive objects after each step
+        (so their attributes read as before). Fixed-body mode keeps the Python step (_set_root)."""
+        m, d, S = self.model, self.data, len(self.surface_names)
+        k_tot, self._res_tot = self.aero_system.kernel_call(self._kin, per_strip=False)
+        k_strip, self._res_strip = self.aero_system.kernel_call(self._kin, per_strip=True)
+        k, ka = self._k, self._acc_k
+        mj = (d.xmat, d.xipos, d.cvel, d.cacc, d.subtree_com, d.site_xpos, m.body_rootid, self._surf_body,
+              self._surf_site, self.gravity)
+        kin_out = (k['origin'], k['R'], k['v'], k['omega'], k['acc'], k['omega_dot'], k['com'], k['v_com'], self._point)
+        acc_out = (ka['origin'], ka['R'], ka['v'], ka['omega'], k['acc'], k['omega_dot'], ka['com'], ka['v_com'],
+                   ka['point'])
+        i64 = np.int64
+        nc = len(self.cranks)
+        ck, cf = np.zeros((nc, 6)), np.zeros((nc, 5))
+        c_ff = np.array([ff for (_c, _k, _a, _q, _v, _s, _o, ff, _p) in self.cranks], dtype=float).reshape(nc)
+        cj = [(ci, a, v, sg, of) for ci, (*_r, pj) in enumerate(self.cranks) for (a, v, sg, of) in pj]
+        cj_crank = np.array([x[0] for x in cj], dtype=i64)
+        cj_act = np.array([x[1] for x in cj], dtype=i64)
+        cj_vadr = np.array([x[2] for x in cj], dtype=i64)
+        cj_sign = np.array([x[3] for x in cj], dtype=float)
+        cj_off = np.array([x[4] for x in cj], dtype=float)
+        ns = len(self.servos)
+        sv, sv_last = np.zeros((ns, 5)), np.full(ns, math.nan)
+        sv_act = np.array([act for (_s, _l, act, *_r) in self.servos], dtype=i64).reshape(ns)
+        sv_pos = np.array([s.kind == 'position' for (s, *_r) in self.servos], dtype=np.bool_).reshape(ns)
+        sv_ff = np.array([ff for (_s, _l, _a, _h, ff, _last) in self.servos], dtype=float).reshape(ns)
+        hs = [(i, h.bias_sign, h.stop_rad, qa, j) for i, (_s, _l, _a, hinges, _f, _last) in enumerate(self.servos)
+              for (h, j, qa) in hinges]
+        h_servo = np.array([x[0] for x in hs], dtype=i64)
+        h_sign = np.array([x[1] for x in hs], dtype=float)
+        h_stop = np.array([x[2] for x in hs], dtype=float)
+        h_qadr = np.array([x[3] for x in hs], dtype=i64)
+        h_jnt = np.array([x[4] for x in hs], dtype=i64)
+        c_cmd, s_cmd = np.zeros(nc), np.zeros(ns)
+        drives = (ck, cf, c_cmd, c_ff, cj_crank, cj_act, cj_vadr, cj_sign, cj_off,
+                  sv, s_cmd, sv_act, sv_pos, sv_ff, sv_last, h_servo, h_sign, h_stop, h_qadr, h_jnt)
+        for ci, (_c, kin, *_r) in enumerate(self.cranks):
+            fr = kin.freq
+            ck[ci] = (kin.amplitude, kin.mean, kin.theta_rad, kin.phi_rad, kin.phi_dot_rad_s, kin.phi_ddot_rad_s2)
+            cf[ci] = (fr.value, fr.max_rate, fr.low, fr.high, fr.rate)
+        for i, (_s, lim, _a, _h, _f, last) in enumerate(self.servos):
+            sv[i] = (lim.value, lim.max_rate, lim.low, lim.high, lim.rate)
+            sv_last[i] = last[0]
+        U, SP, ST, dist, delays = self._wake_hist
+        wake = (np.array(self._producers, dtype=i64), float(self._rho), float(self._S_d), self.induced_velocity,
+                U, SP, ST, dist, float(self._wake_capacity_s), delays, bool(self._producers and self._wakes))
+        self._c_cmd_names = [(i, c.command) for i, (c, *_r) in enumerate(self.cranks)]
+        self._s_cmd_names = [(i, s.command) for i, (s, *_r) in enumerate(self.servos)]
+        self._drive_arrays = drives
+        self._crank_objs = [(kin, kin.freq) for (_c, kin, *_r) in self.cranks]
+        self._servo_objs = [(lim, last) for (_s, lim, _a, _h, _f, last) in self.servos]
+        self._wake_lists = list(self._wakes.values())
+        fns = mujoco_functions()
+        return (fns, m._address, d._address, self.substeps), (self.sub_dt_s, mj, kin_out, acc_out, d.ctrl, d.qacc,
+                d.xfrc_applied, m.qpos_spring, m.jnt_range), (self._wake_of_surface, self._wake_u, self._free_flow,
+                self._wrench_bodies, k_tot, k_strip, drives, wake, self.dt_s)
 
     # ------------------------------------------------------------ commands
     @property
@@ -488,6 +553,50 @@ class Simulator:
             return self.end_reason
         if self.timing is not None:
             return self._step_timed()
+        if self._compiled is None:
+            return self._step_python()
+        while self._next_cmd_step < len(self._steps) and self._steps[self._next_cmd_step][0] <= self.step_count:
+            self.set_commands(self._steps[self._next_cmd_step][1])
+            self._next_cmd_step += 1
+        if not self.wind_model.steady:
+            self.wind = self.wind_model.wind(self.time_s)
+        self._run_compiled()
+        self.step_count += 1
+        self._sample_sensors()
+        self._check_end()
+        return self.end_reason
+
+    def _run_compiled(self) -> None:
+        """The substeps and the wake update in one compiled call (kinematics.simulator_step), then the
+        drive objects, the last AeroResult and the wake delays updated from its arrays."""
+        (fns, m_addr, d_addr, n), mid, tail = self._compiled
+        drv = self._drive_arrays
+        cmds, c_cmd, s_cmd = self.commands, drv[2], drv[10]
+        for i, name in self._c_cmd_names:
+            c_cmd[i] = cmds[name]
+        for i, name in self._s_cmd_names:
+            s_cmd[i] = cmds[name]
+        strip_from = 0 if self.record_strips else (n - 1 if self._want_strips else n)
+        last_strip = simulator_step(fns, m_addr, d_addr, n, strip_from, *mid, self.wind, *tail)
+        ck, cf, sv, sv_last = drv[0], drv[1], drv[9], drv[14]
+        for ci, (kin, fr) in enumerate(self._crank_objs):
+            _a, _m, kin.theta_rad, kin.phi_rad, kin.phi_dot_rad_s, kin.phi_ddot_rad_s2 = ck[ci].tolist()
+            fr.value, fr.rate = float(cf[ci, 0]), float(cf[ci, 4])
+        for i, (lim, last) in enumerate(self._servo_objs):
+            lim.value, lim.rate = float(sv[i, 0]), float(sv[i, 4])
+            last[0] = float(sv_last[i])
+        res_s, res_t = self._res_strip, self._res_tot
+        if res_s._derived:
+            res_s._overwritten()
+        if res_t._derived:
+            res_t._overwritten()
+        self.aero = res_s if last_strip else res_t
+        delays = self._wake_hist[4]
+        for g, w in enumerate(self._wake_lists):
+            w[5] = float(delays[g])
+
+    def _step_python(self) -> str | None:
+        """step() in Python (fixed-body mode; the reference the compiled step is checked against)."""
         m, d = self.model, self.data
         while self._next_cmd_step < len(self._steps) and self._steps[self._next_cmd_step][0] <= self.step_count:
             self.set_commands(self._steps[self._next_cmd_step][1])
@@ -515,13 +624,35 @@ class Simulator:
         return self.end_reason
 
     def enable_timing(self) -> dict:
-        """Accumulate wall time per part of the step (s) in the returned dict (for `flap bench sim`)."""
-        self.timing = {'mujoco': 0.0, 'aero': 0.0, 'drives': 0.0, 'wake': 0.0, 'sensors': 0.0, 'steps': 0}
+        """Accumulate wall time per part of the step (s) in the returned dict (for `flap bench sim`).
+        Compiled step: 'compiled' (substeps + wake in the one compiled call, with the drive objects'
+        update) and 'sensors' (commands, sensors, end check); Python step (fixed body): 'mujoco',
+        'aero', 'drives', 'wake', 'sensors'."""
+        self.timing = {'compiled': 0.0, 'mujoco': 0.0, 'aero': 0.0, 'drives': 0.0, 'wake': 0.0, 'sensors': 0.0,
+                       'steps': 0}
         return self.timing
 
     def _step_timed(self) -> str | None:
         """step() with the split measured (same operations in the same order)."""
         pc, T, m, d = time.perf_counter, self.timing, self.model, self.data
+        if self._compiled is not None:
+            t0 = pc()
+            while self._next_cmd_step < len(self._steps) and self._steps[self._next_cmd_step][0] <= self.step_count:
+                self.set_commands(self._steps[self._next_cmd_step][1])
+                self._next_cmd_step += 1
+            if not self.wind_model.steady:
+                self.wind = self.wind_model.wind(self.time_s)
+            t1 = pc()
+            self._run_compiled()
+            t2 = pc()
+            self.step_count += 1
+            self._sample_sensors()
+            self._check_end()
+            t3 = pc()
+            T['compiled'] += t2 - t1
+            T['sensors'] += (t3 - t2) + (t1 - t0)
+            T['steps'] += 1
+            return self.end_reason
         t0 = pc()
         while self._next_cmd_step < len(self._steps) and self._steps[self._next_cmd_step][0] <= self.step_count:
             self.set_commands(self._steps[self._next_cmd_step][1])

@@ -401,6 +401,35 @@ class AeroSystem:
             result._overwritten()
         return result
 
+    def kernel_call(self, kin: SurfaceKinematics, per_strip: bool = False) -> tuple[tuple, AeroResult]:
+        """(args, result) of evaluate(kin, per_strip=per_strip) for kinematics from new_kinematics on a
+        system with reuse_buffers (numba backend): `K.blade_elements(*args)` fills `result` exactly as
+        that evaluate call does (then call result._overwritten() if result._derived). For callers that
+        run the kernel from compiled code; the buffers are the ones evaluate uses."""
+        if self.backend != 'numba' or not self.reuse_buffers or self._packed_of(kin) is None:
+            raise ValueError('AeroSystem.kernel_call: needs the numba backend, reuse_buffers=True and '
+                             'kinematics from new_kinematics')
+        fast = self._fast.get((id(kin), per_strip))
+        if fast is not None and fast[0] is kin:
+            return fast[1], fast[2]
+        packed = self._packed_of(kin)
+        B, S, M = packed.shape[0], self.n_surfaces, self.n_strips
+        key = (B, per_strip)
+        cached = self._outputs.get(key)
+        if cached is not None:
+            out_strip, out_surf, result = cached
+        else:
+            out_strip = np.empty((B, K.STRIP_COLS, M) if per_strip else (1, K.STRIP_COLS, 1))
+            out_surf = np.empty((B, S, K.SURF_COLS))
+            result = AeroResult(self, kin.origin.ndim == 3, packed[..., K.K_ORIGIN:K.K_ORIGIN + 3],
+                                out_strip if per_strip else None, out_surf)
+            self._outputs[key] = (out_strip, out_surf, result)
+        g = self.geometry
+        flags = self._flags | K.F_POINT | (K.F_PER_STRIP if per_strip else 0)
+        args = (g.point_basis_t, g.chord, g.width, g.start, self._par, flags, packed, self._no_flow, out_strip, out_surf)
+        self._fast[(id(kin), per_strip)] = (kin, args, result)
+        return args, result
+
     def _evaluate_numpy(self, packed, fm, point_given, batched, per_strip):
         v = _views(packed, [(n, c, int(np.prod(s))) for n, c, s in _KIN_FIELDS])
         kin = {k: np.ascontiguousarray(a) for k, a in v.items()}
