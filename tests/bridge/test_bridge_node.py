@@ -101,21 +101,10 @@ def test_bridge_node_end_to_end(tmp_path):
         assert all(v == want_fs for _, v in port.snapshot())            # disarmed: failsafe only
         assert arm.wait_for_service(timeout_sec=10)
         spin_until(lambda: len(got['pose']) > 5 and len(got['imu']) > 5, 10, '/flap/pose and /flap/imu')
-        # Armed -> the commanded frame on the wire. Rarely (about 1 run in 8 here) a failsafe latches
-        # right after arming (a stale command: the bridge's intake lags this test's 200 msg/s); the
-        # latch is by design, so re-arm once, print the status reason, and require the frame then.
-        for attempt in range(2):
-            arm_until_ok(node, arm, spin_until)
-            t_armed = time.monotonic()
-            try:
-                spin_until(lambda: any(t > t_armed and v == want_cmd for t, v in port.snapshot()), 5,
-                           'commanded frame')
-                break
-            except AssertionError:
-                last = {v.key: v.value for v in got['status'][-1].status[0].values} if got['status'] else {}
-                print(f'no commanded frame after arming (try {attempt + 1}); bridge status: {last}')
-                if attempt == 1:
-                    raise
+        # Armed -> the commanded frame on the wire, on the first arming (no failsafe may latch after it)
+        arm_until_ok(node, arm, spin_until)
+        t_armed = time.monotonic()
+        spin_until(lambda: any(t > t_armed and v == want_cmd for t, v in port.snapshot()), 5, 'commanded frame')
         imu = got['imu'][-1]
         assert imu.linear_acceleration_covariance[0] == -1.0
         assert imu.angular_velocity.z == pytest.approx(1.0, abs=0.05)   # yaw rate 1 rad/s from rotations
@@ -133,19 +122,22 @@ def test_bridge_node_end_to_end(tmp_path):
         spin_until(lambda: len(got['status']) > n + 1, 5, 'status')
         kv = {v.key: v.value for v in got['status'][-1].status[0].values}
         print('bridge status:', kv)
-        ts = [t for t, _ in port.snapshot()]
-        gaps = [b - a for a, b in zip(ts, ts[1:])]
-        print('pty gaps ms > 30:', [(round(ts[i] - ts[0], 3), round(g * 1e3)) for i, g in enumerate(gaps) if g > 0.03])
+        # the bytes that left the port: the configured rate, never a gap over the module's 70 ms
+        ts = np.array([t for t, _ in port.snapshot()])
+        gaps = np.diff(ts)
+        print(f'pty: {len(ts)} frames over {ts[-1] - ts[0]:.2f} s, gap max {1e3 * gaps.max():.1f} ms, '
+              f'p99 {1e3 * np.percentile(gaps, 99):.1f} ms; gaps > 30 ms (t, ms): '
+              f'{[(round(ts[i] - ts[0], 3), round(g * 1e3)) for i, g in enumerate(gaps) if g > 0.03]}')
+        assert gaps.max() < 0.070
         assert kv['state'] == 'failsafe' and 'stale pose' in kv['reason']
-        assert float(kv['tx_rate_hz']) > 10 and int(kv['tx_late_ticks']) >= 0 and kv['connected'] == 'True'
+        assert abs(float(kv['tx_rate_hz']) - 50.0) < 5 and kv['tx_late_ticks'] == '0' and kv['connected'] == 'True'
+        assert float(kv['tx_max_gap_s']) < 0.070
         # two partial messages per tick; the test's own timer only fires while it spins, so compare the
         # bridge's measured command rate with the rate this process actually published over the last second
         t_now = time.monotonic()
         sent_rate = sum(1 for t in sent_at if t > t_now - 1.0)
-        # (measured: the bridge reports 32-80 Hz of the 200/s sent here: on this 2-core machine the bridge
-        # process itself stalls at times (TX 26 Hz, gaps up to 0.27 s seen), an open finding of issue 6;
-        # here only that the status reports a live, bounded command rate)
-        assert 10.0 < float(kv['command_rate_hz']) < 1.5 * sent_rate + 20, (kv['command_rate_hz'], sent_rate)
+        print(f'commands: bridge measured {kv["command_rate_hz"]} Hz, this test sent {sent_rate} in the last second')
+        assert 0.8 * sent_rate < float(kv['command_rate_hz']) < 1.2 * sent_rate + 5, (kv['command_rate_hz'], sent_rate)
     finally:
         node.destroy_node()
         rclpy.shutdown()

@@ -19,6 +19,7 @@ The node starts disarmed; on shutdown it sends failsafe frames for a few periods
 """
 from __future__ import annotations
 
+import gc
 import signal
 import sys
 import threading
@@ -65,7 +66,7 @@ def main(args: list[str] | None = None) -> int:
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from geometry_msgs.msg import PoseStamped
     from rclpy.clock import Clock as RosClock, ClockType
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import Imu, JointState
@@ -82,7 +83,7 @@ def main(args: list[str] | None = None) -> int:
     from .core import BridgeCore
     from .qualisys import QualisysClient
 
-    # The TX thread must get the GIL within a few ms even while DDS callbacks run (default 5 ms slices).
+    # The TX thread must get the GIL within a few ms even while a callback runs (default 5 ms slices).
     sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     rclpy.init(args=sys.argv if args is None else args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
@@ -214,10 +215,19 @@ def main(args: list[str] | None = None) -> int:
     node.create_timer(1.0 / cfg['status_rate_hz'], on_status_timer, clock=steady)
     if auto_arm['pending']:
         node.create_timer(1.0 / cfg['serial']['tx_rate_hz'], on_auto_arm_timer, clock=steady)
+    # Startup objects (modules, messages, the node) go to GC's permanent generation: a later full
+    # collection only walks what was made since (one took 15-20 ms of interpreter lock after arming).
+    gc.collect()
+    gc.freeze()
     core.start()
     if qtm is not None:
         qtm.start()
-    executor = MultiThreadedExecutor(num_threads=2)
+    # ONE executor thread. A MultiThreadedExecutor (spin thread + a worker pool) kept three Python
+    # threads handing the interpreter lock to each other; CPython's waiting thread only asks for the
+    # lock when it did not change hands during its wait, so the TX thread got no turn for 50-250 ms
+    # (frames 0.27 s apart, the receiver's 70 ms signal loss). The callbacks are short and in one
+    # mutually exclusive group anyway: one thread loses nothing.
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     spin = threading.Thread(target=executor.spin, daemon=True)
     spin.start()

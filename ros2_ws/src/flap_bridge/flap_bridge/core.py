@@ -10,7 +10,9 @@ Inputs (any thread; `now_s` is a `clock()` reading, taken when omitted):
   arm(now_s) / disarm(now_s)
 Output: the TX loop (SerialTx) calls frame(now_s) each period: the channel map's pulses for the
 merged commands when the safety logic says ARMED, the failsafe pulses otherwise, encoded with the
-configured protocol. status(now_s) -> flat dict for /flap/bridge/status.
+configured protocol. status(now_s) -> flat dict for /flap/bridge/status. The inputs only update
+shared state under short locks; the TX thread takes the decision (safety.output) and encodes the
+frame itself, so a trigger reaches the port within one TX period whatever the input threads do.
 """
 from __future__ import annotations
 
@@ -119,7 +121,7 @@ class BridgeCore:
         state = self.safety.state
         if state != self._last_state:
             self._last_state = state
-            self.log(f'bridge {state.value}: {self.safety.reason}')
+            self.tx.post_log(f'bridge {state.value}: {self.safety.reason}')   # TX thread: never blocks
         return self.protocol.encode_us(us)
 
     def _on_fault(self, _tx_now_s: float, reason: str) -> None:

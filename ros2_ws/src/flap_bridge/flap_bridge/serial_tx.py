@@ -2,17 +2,25 @@
 
 A daemon thread owns the port. Each tick it calls `frame_fn(now_s)` (which asks the safety logic
 and the channel map what to send: commands when armed, failsafe pulses otherwise), writes the frame,
-and sleeps until the next slot of a fixed monotonic schedule (t_k = t_0 + k / rate; a slot missed by
-more than one period is dropped, never bursted). Writes are non-blocking (a frame that does not
-fit the OS output buffer at once is a fault: the link is blocked; a timed blocking write would also
-fail spuriously whenever the thread is descheduled mid-write). A write error, a blocked line or an
-unplugged port closes the port and reports the fault (`on_fault(now_s, reason)`: the bridge latches failsafe), then
-the loop tries to reopen the port every reconnect_period_s; frames resume at once after a reopen (as
-failsafe pulses until re-armed).
+and sleeps until the next slot of a fixed monotonic schedule (t_k = t_0 + k / rate, absolute
+deadlines: no drift from the time a tick takes; a slot missed by more than one period is dropped,
+never bursted). Writes are non-blocking (a frame that does not fit the OS output buffer at once is a
+fault: the link is blocked; a timed blocking write would also fail spuriously whenever the thread is
+descheduled mid-write). A write error, a blocked line or an unplugged port closes the port and
+reports the fault (`on_fault(now_s, reason)`: the bridge latches failsafe), then the loop tries to
+reopen the port every reconnect_period_s; frames resume at once after a reopen (as failsafe pulses
+until re-armed).
+
+The TX thread does no other I/O: its log lines go through a queue to a log thread of their own
+(`LogQueue`), so a slow log sink (a full stdout pipe, the ROS logger) cannot hold a frame back.
+The gap statistics (`tx.max_gap_s`, `late_ticks`) are taken when a write has returned, i.e. when
+the bytes are in the port's output buffer. Python threads share one interpreter lock: whatever else
+runs in the process must leave it to this thread within a few ms (bridge_node: see there).
 """
 from __future__ import annotations
 
 import os
+import queue
 import termios
 import threading
 import time
@@ -54,9 +62,47 @@ def open_port(port: str, protocol: Protocol, write_timeout_s: float | None = 0.0
         return _open()
 
 
+class LogQueue:
+    """Log lines handed over without blocking (`put`, from the TX thread) and written by a daemon
+    thread of their own (`sink(msg)`), so the TX loop never waits on a log sink."""
+
+    def __init__(self, sink: Callable[[str], None] | None):
+        self.sink = sink or (lambda msg: None)
+        self._q: queue.SimpleQueue = queue.SimpleQueue()
+        self._thread: threading.Thread | None = None
+
+    def put(self, msg: str) -> None:
+        self._q.put(msg)
+
+    def start(self) -> 'LogQueue':
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name='flap_bridge_log', daemon=True)
+            self._thread.start()
+        return self
+
+    def stop(self, timeout_s: float = 1.0) -> None:
+        """Write what is queued, then end the thread."""
+        if self._thread is not None:
+            self._q.put(None)
+            self._thread.join(timeout_s)
+            self._thread = None
+
+    def _run(self) -> None:
+        while True:
+            msg = self._q.get()
+            if msg is None:
+                return
+            try:
+                self.sink(msg)
+            except Exception:  # noqa: BLE001 - a broken sink must not end the logging
+                pass
+
+
 class SerialTx:
-    """The TX loop. Stats: tx (RateMeter of written frames), errors, last_error, reconnects, connected,
-    late_ticks (gaps between writes over max_gap_s)."""
+    """The TX loop. Stats: tx (RateMeter of written frames, times taken after each write), errors,
+    last_error, reconnects, connected, late_ticks (gaps between writes over max_gap_s, each logged).
+    `log` is called from a log thread (LogQueue), never from the TX thread; `post_log(msg)` queues a
+    line for it from any thread."""
 
     def __init__(self, port: str, protocol: Protocol, rate_hz: float, frame_fn: Callable[[float], bytes],
                  reconnect_period_s: float, max_gap_s: float,
@@ -68,7 +114,8 @@ class SerialTx:
         self.reconnect_period_s = float(reconnect_period_s)
         self.max_gap_s = float(max_gap_s)
         self.on_fault = on_fault
-        self.log = log or (lambda msg: None)
+        self._log = LogQueue(log)
+        self.post_log = self._log.put
         self.tx = RateMeter()
         self.errors = 0
         self.reconnects = 0
@@ -86,6 +133,7 @@ class SerialTx:
         return self._port is not None
 
     def start(self) -> 'SerialTx':
+        self._log.start()
         self._thread = threading.Thread(target=self._run, name='flap_bridge_tx', daemon=True)
         self._thread.start()
         return self
@@ -95,6 +143,7 @@ class SerialTx:
         if self._thread is not None:
             self._thread.join(timeout_s)
         self._close()
+        self._log.stop()
 
     # ---------------------------------------------------------------- loop
     def _run(self) -> None:
@@ -122,8 +171,8 @@ class SerialTx:
             self._port = open_port(self.port_name, self.protocol)
             if self.errors:
                 self.reconnects += 1
-            self.log(f'serial port {self.port_name} open ({self.protocol.name}, {self.protocol.baudrate} baud '
-                     f'{self.protocol.bytesize}{self.protocol.parity}{self.protocol.stopbits})')
+            self.post_log(f'serial port {self.port_name} open ({self.protocol.name}, {self.protocol.baudrate} baud '
+                          f'{self.protocol.bytesize}{self.protocol.parity}{self.protocol.stopbits})')
         except PORT_ERRORS as exc:
             self._fault(now, f'cannot open {self.port_name}: {exc}')
             self._next_open_s = now + self.reconnect_period_s
@@ -138,15 +187,18 @@ class SerialTx:
             self._next_open_s = now + self.reconnect_period_s
             self._fault(now, f'serial write error on {self.port_name}: {exc}')
             return
-        if self._last_write_s is not None and now - self._last_write_s > self.max_gap_s:
+        t_s = time.monotonic()                      # the bytes are in the output buffer now
+        if self._last_write_s is not None and t_s - self._last_write_s > self.max_gap_s:
             self.late_ticks += 1
-        self._last_write_s = now
+            self.post_log(f'TX gap {1e3 * (t_s - self._last_write_s):.0f} ms > {1e3 * self.max_gap_s:.0f} ms '
+                          f'({self.late_ticks} late so far)')
+        self._last_write_s = t_s
         self.last_frame = frame
-        self.tx.tick(now)
+        self.tx.tick(t_s)
 
     def _fault(self, now: float, reason: str) -> None:
         if reason != self.last_error:
-            self.log(reason)
+            self.post_log(reason)
         self.errors += 1
         self.last_error = reason
         if self.on_fault is not None:
