@@ -26,9 +26,18 @@ nodes:
       # or trajectory node: flap_frequency), all stamped with the tick. A tick not answered within
       # 2 s (the very first one, while DDS discovery is still matching the control nodes to the
       # best-effort sensor topics) is stepped over holding the last commands, with a warning.
+      # Before t = 0 it waits (up to wait_timeout_s) until every control node's inputs are subscribed
+      # (wait_for: pose by ESO, reference and attitude; ...) and, with a recorder in the graph, until
+      # the recorder subscribes to each of these topics too, so the bag holds the control topics from
+      # t = 0 (wait_for_recorder adds the recorder to every count).
       - {scenario: $(arg scenario), pacing: $(arg pacing), control_period_s: 0.01,
          lockstep_required: [wing_bias_left, wing_bias_right, rudder, flap_frequency],
-         lockstep_timeout_s: 2.0, lockstep_on_timeout: hold, wait_for_subscribers: 1, wait_timeout_s: 20.0}
+         lockstep_timeout_s: 2.0, lockstep_on_timeout: hold, wait_for_subscribers: 1, wait_timeout_s: 20.0,
+         wait_for: ['/flap/pose:3', '/flap/imu:1', '/flap/imu/filtered:0', '/flap/control/thrust:1',
+                    '/flap/odom:1', '/flap/eso/disturbance:1', '/flap/setpoint/position:1',
+                    '/flap/setpoint/attitude:1', '/flap/actuators/command:1', '/flap/control/torque:0',
+                    '/flap/control/status:0'],
+         wait_for_recorder: true}
   - name: filter_node
     package: flap_control
     executable: filter_node

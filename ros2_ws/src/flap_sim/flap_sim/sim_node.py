@@ -5,9 +5,13 @@ realtime | lockstep | free), duration_s (<= 0: the scenario's), seed (< 0: the s
 control_period_s (lockstep tick), lockstep_required (command names each tick must answer; empty:
 any command stamped with the tick), lockstep_timeout_s, lockstep_on_timeout (hold | abort),
 wait_for_subscribers (publish nothing until /flap/sim/status has this many subscribers, e.g. the
-recorder; 0 = don't wait), wait_for (entries 'TOPIC:N': also wait until TOPIC has N subscribers, e.g.
-['/flap/pose:2', '/flap/imu:1'] so the control nodes' sensor subscriptions are matched before t = 0),
-wait_timeout_s (then it starts anyway, with a warning).
+recorder; 0 = don't wait), wait_for (entries 'TOPIC:N': also wait until TOPIC has N subscribers in
+the graph, e.g. ['/flap/pose:2', '/flap/imu:1'] so the control nodes' sensor subscriptions are
+matched before t = 0; TOPIC may be any contract topic, e.g. '/flap/odom:1' waits for the trajectory
+node), wait_for_recorder (true: when a node named 'recorder' is in the graph, each wait_for count
+grows by one, because the recorder subscribes to every contract topic: so the control nodes'
+outputs are matched to the recorder too and the bag has them from t = 0), wait_timeout_s (then it
+starts anyway, with a warning).
 
 Subscribes /flap/actuators/command (JointState, merged by name; unknown names and NaN rejected
 with a warning, the last good value kept). Publishes /clock and every topic of messages.SimOutputs.
@@ -27,7 +31,8 @@ from flap_msgs_py.env import ensure_local_dds
 
 PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed': -1, 'control_period_s': 0.01,
           'lockstep_required': [''], 'lockstep_timeout_s': 5.0, 'lockstep_on_timeout': 'abort',
-          'wait_for_subscribers': 0, 'wait_for': [''], 'wait_timeout_s': 10.0}
+          'wait_for_subscribers': 0, 'wait_for': [''], 'wait_for_recorder': False, 'wait_timeout_s': 10.0}
+RECORDER_NODE = 'recorder'       # flap_msgs_py.launcher.RECORDER_NAME
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -101,23 +106,41 @@ def main(argv: list[str] | None = None) -> int:
                              contract.topic_qos(contract.ACTUATOR_COMMAND))
     waits = []
     if p['wait_for_subscribers'] > 0:
-        waits.append((contract.SIM_STATUS.name, int(p['wait_for_subscribers'])))
+        waits.append((contract.SIM_STATUS.name, int(p['wait_for_subscribers']), False))
     for entry in p['wait_for']:
         if not entry:
             continue
         topic, _, n = entry.rpartition(':')
         if not topic or not n.isdigit() or (topic not in contract.TOPICS_BY_NAME and
                                              not topic.startswith(contract.AERO_WRENCH.name + '/')):
-            log.error(f"parameter wait_for: entry {entry!r} is not 'TOPIC:N' with a simulator topic. "
+            log.error(f"parameter wait_for: entry {entry!r} is not 'TOPIC:N' with a contract topic. "
                       "Fix: e.g. '/flap/pose:2'")
             return 2
-        waits.append((topic, int(n)))
+        waits.append((topic, int(n), True))
+    own = {contract.CLOCK.name, contract.POSE.name, contract.IMU.name, contract.SIM_STATUS.name,
+           contract.JOINT_STATES.name, contract.GROUND_TRUTH.name, contract.AERO_WRENCH.name,
+           contract.AERO_ELEMENTS.name, contract.AERO_MARKERS.name, contract.INDUCED_VELOCITY.name}
+
+    def subscribers(topic: str) -> int:
+        # a topic sim_node publishes: its publisher's matched subscriptions; else the graph's count
+        if topic in own or topic.startswith(contract.AERO_WRENCH.name + '/'):
+            return publisher(topic).get_subscription_count()
+        return node.count_subscribers(topic)
+
+    def wanted(n: int, grows: bool) -> int:
+        return n + (1 if grows and recorder[0] else 0)
+
+    recorder = [False]
     if waits:
         deadline = time.monotonic() + p['wait_timeout_s']
-        while any(publisher(t).get_subscription_count() < n for t, n in waits):
+        while True:
+            if p['wait_for_recorder'] and not recorder[0]:
+                recorder[0] = RECORDER_NODE in node.get_node_names()
+            if all(subscribers(t) >= wanted(n, g) for t, n, g in waits):
+                break
             if time.monotonic() > deadline:
-                missing = {t: f'{publisher(t).get_subscription_count()}/{n}' for t, n in waits
-                           if publisher(t).get_subscription_count() < n}
+                missing = {t: f'{subscribers(t)}/{wanted(n, g)}' for t, n, g in waits
+                           if subscribers(t) < wanted(n, g)}
                 log.warning(f'wait: subscribers after {p["wait_timeout_s"]} s: {missing}; starting anyway')
                 break
             rclpy.spin_once(node, timeout_sec=0.05)
