@@ -40,14 +40,16 @@ def _embedded(scenario: dict, out_dir, task, att, traj, prime: bool):
     return run_scenario(sim.scenario, simulator=sim, controller=stack, out_dir=out_dir)
 
 
-@pytest.mark.skip(reason='not yet reliably within 1 %: measured pos_err_rms 0.917 (embedded) vs 0.939 m (ROS '
-                         'lockstep) over 1 s of hover, 1.1035 vs 1.1276 m on the ventral circle (while the '
-                         '`make demo` run agreed to 0.3 %: 1.7261 vs 1.7317 m). Missing for bit-equal runs: (1) sim_node publishes the t = 0 state once, '
-                         'before DDS discovery has matched the control nodes, so it reaches some nodes and not '
-                         'others; (2) best-effort sensor samples (/flap/pose, /flap/imu) are occasionally lost on '
-                         'this loaded 2-core machine, and the lockstep tick waiting for them times out and holds; '
-                         'the tumbling closed loop then amplifies the difference. Needs sim_node to wait for the '
-                         "control nodes' sensor subscriptions and a loss-free (reliable) tick trigger.")
+@pytest.mark.skip(reason='not yet within 1 % on every metric. Measured (hover, tau3 + u_t1, 1 s, after sim_node '
+                         'waits for the control nodes and the recorder): over [0.02, 1] s pos_err_rms 0.05257 vs '
+                         '0.05257 m, pos_err_max 0.0723 vs 0.0716 m (0.9 %), psi_max 0.0202 vs 0.0201, psi_rms '
+                         '0.00711 vs 0.00726 (2 %); over [0, 1] s the ROS bag also scores the t = 0 setpoint that '
+                         'reference_node publishes before its first pose (p_d at the origin: pos_err_max 1.5 m). '
+                         'Cause of the rest: in 4 of 100 ticks the reference node\'s rclpy executor ran the IMU '
+                         'callback that triggers the tick before the pending pose callback, so its setpoint names '
+                         'a pose 20 ms old instead of 10 ms (the embedded stack: always 10 ms). Missing: a tick '
+                         'trigger that sees every sample stamped before it (e.g. tick on the pose, IMU only as '
+                         'the dropout fallback, in the node and the embedded stack alike).')
 @pytest.mark.parametrize('task,att,traj,dur', [('hover', 'tau3', 'u_t1', 1.0)])
 def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur):
     from flap_control.analysis.metrics import analyze_bag
