@@ -78,3 +78,62 @@ def test_pointcloud_encoder_matches_rclpy():
     sim.run(3)
     out = SimOutputs(sim)
     assert out.elements(3_000_000, raw=True).data == _ser(out.elements(3_000_000))
+
+
+def test_encode_controller_messages_matches_rclpy():
+    """cdr.encode (the embedded runner's bag path for a controller's outputs) writes the bytes of
+    rclpy's serialize_message cut by flap_msgs_py.cdr.exact_cdr, nonzero covariances included."""
+    from builtin_interfaces.msg import Duration
+    from geometry_msgs.msg import Transform, Twist, Vector3Stamped
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import Imu, JointState
+    from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+
+    from flap_msgs_py.cdr import exact_cdr
+    rng = np.random.default_rng(7)
+
+    def v3(m):
+        m.x, m.y, m.z = rng.normal(size=3).tolist()
+        return m
+
+    msgs = []
+    for frame in ('', 'world', 'imu_link', 'body_frd'):
+        t = int(rng.integers(0, 10**12))
+        vs = Vector3Stamped()
+        vs.header.stamp, vs.header.frame_id = ns_to_stamp(t), frame
+        v3(vs.vector)
+        imu = Imu()
+        imu.header.stamp, imu.header.frame_id = ns_to_stamp(t), frame
+        imu.orientation.x, imu.orientation.y, imu.orientation.z, imu.orientation.w = rng.normal(size=4).tolist()
+        v3(imu.angular_velocity), v3(imu.linear_acceleration)
+        imu.angular_velocity_covariance = rng.normal(size=9)
+        od = Odometry()
+        od.header.stamp, od.header.frame_id, od.child_frame_id = ns_to_stamp(t), frame, frame + 'x'
+        v3(od.pose.pose.position), v3(od.twist.twist.linear), v3(od.twist.twist.angular)
+        od.pose.covariance = rng.normal(size=36)
+        js = JointState()
+        js.header.stamp, js.header.frame_id = ns_to_stamp(t), frame
+        js.name = ['a', 'rudder', 'wing_bias_left'][:len(frame) % 4]
+        js.position = rng.normal(size=len(js.name)).tolist()
+        js.effort = rng.normal(size=len(js.name) // 2).tolist()
+        tr = MultiDOFJointTrajectory()
+        tr.header.stamp, tr.header.frame_id = ns_to_stamp(t), frame
+        tr.joint_names = ['base_link', 'x'][:len(frame) % 3]
+        for k in range(len(frame) % 3):
+            pt = MultiDOFJointTrajectoryPoint()
+            tf = Transform()
+            v3(tf.translation)
+            tf.rotation.w = 0.5
+            pt.transforms = [tf] * (k + 1)
+            pt.velocities = [Twist(linear=v3(Vector3Stamped().vector))] * k
+            pt.accelerations = [Twist(angular=v3(Vector3Stamped().vector))]
+            pt.time_from_start = Duration(sec=k, nanosec=12345 * k)
+            tr.points.append(pt)
+        msgs += [vs, imu, od, js, tr]
+    for m in msgs:
+        enc = cdr.encode(m)
+        assert enc is not None and enc.data == exact_cdr(m, serialize_message(m)), type(m).__name__
+        assert enc.data == _ser(m)
+    assert cdr.encode(Clock()) is None

@@ -197,3 +197,45 @@ def test_flap_run_cli_exit_codes_and_no_silent_overwrite(tmp_path, capsys):
     assert '--overwrite' in capsys.readouterr().err
     assert main(['fixed_body_flapping', '--out', out, '--no-progress', '--overwrite', '--duration', '0.05']) == 0
     assert main(['no_such_scenario']) == 2
+
+
+def test_compiled_step_equals_the_python_step():
+    """The compiled step (kinematics.simulator_step, MuJoCo called from it) does the Python step's
+    operations in its order: the same state bit for bit, with slewing servos, a frequency step,
+    gusty wind and per-strip outputs on some steps."""
+    sc = {'name': 'cmp', 'duration': 0.2, 'ground': {'enabled': False}, 'start': {'position': [0.0, 0.0, 1.5]},
+          'wind': {'constant': [0.3, 0.0, 0.0], 'gust': {'type': 'sine', 'amplitude': [0.0, 0.5, 0.2], 'frequency': 20.0}},
+          'command_steps': [{'t': 0.02, 'values': {'wing_bias_left': 0.3, 'rudder': -0.2}},
+                            {'t': 0.05, 'values': {'flap_frequency': 16.0, 'wing_bias_right': -0.25}}]}
+    sims = [Simulator(scenario=sc) for _ in range(2)]
+    fast, ref = sims
+    assert not fast.wind_model.steady
+    assert fast._compiled is not None
+    ref._compiled = None                       # the Python step
+    for k in range(150):
+        for s in sims:
+            s.want_strips(k % 7 == 0)
+            s.step()
+        assert np.array_equal(fast.data.qpos, ref.data.qpos) and np.array_equal(fast.data.qvel, ref.data.qvel)
+        assert np.array_equal(fast.data.qacc, ref.data.qacc)
+        assert np.array_equal(fast.data.xfrc_applied, ref.data.xfrc_applied)
+        assert np.array_equal(fast.aero.force_total, ref.aero.force_total)
+        assert (fast.aero.alpha is None) == (ref.aero.alpha is None)
+        if k % 7 == 0:
+            assert np.array_equal(fast.aero.lift, ref.aero.lift)
+        assert np.array_equal(fast.induced_velocity, ref.induced_velocity)
+        assert np.array_equal(fast.tail_induced_velocity, ref.tail_induced_velocity)
+        assert fast.wake_delay_s == ref.wake_delay_s or (math.isinf(fast.wake_delay_s) and math.isinf(ref.wake_delay_s))
+        assert fast.stroke_angles() == ref.stroke_angles() and fast.crank_frequency_hz == ref.crank_frequency_hz
+        assert all(fast.servo_value(s.name) == ref.servo_value(s.name) for s, *_ in fast.servos)
+    assert fast.servo_value('rudder') != 0.0 and fast.crank_frequency_hz != ref.robot.f_hover_hz
+
+
+def test_markers_hold_one_arrow_per_surface():
+    from flap_sim.messages import SimOutputs
+    sim = Simulator(scenario={'name': 'mk', 'duration': 0.01, 'fixed_body': True, 'sensor_noise': False})
+    sim.record_strips = True
+    sim.run(2)
+    out = SimOutputs(sim)
+    for _ in range(3):
+        assert len(out.markers(1_000_000).markers) == len(sim.surface_names)

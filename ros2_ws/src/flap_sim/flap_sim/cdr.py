@@ -173,3 +173,136 @@ def pointcloud2_float32(t_ns: int, frame_id: str, field_names: tuple, data_f32) 
     pad = (-off) % 4
     return Serialized('sensor_msgs/msg/PointCloud2', b''.join((
         _ENCAP, _TIME.pack(t_ns // _NS, t_ns % _NS), head, b'\x00' * pad, struct.pack('<I', len(raw)), raw, b'\x01')))
+
+
+# ---------------------------------------------------------------- rclpy messages of a few types -> bytes
+class _Writer:
+    """CDR body with its offset (alignment counted after the encapsulation header)."""
+
+    __slots__ = ('parts', 'off')
+
+    def __init__(self):
+        self.parts = [_ENCAP]
+        self.off = 0
+
+    def _align(self, n: int) -> None:
+        pad = (-self.off) % n
+        if pad:
+            self.parts.append(b'\x00' * pad)
+            self.off += pad
+
+    def raw(self, b: bytes) -> None:
+        self.parts.append(b)
+        self.off += len(b)
+
+    def u32(self, v: int) -> None:
+        self._align(4)
+        self.raw(struct.pack('<I', v))
+
+    def time(self, t) -> None:                      # builtin_interfaces Time / Duration
+        self._align(4)
+        self.raw(_TIME.pack(t.sec, t.nanosec))
+
+    def string(self, s: str) -> None:
+        b = s.encode() + b'\x00'
+        self.u32(len(b))
+        self.raw(b)
+
+    def doubles(self, values) -> None:
+        if len(values):
+            self._align(8)
+            self.raw(struct.pack(f'<{len(values)}d', *values))
+
+    def double_seq(self, values) -> None:
+        self.u32(len(values))
+        self.doubles(values)
+
+    def header(self, h) -> None:
+        self.time(h.stamp)
+        self.string(h.frame_id)
+
+    def bytes(self) -> bytes:
+        return b''.join(self.parts)
+
+
+def _v3(v) -> tuple:
+    return (v.x, v.y, v.z)
+
+
+def _q4(q) -> tuple:
+    return (q.x, q.y, q.z, q.w)
+
+
+def _enc_vector3_stamped(w: _Writer, m) -> None:
+    w.header(m.header)
+    w.doubles(_v3(m.vector))
+
+
+def _enc_imu(w: _Writer, m) -> None:
+    w.header(m.header)
+    w.doubles(_q4(m.orientation) + tuple(m.orientation_covariance) + _v3(m.angular_velocity)
+              + tuple(m.angular_velocity_covariance) + _v3(m.linear_acceleration)
+              + tuple(m.linear_acceleration_covariance))
+
+
+def _enc_odometry(w: _Writer, m) -> None:
+    w.header(m.header)
+    w.string(m.child_frame_id)
+    p = m.pose.pose
+    t = m.twist.twist
+    w.doubles(_v3(p.position) + _q4(p.orientation) + tuple(m.pose.covariance) + _v3(t.linear) + _v3(t.angular)
+              + tuple(m.twist.covariance))
+
+
+def _enc_joint_state(w: _Writer, m) -> None:
+    w.header(m.header)
+    w.u32(len(m.name))
+    for n in m.name:
+        w.string(n)
+    w.double_seq(m.position)
+    w.double_seq(m.velocity)
+    w.double_seq(m.effort)
+
+
+def _enc_multi_dof_trajectory(w: _Writer, m) -> None:
+    w.header(m.header)
+    w.u32(len(m.joint_names))
+    for n in m.joint_names:
+        w.string(n)
+    w.u32(len(m.points))
+    for pt in m.points:
+        w.u32(len(pt.transforms))
+        for tf in pt.transforms:
+            w.doubles(_v3(tf.translation) + _q4(tf.rotation))
+        for seq in (pt.velocities, pt.accelerations):
+            w.u32(len(seq))
+            for tw in seq:
+                w.doubles(_v3(tw.linear) + _v3(tw.angular))
+        w.time(pt.time_from_start)
+
+
+_ENCODERS = {
+    ('geometry_msgs.msg._vector3_stamped', 'Vector3Stamped'): ('geometry_msgs/msg/Vector3Stamped', _enc_vector3_stamped),
+    ('sensor_msgs.msg._imu', 'Imu'): ('sensor_msgs/msg/Imu', _enc_imu),
+    ('nav_msgs.msg._odometry', 'Odometry'): ('nav_msgs/msg/Odometry', _enc_odometry),
+    ('sensor_msgs.msg._joint_state', 'JointState'): ('sensor_msgs/msg/JointState', _enc_joint_state),
+    ('trajectory_msgs.msg._multi_dof_joint_trajectory', 'MultiDOFJointTrajectory'):
+        ('trajectory_msgs/msg/MultiDOFJointTrajectory', _enc_multi_dof_trajectory),
+}
+_ENCODER_OF_CLASS: dict = {}
+
+
+def encode(msg) -> Serialized | None:
+    """The CDR bytes of an rclpy message of the types a control stack publishes (Vector3Stamped, Imu,
+    Odometry, JointState, MultiDOFJointTrajectory), as rclpy + flap_msgs_py.cdr.exact_cdr writes them;
+    None for any other type (write it with BagWriter.write)."""
+    cls = type(msg)
+    enc = _ENCODER_OF_CLASS.get(cls)
+    if enc is None:
+        enc = _ENCODER_OF_CLASS[cls] = _ENCODERS.get((cls.__module__, cls.__name__), (None, None))
+    name, fn = enc
+    if fn is None:
+        return None
+    w = _Writer()
+    fn(w, msg)
+    return Serialized(name, w.bytes())

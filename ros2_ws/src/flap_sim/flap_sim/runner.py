@@ -23,6 +23,7 @@ from flap_msgs_py import contract
 from flap_msgs_py.conversions import joint_state_to_dict
 
 from .cdr import Serialized
+from .cdr import encode as cdr_encode
 from .scenario import Scenario, load_scenario
 
 
@@ -126,7 +127,11 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
                 for topic, tt, msg in due:
                     _write(writer, topic, msg, tt)
                 for topic, msg in produced:
-                    writer.write(topic, msg, t)
+                    enc = cdr_encode(msg)            # the bytes rclpy would give, a few times faster
+                    if enc is None:
+                        writer.write(topic, msg, t)
+                    else:
+                        writer.write_serialized(topic, enc.type_name, enc.data, t)
             n_msgs += len(due) + len(produced)
             if bar is not None and sim.step_count % 100 == 0:
                 bar.update(100)

@@ -124,18 +124,23 @@ class ImuSensor(_PeriodicSensor):
     def sample(self, step: int, q_wxyz: np.ndarray, omega_body: np.ndarray, specific_force_body: np.ndarray) -> None:
         """Sample at `step` from q_wxyz (world-from-body, MuJoCo order), body rates (rad/s) and
         specific force (m/s^2, body)."""
-        gyro = omega_body + self.gyro_bias
-        acc = specific_force_body + self.accel_bias
         if self.noise:
-            n = self.rng.standard_normal(9)
-            gyro += self.sg * n[0:3]
-            acc += self.sa * n[3:6]
-            so = self.so
-            q = perturbed_quat_xyzw(q_wxyz, so * n[6], so * n[7], so * n[8])
+            # (omega + bias) + sg n per axis, in Python floats (the same IEEE operations as numpy's)
+            n0, n1, n2, n3, n4, n5, n6, n7, n8 = self.rng.standard_normal(9).tolist()
+            g0, g1, g2 = omega_body.tolist()
+            b0, b1, b2 = self.gyro_bias.tolist()
+            a0, a1, a2 = specific_force_body.tolist()
+            c0, c1, c2 = self.accel_bias.tolist()
+            sg, sa, so = self.sg, self.sa, self.so
+            gyro = np.array([(g0 + b0) + sg * n0, (g1 + b1) + sg * n1, (g2 + b2) + sg * n2])
+            acc = np.array([(a0 + c0) + sa * n3, (a1 + c1) + sa * n4, (a2 + c2) + sa * n5])
+            q = perturbed_quat_xyzw(q_wxyz, so * n6, so * n7, so * n8)
             if self.walk_g > 0.0 or self.walk_a > 0.0:
                 w = self.rng.standard_normal(6)
                 self.gyro_bias = self.gyro_bias + self.walk_g * w[0:3]
                 self.accel_bias = self.accel_bias + self.walk_a * w[3:6]
         else:
+            gyro = omega_body + self.gyro_bias
+            acc = specific_force_body + self.accel_bias
             q = perturbed_quat_xyzw(q_wxyz, 0.0, 0.0, 0.0)
         self.push(step, (step * self.dt_ns, gyro, acc, q))

@@ -301,6 +301,8 @@ class Simulator:
         self._time0 = float(d.time)
         self._R = np.zeros(9)
         self._acc_world = np.zeros(3)
+        self._root_views = None
+        self._imu_period, self._mocap_period = self.imu.period_steps, self.mocap.period_steps
         self._sample_sensors()
         self._compiled = None if self.fixed_body else self._compiled_step_args()
 
@@ -496,21 +498,23 @@ class Simulator:
         return np.zeros(3)
 
     def _sample_sensors(self) -> None:
-        d, qa, va, k = self.data, self.root_qadr, self.root_vadr, self.step_count
-        mujoco.mju_quat2Mat(self._R, d.qpos[qa + 3:qa + 7])
-        imu_due, mocap_due = self.imu.due_sample(k), self.mocap.due_sample(k)
+        k = self.step_count
+        imu_due = k % self._imu_period == 0           # = self.imu.due_sample(k)
+        mocap_due = k % self._mocap_period == 0
         if not (imu_due or mocap_due):
             return
-        R = self._R.reshape(3, 3)
-        q = d.qpos[qa + 3:qa + 7]
+        v = self._root_views
+        if v is None:                                 # views into MjData (fixed for the model's life)
+            d, qa, va = self.data, self.root_qadr, self.root_vadr
+            v = self._root_views = (d.qpos[qa:qa + 3], d.qpos[qa + 3:qa + 7], d.qvel[va + 3:va + 6], d.qacc[va:va + 3],
+                                    d.qacc[va + 3:va + 6], self._R.reshape(3, 3))
+        p, q, w, a, al, R = v
         if mocap_due:
-            self.mocap.sample(k, d.qpos[qa:qa + 3], q)
+            self.mocap.sample(k, p, q)
         if imu_due:
-            w = d.qvel[va + 3:va + 6]
-            a = d.qacc[va:va + 3]
+            mujoco.mju_quat2Mat(self._R, q)
             if self._imu_offset_any:
                 r = self.imu_offset
-                al = d.qacc[va + 3:va + 6]
                 a = a + R @ (np.cross(al, r) + np.cross(w, np.cross(w, r)))
             self.imu.sample(k, q, w.copy(), R.T @ (a - self.gravity))
 
