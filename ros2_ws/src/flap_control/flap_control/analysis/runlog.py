@@ -11,7 +11,9 @@ flights), minus the log time of the bag's first message. Setpoint layouts
 (trajectory_msgs/MultiDOFJointTrajectory, first point, first transform): position setpoint
 translation = p_d (m, world), velocities[0].linear = v_d, accelerations[0].linear = a_d; attitude
 setpoint rotation = R_d, velocities[0].angular = Omega_d (rad/s body), accelerations[0].angular =
-Omega_d_dot.
+Omega_d_dot. A setpoint the reference node published before its first pose (the task not started:
+points[0].time_from_start, the age of the pose it names, reaches back before the bag's t = 0) is
+skipped: its p_d is the task's start relative to the origin, not to the robot's start point.
 """
 from __future__ import annotations
 
@@ -23,6 +25,14 @@ import numpy as np
 
 from flap_msgs_py import contract as C
 from flap_msgs_py.conversions import NS_PER_S, quaternion_msg_to_rot
+
+def _before_task_start(msg) -> bool:
+    """True for a setpoint published before the reference node saw a pose (flap_control.messages
+    .setpoint_msg: its pose age is its stamp + 1 ns, i.e. it names no pose)."""
+    age = msg.points[0].time_from_start
+    stamp = msg.header.stamp
+    return age.sec * NS_PER_S + age.nanosec > stamp.sec * NS_PER_S + stamp.nanosec
+
 
 #: Name of the side file `flap import` writes into a bag folder (source, segments, sample counts).
 IMPORT_REPORT = 'import_report.json'
@@ -123,7 +133,7 @@ def load_run(path) -> RunData:
             name = 'imu' if topic == C.IMU.name else 'imu_filtered'
             add(name, t_ns, _v3(msg.angular_velocity) + _v3(msg.linear_acceleration))
         elif topic == C.SETPOINT_ATTITUDE.name:
-            if not msg.points or not msg.points[0].transforms:
+            if not msg.points or not msg.points[0].transforms or _before_task_start(msg):
                 continue
             pt = msg.points[0]
             Rd = quaternion_msg_to_rot(pt.transforms[0].rotation).ravel()
@@ -131,7 +141,7 @@ def load_run(path) -> RunData:
             wd = _v3(pt.accelerations[0].angular) if pt.accelerations else (0.0, 0.0, 0.0)
             add('att_sp', t_ns, tuple(Rd) + w + wd)
         elif topic == C.SETPOINT_POSITION.name:
-            if not msg.points or not msg.points[0].transforms:
+            if not msg.points or not msg.points[0].transforms or _before_task_start(msg):
                 continue
             pt = msg.points[0]
             pd = _v3(pt.transforms[0].translation)
