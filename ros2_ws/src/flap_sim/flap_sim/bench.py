@@ -159,14 +159,61 @@ if __name__ == '__main__':
 
 
 # ---------------------------------------------------------------- flap bench sim (simulator engineer)
+class _TimedController:
+    """A controller wrapper that adds the wall time of its calls to `seconds` (the control stack's
+    own share of a runner step)."""
+
+    def __init__(self, inner):
+        self.inner, self.seconds = inner, 0.0
+
+    def _timed(self, fn, *args):
+        t0 = time.perf_counter()
+        try:
+            return fn(*args)
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+    def on_imu(self, t_ns, msg):
+        return self._timed(self.inner.on_imu, t_ns, msg)
+
+    def on_pose(self, t_ns, msg):
+        return self._timed(self.inner.on_pose, t_ns, msg)
+
+    def on_tick(self, t_ns):
+        return self._timed(self.inner.on_tick, t_ns)
+
+
+def _kernel_loop(n, args):
+    import numba
+
+    from flap_sim.aero.kernel import blade_elements
+    global _KERNEL_LOOP
+    if _KERNEL_LOOP is None:
+        @numba.njit(cache=True)
+        def loop(n, a):
+            for _ in range(n):
+                blade_elements(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9])
+        _KERNEL_LOOP = loop
+    _KERNEL_LOOP(n, args)
+
+
+_KERNEL_LOOP = None
+
+
 def sim_main(argv: list[str] | None = None) -> int:
     """`flap bench sim [--duration S] [--closed-loop]`: real-time factor of the embedded runner with
-    the full robot and its per-step cost split, against a bare mj_step of the same model (no aero)
-    measured in the same run. Last line: `rtf_open_loop=<x> step_us=<us> mj_step_us=<us>` (or
-    `rtf_closed_loop=<x>` with --closed-loop)."""
+    the full robot and its per-step cost split, against bare MuJoCo on the same model (no aero)
+    measured in the same run: mj_step, and the mj_step1 + mj_step2 + mj_rnePostConstraint per substep
+    that the simulator's compiled step calls. The blade-element kernel alone (substeps x one
+    totals-only evaluation of the simulator's surfaces) is timed too. Before the timed runs one short
+    run of each kind warms the caches (numba, message types, the bag writer's first writes), so the
+    figures are the steady state of a long run. Last line: `rtf_open_loop=<x> step_us=<us>
+    mj_step_us=<us>` (or `rtf_closed_loop=<x>` with --closed-loop)."""
+    import tempfile
+
     import mujoco
 
-    from flap_sim.runner import run_scenario
+    from flap_sim.runner import make_controller, run_scenario
     from flap_sim.scenario import load_scenario
     from flap_sim.simulator import Simulator
     ap = argparse.ArgumentParser(prog='flap bench sim')
@@ -178,8 +225,11 @@ def sim_main(argv: list[str] | None = None) -> int:
     if args.closed_loop and not sc.closed_loop:
         print(f'flap bench sim --closed-loop: scenario {sc.name} names no controllers', file=sys.stderr)
         return 2
+    run_sc = sc if args.closed_loop else sc.with_(attitude_controller='', trajectory_controller='')
     warm = Simulator(scenario=sc.with_(duration_s=0.01))        # compiles / loads the numba caches
     warm.run(10)
+    with tempfile.TemporaryDirectory() as tmp:                  # message types, bag writer, controller
+        run_scenario(run_sc.with_(duration_s=min(0.25, args.duration)), out_dir=tmp)
     # bare MuJoCo: the same model, no aero, same substeps
     sim = Simulator(scenario=sc)
     m, d = sim.model, sim.data
@@ -188,6 +238,23 @@ def sim_main(argv: list[str] | None = None) -> int:
     for _ in range(n):
         mujoco.mj_step(m, d)
     mj_us = (time.perf_counter() - t0) / sim.n_steps * 1e6     # per simulator step (all substeps)
+    sim = Simulator(scenario=sc)
+    m, d = sim.model, sim.data
+    t0 = time.perf_counter()
+    for _ in range(n):
+        mujoco.mj_step1(m, d)
+        mujoco.mj_step2(m, d)
+        mujoco.mj_rnePostConstraint(m, d)
+    mj3_us = (time.perf_counter() - t0) / sim.n_steps * 1e6
+    # the blade-element kernel alone, as the simulator calls it (totals only)
+    sim = Simulator(scenario=sc)
+    sim.run(5)
+    kargs, _res = sim.aero_system.kernel_call(sim._kin, per_strip=False)
+    reps = max(200, sim.n_steps // 2) * sim.substeps
+    _kernel_loop(1, kargs)
+    t0 = time.perf_counter()
+    _kernel_loop(reps, kargs)                                  # from compiled code: no call overhead
+    aero_us = (time.perf_counter() - t0) / reps * sim.substeps * 1e6
     # the simulator alone (physics + aero + sensors), no messages; then the same with the split timed
     sim = Simulator(scenario=sc)
     t0 = time.perf_counter()
@@ -198,21 +265,28 @@ def sim_main(argv: list[str] | None = None) -> int:
     timed.run(timed.n_steps)
     nst = max(split['steps'], 1)
     # the embedded runner with messages and the bag
-    import tempfile
+    ctl = None
     with tempfile.TemporaryDirectory() as tmp:
         if args.closed_loop:
-            res = run_scenario(sc, out_dir=tmp)
-        else:
-            res = run_scenario(sc.with_(attitude_controller='', trajectory_controller=''), out_dir=tmp)
+            ctl = _TimedController(make_controller(sc, sim.robot.source))
+        res = run_scenario(run_sc, out_dir=tmp, controller=ctl)
     step_us = res.wall_time_s / max(res.steps, 1) * 1e6
+    ctl_us = ctl.seconds / max(res.steps, 1) * 1e6 if ctl is not None else 0.0
     print(f'scenario {sc.name}: {res.steps} steps of {sim.dt_s * 1e3:g} ms ({sim.substeps} MuJoCo substeps each), '
           f'end {res.end_reason}, {res.messages} messages')
     print(f'bare mj_step (same model, no aero), per simulator step: {mj_us:8.1f} us')
+    print(f'bare mj_step1 + mj_step2 + mj_rnePostConstraint:     {mj3_us:8.1f} us')
+    print(f'blade-element kernel alone ({sim.substeps} x totals):        {aero_us:8.1f} us')
     print(f'simulator step (physics + aero + sensors):           {core_us:8.1f} us')
-    print('  split of a timed simulator step (us): ' + ', '.join(
-        f'{k} {split[k] / nst * 1e6:.1f}' for k in ('mujoco', 'aero', 'drives', 'wake', 'sensors')))
+    parts = [k for k in ('compiled', 'mujoco', 'aero', 'drives', 'wake', 'sensors') if split[k] > 0.0]
+    print('  split of a timed simulator step (us): ' + ', '.join(f'{k} {split[k] / nst * 1e6:.1f}' for k in parts))
+    if split['compiled'] > 0.0:
+        glue = split['compiled'] / nst * 1e6 - mj3_us - aero_us
+        print(f'  compiled step minus bare MuJoCo and kernel (drives, kinematics, wrenches, wake, calls): {glue:.1f} us')
     print(f'runner step (+ messages, bag{", controllers" if args.closed_loop else ""}):            {step_us:8.1f} us')
-    print(f'  messages + bag (+ controllers) per step: {step_us - core_us:.1f} us')
+    if args.closed_loop:
+        print(f'  controllers (ControlStack on_imu/on_pose/on_tick) per step: {ctl_us:.1f} us')
+    print(f'  messages + bag per step: {step_us - core_us - ctl_us:.1f} us')
     print(f'ratio runner / bare mj_step: {step_us / mj_us:.1f}')
     if args.closed_loop:
         print(f'rtf_closed_loop={res.rtf:.3f}')

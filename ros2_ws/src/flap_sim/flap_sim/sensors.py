@@ -136,9 +136,10 @@ class ImuSensor(_PeriodicSensor):
             acc = np.array([(a0 + c0) + sa * n3, (a1 + c1) + sa * n4, (a2 + c2) + sa * n5])
             q = perturbed_quat_xyzw(q_wxyz, so * n6, so * n7, so * n8)
             if self.walk_g > 0.0 or self.walk_a > 0.0:
-                w = self.rng.standard_normal(6)
-                self.gyro_bias = self.gyro_bias + self.walk_g * w[0:3]
-                self.accel_bias = self.accel_bias + self.walk_a * w[3:6]
+                w0, w1, w2, w3, w4, w5 = self.rng.standard_normal(6).tolist()
+                kg, ka = self.walk_g, self.walk_a
+                self.gyro_bias = np.array([b0 + kg * w0, b1 + kg * w1, b2 + kg * w2])
+                self.accel_bias = np.array([c0 + ka * w3, c1 + ka * w4, c2 + ka * w5])
         else:
             gyro = omega_body + self.gyro_bias
             acc = specific_force_body + self.accel_bias
