@@ -356,3 +356,23 @@ def simulator_step(fns, m_addr, d_addr, n_sub, strip_from, sub_dt, mj, kin_out, 
             delays[g] = wake_step(u_hist[g], speed_hist[g], states[g], induced, f, dt, distances[g], capacity,
                                   wake_u[g])
     return last_strip
+
+
+@numba.njit(cache=True)
+def wrench_totals(F, M0, origin, com, Rs, Fb, Mb, tot):
+    """The wrench messages' arithmetic (messages.SimOutputs wrenches, numpy's operations in their
+    order): tot[:3] = sum of F (S, 3), tot[3:] = sum of M0 + (origin - com) x F; Fb, Mb = each
+    surface's F and M0 in its body frame (R_s^T F_s; Rs (S, 3, 3) world-from-body)."""
+    S = F.shape[0]
+    for s in range(S):
+        rx = origin[s, 0] - com[0]; ry = origin[s, 1] - com[1]; rz = origin[s, 2] - com[2]
+        m0 = M0[s, 0] + (ry * F[s, 2] - rz * F[s, 1])
+        m1 = M0[s, 1] + (rz * F[s, 0] - rx * F[s, 2])
+        m2 = M0[s, 2] + (rx * F[s, 1] - ry * F[s, 0])
+        if s == 0:
+            tot[0] = F[s, 0]; tot[1] = F[s, 1]; tot[2] = F[s, 2]; tot[3] = m0; tot[4] = m1; tot[5] = m2
+        else:
+            tot[0] += F[s, 0]; tot[1] += F[s, 1]; tot[2] += F[s, 2]; tot[3] += m0; tot[4] += m1; tot[5] += m2
+        for i in range(3):
+            Fb[s, i] = (Rs[s, 0, i] * F[s, 0] + Rs[s, 1, i] * F[s, 1]) + Rs[s, 2, i] * F[s, 2]
+            Mb[s, i] = (Rs[s, 0, i] * M0[s, 0] + Rs[s, 1, i] * M0[s, 1]) + Rs[s, 2, i] * M0[s, 2]

@@ -21,6 +21,7 @@ from flap_msgs_py import contract
 from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp, np_to_vector3
 
 from . import cdr
+from .kinematics import wrench_totals
 
 ELEMENT_FIELDS = ('x', 'y', 'z', 'surface', 'alpha', 'alpha_dot', 'u_w_x', 'u_w_y', 'u_w_z',
                   'lift_x', 'lift_y', 'lift_z', 'drag_x', 'drag_y', 'drag_z', 'rot_x', 'rot_y', 'rot_z',
@@ -47,6 +48,7 @@ class SimOutputs:
         self._status_level = 0
         self._wrench_topics = [contract.aero_wrench_topic(n) for n in sim.surface_names]
         self._surface_frames = [s.body for s in sim.robot.surfaces]
+        self._wrench_buf = None
         self.sensor_objects: list = []
 
     def strips_due_next(self) -> bool:
@@ -191,11 +193,15 @@ class SimOutputs:
         root = sim.root_body
         R_root = d.xmat[root].reshape(3, 3)
         origin = sim._k['origin'][0]
-        Ftot = F.sum(axis=0)
-        Mtot = (M0 + np.cross(origin - d.xipos[root], F)).sum(axis=0)
         Rs = sim._k['R'][0]
-        Fb = np.einsum('sji,sj->si', Rs, F)          # each surface's force and moment in its body frame
-        Mb = np.einsum('sji,sj->si', Rs, M0)
+        S = F.shape[0]
+        if self._wrench_buf is None or self._wrench_buf[0].shape[0] != S:
+            self._wrench_buf = (np.empty((S, 3)), np.empty((S, 3)), np.empty(6))
+        Fb, Mb, tot = self._wrench_buf
+        # sum of F, sum of M0 + (origin - com) x F; each surface's force and moment in its body frame
+        # (compiled, numpy's operations in numpy's order: the same bytes)
+        wrench_totals(F, M0, origin, d.xipos[root], Rs, Fb, Mb, tot)
+        Ftot, Mtot = tot[:3], tot[3:]
         out = [(contract.AERO_WRENCH.name, cdr.wrench_stamped(t_ns, contract.FRAME_BODY, R_root.T @ Ftot, R_root.T @ Mtot))]
         for s in range(len(self._wrench_topics)):
             out.append((self._wrench_topics[s], cdr.wrench_stamped(t_ns, self._surface_frames[s], Fb[s], Mb[s])))
