@@ -304,6 +304,8 @@ class Simulator:
         self._root_views = None
         self._imu_period, self._mocap_period = self.imu.period_steps, self.mocap.period_steps
         self._sample_sensors()
+        self._wind_buf = np.zeros(3)
+        self._step_fn = None
         self._compiled = None if self.fixed_body else self._compiled_step_args()
 
     def _compiled_step_args(self):
@@ -581,7 +583,12 @@ class Simulator:
         for i, name in self._s_cmd_names:
             s_cmd[i] = cmds[name]
         strip_from = 0 if self.record_strips else (n - 1 if self._want_strips else n)
-        last_strip = simulator_step(fns, m_addr, d_addr, n, strip_from, *mid, self.wind, *tail)
+        wind = self._wind_buf
+        wind[:] = self.wind                      # the same array every call (see _compiled_entry)
+        fn = self._step_fn
+        if fn is None:
+            fn = self._compiled_entry(fns, m_addr, d_addr, n, strip_from, *mid, wind, *tail)
+        last_strip = fn(fns, m_addr, d_addr, n, strip_from, *mid, wind, *tail)
         ck, cf, sv, sv_last = drv[0], drv[1], drv[9], drv[14]
         for ci, (kin, fr) in enumerate(self._crank_objs):
             _a, _m, kin.theta_rad, kin.phi_rad, kin.phi_dot_rad_s, kin.phi_ddot_rad_s2 = ck[ci].tolist()
@@ -598,6 +605,22 @@ class Simulator:
         delays = self._wake_hist[4]
         for g, w in enumerate(self._wake_lists):
             w[5] = float(delays[g])
+
+    def _compiled_entry(self, *args):
+        """simulator_step's compiled entry point for these argument types (skips numba's type
+        dispatch, a few us per call with ~90 arrays; every argument is the same object or type each
+        call, the wind copied into one buffer), else the dispatcher itself."""
+        fn = simulator_step
+        try:
+            sig = tuple(simulator_step.typeof_pyval(a) for a in args)
+            simulator_step.compile(sig)          # loads the cached code (or compiles it); runs nothing
+            cres = simulator_step.overloads.get(sig)
+            if cres is not None:
+                fn = cres.entry_point
+        except Exception:                        # numba internals changed: keep the dispatcher
+            fn = simulator_step
+        self._step_fn = fn
+        return fn
 
     def _step_python(self) -> str | None:
         """step() in Python (fixed-body mode; the reference the compiled step is checked against)."""
