@@ -201,13 +201,14 @@ _KERNEL_LOOP = None
 
 
 def sim_main(argv: list[str] | None = None) -> int:
-    """`flap bench sim [--duration S] [--closed-loop]`: real-time factor of the embedded runner with
+    """`flap bench sim [--duration S] [--closed-loop] [--repeats N]`: real-time factor of the embedded runner with
     the full robot and its per-step cost split, against bare MuJoCo on the same model (no aero)
     measured in the same run: mj_step, and the mj_step1 + mj_step2 + mj_rnePostConstraint per substep
     that the simulator's compiled step calls. The blade-element kernel alone (substeps x one
     totals-only evaluation of the simulator's surfaces) is timed too. Before the timed runs one short
     run of each kind warms the caches (numba, message types, the bag writer's first writes), so the
-    figures are the steady state of a long run. Last line: `rtf_open_loop=<x> step_us=<us>
+    figures are the steady state of a long run; each figure is the best of --repeats (default 3)
+    rounds of all the measurements (the machine may be shared). Last line: `rtf_open_loop=<x> step_us=<us>
     mj_step_us=<us>` (or `rtf_closed_loop=<x>` with --closed-loop)."""
     import tempfile
 
@@ -220,6 +221,7 @@ def sim_main(argv: list[str] | None = None) -> int:
     ap.add_argument('--duration', type=float, default=2.0, help='simulated seconds per run')
     ap.add_argument('--scenario', default=None, help='default: hover_open_loop (hover with --closed-loop)')
     ap.add_argument('--closed-loop', action='store_true', help='with the ControlStack (scenario needs controllers)')
+    ap.add_argument('--repeats', type=int, default=3, help='timing repeats (each figure: the best)')
     args = ap.parse_args(argv)
     sc = load_scenario(args.scenario or ('hover' if args.closed_loop else 'hover_open_loop'), duration_s=args.duration)
     if args.closed_loop and not sc.closed_loop:
@@ -230,58 +232,73 @@ def sim_main(argv: list[str] | None = None) -> int:
     warm.run(10)
     with tempfile.TemporaryDirectory() as tmp:                  # message types, bag writer, controller
         run_scenario(run_sc.with_(duration_s=min(0.25, args.duration)), out_dir=tmp)
-    # bare MuJoCo: the same model, no aero, same substeps
-    sim = Simulator(scenario=sc)
-    m, d = sim.model, sim.data
-    n = sim.n_steps * sim.substeps
-    t0 = time.perf_counter()
-    for _ in range(n):
-        mujoco.mj_step(m, d)
-    mj_us = (time.perf_counter() - t0) / sim.n_steps * 1e6     # per simulator step (all substeps)
-    sim = Simulator(scenario=sc)
-    m, d = sim.model, sim.data
-    t0 = time.perf_counter()
-    for _ in range(n):
-        mujoco.mj_step1(m, d)
-        mujoco.mj_step2(m, d)
-        mujoco.mj_rnePostConstraint(m, d)
-    mj3_us = (time.perf_counter() - t0) / sim.n_steps * 1e6
-    # the blade-element kernel alone, as the simulator calls it (totals only)
-    sim = Simulator(scenario=sc)
-    sim.run(5)
-    kargs, _res = sim.aero_system.kernel_call(sim._kin, per_strip=False)
-    reps = max(200, sim.n_steps // 2) * sim.substeps
-    _kernel_loop(1, kargs)
-    t0 = time.perf_counter()
-    _kernel_loop(reps, kargs)                                  # from compiled code: no call overhead
-    aero_us = (time.perf_counter() - t0) / reps * sim.substeps * 1e6
-    # the simulator alone (physics + aero + sensors), no messages; then the same with the split timed
-    sim = Simulator(scenario=sc)
-    t0 = time.perf_counter()
-    sim.run(sim.n_steps)
-    core_us = (time.perf_counter() - t0) / max(sim.step_count, 1) * 1e6
-    timed = Simulator(scenario=sc)
-    split = timed.enable_timing()
-    timed.run(timed.n_steps)
-    nst = max(split['steps'], 1)
-    # the embedded runner with messages and the bag
-    ctl = None
-    with tempfile.TemporaryDirectory() as tmp:
-        if args.closed_loop:
-            ctl = _TimedController(make_controller(sc, sim.robot.source))
-        res = run_scenario(run_sc, out_dir=tmp, controller=ctl)
+    best: dict = {}
+
+    def keep(key, us):
+        best.setdefault(key, []).append(us)
+
+    for _rep in range(max(1, args.repeats)):                    # best of the repeats (shared machine)
+        # bare MuJoCo: the same model, no aero, same substeps
+        sim = Simulator(scenario=sc)
+        m, d = sim.model, sim.data
+        n = sim.n_steps * sim.substeps
+        t0 = time.perf_counter()
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+        keep('mj', (time.perf_counter() - t0) / sim.n_steps * 1e6)     # per simulator step (all substeps)
+        sim = Simulator(scenario=sc)
+        m, d = sim.model, sim.data
+        t0 = time.perf_counter()
+        for _ in range(n):
+            mujoco.mj_step1(m, d)
+            mujoco.mj_step2(m, d)
+            mujoco.mj_rnePostConstraint(m, d)
+        keep('mj3', (time.perf_counter() - t0) / sim.n_steps * 1e6)
+        # the blade-element kernel alone, as the simulator calls it (totals only)
+        sim = Simulator(scenario=sc)
+        sim.run(5)
+        kargs, _res = sim.aero_system.kernel_call(sim._kin, per_strip=False)
+        reps = max(200, sim.n_steps // 2) * sim.substeps
+        _kernel_loop(1, kargs)
+        t0 = time.perf_counter()
+        _kernel_loop(reps, kargs)                              # from compiled code: no call overhead
+        keep('aero', (time.perf_counter() - t0) / reps * sim.substeps * 1e6)
+        # the simulator alone (physics + aero + sensors), no messages; then the same with the split timed
+        sim = Simulator(scenario=sc)
+        t0 = time.perf_counter()
+        sim.run(sim.n_steps)
+        keep('core', (time.perf_counter() - t0) / max(sim.step_count, 1) * 1e6)
+        timed = Simulator(scenario=sc)
+        split = timed.enable_timing()
+        timed.run(timed.n_steps)
+        nst = max(split['steps'], 1)
+        for k in ('compiled', 'mujoco', 'aero', 'drives', 'wake', 'sensors'):
+            keep('split_' + k, split[k] / nst * 1e6)
+        # the embedded runner with messages and the bag
+        ctl = None
+        with tempfile.TemporaryDirectory() as tmp:
+            if args.closed_loop:
+                ctl = _TimedController(make_controller(sc, sim.robot.source))
+            r = run_scenario(run_sc, out_dir=tmp, controller=ctl)
+        keep('ctl', ctl.seconds / max(r.steps, 1) * 1e6 if ctl is not None else 0.0)
+        if 'res' not in best or r.wall_time_s < best['res'].wall_time_s:
+            best['res'] = r
+    res = best.pop('res')
+    b = {k: min(v) for k, v in best.items()}
+    mj_us, mj3_us, aero_us, core_us, ctl_us = b['mj'], b['mj3'], b['aero'], b['core'], b['ctl']
+    split = {k: b['split_' + k] for k in ('compiled', 'mujoco', 'aero', 'drives', 'wake', 'sensors')}
     step_us = res.wall_time_s / max(res.steps, 1) * 1e6
-    ctl_us = ctl.seconds / max(res.steps, 1) * 1e6 if ctl is not None else 0.0
     print(f'scenario {sc.name}: {res.steps} steps of {sim.dt_s * 1e3:g} ms ({sim.substeps} MuJoCo substeps each), '
-          f'end {res.end_reason}, {res.messages} messages')
+          f'end {res.end_reason}, {res.messages} messages; best of {max(1, args.repeats)} repeats, '
+          f'load average {os.getloadavg()[0]:.2f} ({os.cpu_count()} CPUs)')
     print(f'bare mj_step (same model, no aero), per simulator step: {mj_us:8.1f} us')
     print(f'bare mj_step1 + mj_step2 + mj_rnePostConstraint:     {mj3_us:8.1f} us')
     print(f'blade-element kernel alone ({sim.substeps} x totals):        {aero_us:8.1f} us')
     print(f'simulator step (physics + aero + sensors):           {core_us:8.1f} us')
     parts = [k for k in ('compiled', 'mujoco', 'aero', 'drives', 'wake', 'sensors') if split[k] > 0.0]
-    print('  split of a timed simulator step (us): ' + ', '.join(f'{k} {split[k] / nst * 1e6:.1f}' for k in parts))
+    print('  split of a timed simulator step (us): ' + ', '.join(f'{k} {split[k]:.1f}' for k in parts))
     if split['compiled'] > 0.0:
-        glue = split['compiled'] / nst * 1e6 - mj3_us - aero_us
+        glue = split['compiled'] - mj3_us - aero_us
         print(f'  compiled step minus bare MuJoCo and kernel (drives, kinematics, wrenches, wake, calls): {glue:.1f} us')
     print(f'runner step (+ messages, bag{", controllers" if args.closed_loop else ""}):            {step_us:8.1f} us')
     if args.closed_loop:

@@ -13,6 +13,11 @@ One step (1 ms, the robot's physics.timestep):
  5. mj_step2 (accelerations, integration); the wings' translational lift feeds the induced flow;
  6. sensors sample the new state; end conditions are checked.
 
+Steps 1-5 of all substeps and the wake update run in one compiled call (kinematics.simulator_step,
+which calls mj_step1 / mj_step2 / mj_rnePostConstraint through their C addresses); the Python step
+(_step_python, used in fixed-body mode) does the same operations in the same order, and
+tests/sim/test_simulator.py checks the two give the same state bit for bit.
+
 Why the bias moves m.qpos_spring and m.jnt_range: the real servo sets the angle the wing's spring
 and stoppers are anchored to on the link; a servo much faster than the wing's pitch dynamics is a
 prescribed (slew-limited) anchor angle, so the hinge torque is -k (q - bias) and the stoppers sit at
@@ -306,12 +311,20 @@ class Simulator:
         self._sample_sensors()
         self._wind_buf = np.zeros(3)
         self._step_fn = None
-        self._compiled = None if self.fixed_body else self._compiled_step_args()
+        self._compiled = None
+        if not self.fixed_body:
+            try:
+                self._compiled = self._compiled_step_args()
+            except (AttributeError, OSError, RuntimeError, ValueError) as exc:   # no MjData._address, no libmujoco
+                _LOG.warning('flap_sim: compiled step unavailable (%s): using the Python step', exc)
 
     def _compiled_step_args(self):
         """Arrays of kinematics.simulator_step (the whole step compiled, MuJoCo called from it): the
         drives' state is held in arrays there, copied back into the drive objects after each step
-        (so their attributes read as before). Fixed-body mode keeps the Python step (_set_root)."""
+        (so their attributes read as before). Fixed-body mode keeps the Python step (_set_root).
+        MuJoCo's C functions are called directly: a MuJoCo fatal error (mju_error, e.g. its stack
+        overflowing) then ends the process instead of raising mujoco.FatalError; warnings (bad
+        state, contacts) go to the same handler as before."""
         m, d, S = self.model, self.data, len(self.surface_names)
         k_tot, self._res_tot = self.aero_system.kernel_call(self._kin, per_strip=False)
         k_strip, self._res_strip = self.aero_system.kernel_call(self._kin, per_strip=True)
