@@ -7,6 +7,12 @@ bridge:
     tx_rate_hz: 50.0              # frames per second (the module drops the link after 70 ms without one)
     max_gap_s: 0.070              # the module's own signal-loss limit; the TX loop warns on a longer gap
     reconnect_period_s: 0.5       # retry opening the port this often after an error or an unplug
+    # SCHED_FIFO priority for every thread of bridge_node (0 = off): on a loaded machine the fair
+    # scheduler left the whole process waiting 100-400 ms for a CPU (HIL, 10 processes on 2 cores).
+    # The whole process, not the TX thread alone: that one would then wait for the interpreter lock
+    # held by a descheduled thread. Needs CAP_SYS_NICE or an rtprio limit (limits.conf
+    # `@realtime - rtprio 20`); without it the node warns and runs at normal priority.
+    realtime_priority: 10
     multiprotocol:
       protocol: 3                 # FrSky D (the authors' receiver)
       sub_protocol: 0

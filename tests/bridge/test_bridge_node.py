@@ -132,6 +132,7 @@ def test_bridge_node_end_to_end(tmp_path):
         assert kv['state'] == 'failsafe' and 'stale pose' in kv['reason']
         assert abs(float(kv['tx_rate_hz']) - 50.0) < 5 and kv['tx_late_ticks'] == '0' and kv['connected'] == 'True'
         assert float(kv['tx_max_gap_s']) < 0.070
+        assert kv['tx_realtime'].startswith(('SCHED_FIFO', 'not permitted'))   # config: realtime_priority 10
         # two partial messages per tick; the test's own timer only fires while it spins, so compare the
         # bridge's measured command rate with the rate this process actually published over the last second
         t_now = time.monotonic()

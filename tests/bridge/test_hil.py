@@ -48,16 +48,28 @@ def _run_hil(tmp_path, repo_root, attempt: int):
 
 def test_hil_graph_closes_the_loop_through_the_serial_link(tmp_path, repo_root):
     _warm_jit_caches()
-    # Through the bridge the controllers still lose the robot (issue 5; README flap_bridge, HIL), at a
-    # random moment that can come before the bridge has armed: a run that ends with fewer than 10
-    # armed frames at the simulator is run again, at most 3 times in all, and the tries are printed.
-    for attempt in range(3):
-        log, bag, armed = _run_hil(tmp_path, repo_root, attempt)
-        print(f'HIL attempt {attempt + 1}: {len(armed)} armed frames reached the simulator')
-        if len(armed) >= 10:
-            break
+    log, bag, armed = _run_hil(tmp_path, repo_root, 0)
+    print(f'HIL: {len(armed)} armed frames reached the simulator')
     assert 'first armed frame' in log, log[-4000:]
-    assert len(armed) >= 10, f'only {len(armed)} armed frames reached the simulator in 3 tries'
+
+    # 0. the serial link itself: the receiver never lost the signal (70 ms), the bridge sent every frame
+    #    in time (its status: gaps measured after each write). Seen before the executor and priority
+    #    fixes: 2-5 signal losses per run (TX gaps 0.1-0.7 s), motor stop, robot lost.
+    #    While armed, with the real-time priority in effect, not one late frame. (Before arming, while the
+    #    other nine processes import and load their JIT caches, 1-2 gaps of 0.13-0.34 s were still seen
+    #    in 4 of 13 runs on the 2-core machine; they are printed.)
+    status = [{kv.key: kv.value for st in m.status for kv in st.values} for _, _, m in bag.messages(['/flap/bridge/status'])]
+    first_armed = next((s for s in status if s['state'] == 'armed'), status[-1])
+    last = status[-1]
+    print('bridge status at the end:', {k: last[k] for k in ('tx_rate_hz', 'tx_max_gap_s', 'tx_late_ticks', 'tx_realtime')},
+          f'late ticks before arming: {first_armed["tx_late_ticks"]}')
+    assert 'RC signal lost' not in log, [ln for ln in log.splitlines() if 'RC signal lost' in ln or 'TX gap' in ln]
+    if last['tx_realtime'].startswith('SCHED_FIFO'):
+        assert last['tx_late_ticks'] == first_armed['tx_late_ticks'], [ln for ln in log.splitlines() if 'TX gap' in ln]
+    # The controllers may still lose the robot after arming (issue 5; README flap_bridge, HIL): then the
+    # bridge latches failsafe (geofence, or stale commands when the controllers stall) and this fails here.
+    assert len(armed) >= 10, (f'only {len(armed)} armed frames reached the simulator; bridge failsafes: '
+                              f'{[ln for ln in log.splitlines() if "bridge failsafe" in ln]}')
 
     topics = bag.topics()
     for t in ('/mocap/flapper/pose', '/flap/pose', '/flap/imu', '/flap/actuators/command',

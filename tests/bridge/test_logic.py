@@ -177,3 +177,27 @@ def test_tx_loop_survives_an_exception(tmp_path):
         os.close(slave)
     assert faults and 'boom' in faults[0]
     assert calls['n'] > 20 and tx.reconnects >= 1 and tx.tx.count > 10
+
+
+def test_realtime_priority_covers_threads_started_later():
+    """serial.realtime_priority: every thread of the process is SCHED_FIFO, and so are the threads it
+    starts afterwards (TX, executor); without the privilege nothing changes and the reason is returned.
+    Run in a child process: this one's scheduling stays as it is."""
+    import subprocess
+    import sys
+    code = ('import os, threading\n'
+            'from flap_bridge.serial_tx import apply_realtime_priority as rt\n'
+            'print(rt(0))\n'
+            'print(rt(1))\n'
+            'out = []\n'
+            't = threading.Thread(target=lambda: out.append(os.sched_getscheduler(0) == os.SCHED_FIFO))\n'
+            't.start(); t.join()\n'
+            'print(out[0], os.sched_getscheduler(0) == os.SCHED_FIFO)\n')
+    lines = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=30,
+                           check=True).stdout.split('\n')
+    assert lines[0] == 'off'
+    if lines[1].startswith('SCHED_FIFO 1 ('):
+        assert lines[2] == 'True True'              # a thread started later inherits the policy
+    else:
+        assert lines[1].startswith('not permitted'), lines[1]
+        assert lines[2] == 'False False'

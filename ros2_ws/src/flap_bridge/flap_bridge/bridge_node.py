@@ -16,6 +16,9 @@ pose_timeout_s; arm_on_ready (default false; only for
 hardware-in-the-loop simulation: arms once, after commands and a pose inside the geofence have been
 fresh for arm_ready_hold_s (safety clock), and never while ROS time has not started).
 The node starts disarmed; on shutdown it sends failsafe frames for a few periods before closing.
+Timing (the module drops the link after 70 ms without a frame): the callbacks run on ONE executor
+thread, the frames on the TX thread (serial_tx); startup objects are frozen out of the GC; the whole
+process runs at SCHED_FIFO `serial.realtime_priority` when that is permitted (status: tx_realtime).
 """
 from __future__ import annotations
 
@@ -82,6 +85,7 @@ def main(args: list[str] | None = None) -> int:
     from .config import load_bridge_config
     from .core import BridgeCore
     from .qualisys import QualisysClient
+    from .serial_tx import apply_realtime_priority
 
     # The TX thread must get the GIL within a few ms even while a callback runs (default 5 ms slices).
     sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
@@ -219,6 +223,14 @@ def main(args: list[str] | None = None) -> int:
     # collection only walks what was made since (one took 15-20 ms of interpreter lock after arming).
     gc.collect()
     gc.freeze()
+    # Real-time priority for the whole process (config serial.realtime_priority), before the TX,
+    # executor and Qualisys threads exist, so they inherit it.
+    core.realtime = apply_realtime_priority(cfg['serial']['realtime_priority'])
+    if core.realtime.startswith('not permitted'):
+        log.warning(f'realtime priority {cfg["serial"]["realtime_priority"]} {core.realtime}: the TX timing '
+                    'then depends on the load of this machine')
+    elif core.realtime != 'off':
+        log.info(f'realtime priority: {core.realtime}')
     core.start()
     if qtm is not None:
         qtm.start()

@@ -33,6 +33,8 @@ SCHEMA = {
         'tx_rate_hz': Field(float, unit='Hz', range=(1.0, 500.0)),
         'max_gap_s': Field(float, unit='s', range=(0.001, 1.0)),
         'reconnect_period_s': Field(float, unit='s', range=(0.01, 60.0)),
+        'realtime_priority': Field(int, range=(0, 99), default=0,
+                                   doc='SCHED_FIFO priority of the whole bridge_node process (0 = off)'),
         'multiprotocol': {
             'protocol': Field(int, range=(0, 255)),
             'sub_protocol': Field(int, range=(0, 7)),

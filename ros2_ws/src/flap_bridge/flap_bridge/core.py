@@ -64,6 +64,7 @@ class BridgeCore:
         self.last_sample: MocapSample | None = None
         self._lock = threading.Lock()
         self._last_state = self.safety.state
+        self.realtime = 'off'                    # bridge_node: what apply_realtime_priority did
         self.tx = SerialTx(s['port'], self.protocol, s['tx_rate_hz'], self.frame, s['reconnect_period_s'],
                            s['max_gap_s'], on_fault=self._on_fault, log=self.log)
 
@@ -143,6 +144,7 @@ class BridgeCore:
             'tx_rate_hz': f'{self.tx.tx.rate_hz(now_s):.1f}',
             'tx_max_gap_s': f'{self.tx.tx.max_gap_s:.4f}',
             'tx_late_ticks': str(self.tx.late_ticks),
+            'tx_realtime': self.realtime,
             'command_rate_hz': f'{self.commands.rate_hz(now_s):.1f}',
             'mocap_rate_hz': f'{self.mocap.rate_hz(now_s):.1f}',
             'mocap_frames': str(p.frames),
