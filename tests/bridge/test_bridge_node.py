@@ -69,12 +69,12 @@ def test_bridge_node_end_to_end(tmp_path):
     want_fs = [proto.us_to_value(u) for u in cmap.failsafe_us()]
     state = {'k': 0, 'mocap': True}
 
-    sent_at: list = []       # monotonic times of the command messages this test published
+    sent_at: list = []       # wall times (the bridge status's stamps) of the command messages published here
 
     def tick():
         k = state['k']
         state['k'] += 1
-        now = time.monotonic()
+        now = time.time()
         sent_at.extend((now, now))
         t_ns = 1_000_000_000 + k * 10_000_000
         cmd_pub.publish(make_joint_state(t_ns, {'wing_bias_left': CMD['wing_bias_left'], 'rudder': CMD['rudder']}))
@@ -120,24 +120,33 @@ def test_bridge_node_end_to_end(tmp_path):
         assert t_fs - t_stop < 0.1 + 0.02 + 0.5
         n = len(got['status'])
         spin_until(lambda: len(got['status']) > n + 1, 5, 'status')
-        kv = {v.key: v.value for v in got['status'][-1].status[0].values}
+        last_status = got['status'][-1]
+        kv = {v.key: v.value for v in last_status.status[0].values}
         print('bridge status:', kv)
-        # the bytes that left the port: the configured rate, never a gap over the module's 70 ms
-        ts = np.array([t for t, _ in port.snapshot()])
+        # The bytes that left the port: the configured rate, never a gap over the module's 70 ms. The
+        # reader thread here shares this process's GIL with the spin loop and can be late itself: then
+        # the frames wait in the pty and come out of one read together (the same arrival time). The TX
+        # loop writes at most 2 frames back to back, so a gap followed by >= 3 frames of one read is
+        # this reader's lateness (printed), any other gap over 70 ms fails. The bridge's own gap,
+        # taken after each write, is checked below too.
+        snap = port.snapshot()
+        ts = np.array([t for t, _ in snap])
         gaps = np.diff(ts)
+        in_read = np.array([int(np.sum(ts == t)) for t in ts])        # frames that arrived with frame i
+        big = [(round(ts[i] - ts[0], 3), round(g * 1e3), int(in_read[i + 1])) for i, g in enumerate(gaps) if g > 0.03]
         print(f'pty: {len(ts)} frames over {ts[-1] - ts[0]:.2f} s, gap max {1e3 * gaps.max():.1f} ms, '
-              f'p99 {1e3 * np.percentile(gaps, 99):.1f} ms; gaps > 30 ms (t, ms): '
-              f'{[(round(ts[i] - ts[0], 3), round(g * 1e3)) for i, g in enumerate(gaps) if g > 0.03]}')
-        assert gaps.max() < 0.070
+              f'p99 {1e3 * np.percentile(gaps, 99):.1f} ms; gaps > 30 ms (t, ms, frames in the next read): {big}')
+        tx_gaps = [b for b in big if b[1] >= 70 and b[2] < 3]
+        assert not tx_gaps, tx_gaps
         assert kv['state'] == 'failsafe' and 'stale pose' in kv['reason']
         assert abs(float(kv['tx_rate_hz']) - 50.0) < 5 and kv['tx_late_ticks'] == '0' and kv['connected'] == 'True'
         assert float(kv['tx_max_gap_s']) < 0.070
         assert kv['tx_realtime'].startswith(('SCHED_FIFO', 'not permitted'))   # config: realtime_priority 10
-        # two partial messages per tick; the test's own timer only fires while it spins, so compare the
-        # bridge's measured command rate with the rate this process actually published over the last second
-        t_now = time.monotonic()
-        sent_rate = sum(1 for t in sent_at if t > t_now - 1.0)
-        print(f'commands: bridge measured {kv["command_rate_hz"]} Hz, this test sent {sent_rate} in the last second')
+        # two partial messages per tick; the bridge's measured command rate (over the second before its
+        # status stamp) against what this process published in that same second (wall clock)
+        t_status = last_status.header.stamp.sec + 1e-9 * last_status.header.stamp.nanosec
+        sent_rate = sum(1 for t in sent_at if t_status - 1.0 < t <= t_status)
+        print(f'commands: bridge measured {kv["command_rate_hz"]} Hz, this test sent {sent_rate} in that second')
         assert 0.8 * sent_rate < float(kv['command_rate_hz']) < 1.2 * sent_rate + 5, (kv['command_rate_hz'], sent_rate)
     finally:
         node.destroy_node()
