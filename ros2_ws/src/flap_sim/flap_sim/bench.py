@@ -239,21 +239,24 @@ def sim_main(argv: list[str] | None = None) -> int:
 
     for _rep in range(max(1, args.repeats)):                    # best of the repeats (shared machine)
         # bare MuJoCo: the same model, no aero, same substeps
-        sim = Simulator(scenario=sc)
-        m, d = sim.model, sim.data
-        n = sim.n_steps * sim.substeps
-        t0 = time.perf_counter()
-        for _ in range(n):
-            mujoco.mj_step(m, d)
-        keep('mj', (time.perf_counter() - t0) / sim.n_steps * 1e6)     # per simulator step (all substeps)
-        sim = Simulator(scenario=sc)
-        m, d = sim.model, sim.data
-        t0 = time.perf_counter()
-        for _ in range(n):
-            mujoco.mj_step1(m, d)
-            mujoco.mj_step2(m, d)
-            mujoco.mj_rnePostConstraint(m, d)
-        keep('mj3', (time.perf_counter() - t0) / sim.n_steps * 1e6)
+        # (without aero the robot falls: back to the start state every 0.1 s, so that a run with the
+        # ground on times flight, not the robot lying on the ground)
+        for key, calls in (('mj', (mujoco.mj_step,)),
+                           ('mj3', (mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_rnePostConstraint))):
+            sim = Simulator(scenario=sc)
+            m, d = sim.model, sim.data
+            q0, v0 = d.qpos.copy(), d.qvel.copy()
+            per = 100 * sim.substeps
+            t_all = 0.0
+            for k0 in range(0, sim.n_steps * sim.substeps, per):
+                d.qpos[:], d.qvel[:] = q0, v0
+                mujoco.mj_forward(m, d)
+                t0 = time.perf_counter()
+                for _ in range(per):
+                    for f in calls:
+                        f(m, d)
+                t_all += time.perf_counter() - t0
+            keep(key, t_all / sim.n_steps * 1e6)              # per simulator step (all substeps)
         # the blade-element kernel alone, as the simulator calls it (totals only)
         sim = Simulator(scenario=sc)
         sim.run(5)
