@@ -26,6 +26,12 @@ reference_node:
     control_period_s: 0.01          # s, control tick (MODEL.md 1: controller 10 ms)
     start_delay_s: 0.0              # s, task clock starts this long after the first pose
     input_timeout_s: 0.1            # s, pose older than this at a tick -> reported
+    # A tick triggered (IMU, /clock) before the pose due by then is held until that pose arrives, so
+    # it names the same pose over DDS as in the embedded stack (flap_control.units.ReferenceUnit).
+    wait_for_due_pose: true
+    pose_period_samples: 8          # 1, intervals/latencies behind the pose period and latency medians
+    pose_overdue_periods: 1.0       # 1 (pose periods), a pose later than this past its due time is not waited for
+    pose_wait_wall_s: 0.05          # s (wall), reference_node: a held tick computes without its pose after this
 trajectory_node:
   ros__parameters:
     controller: u_t1                # u_t1 | u_t2 | u_t3 (MODEL.md 4.5)

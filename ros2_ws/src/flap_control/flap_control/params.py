@@ -35,6 +35,13 @@ REFERENCE = {
     'control_period_s': Field(float, unit='s', range=(1e-4, 1.0)),
     'start_delay_s': Field(float, unit='s', range=POS, default=0.0),
     'input_timeout_s': Field(float, unit='s', range=POS, default=0.1),
+    'wait_for_due_pose': Field(bool, default=True, doc='hold a tick until the pose due by then arrives'),
+    'pose_period_samples': Field(int, range=(1, 1000), default=8,
+                                 doc='pose intervals and latencies the period/latency medians use'),
+    'pose_overdue_periods': Field(float, range=(0.0, 100.0), default=1.0,
+                                  doc='a pose this many pose periods past its due time is not waited for'),
+    'pose_wait_wall_s': Field(float, unit='s', range=(1e-3, 10.0), default=0.05,
+                              doc='reference_node: longest wall time a held tick waits for its pose'),
 }
 TRAJECTORY = {
     'controller': Field(str, choices=('u_t1', 'u_t2', 'u_t3')),

@@ -120,12 +120,22 @@ class ControlStack:
     # ---------------------------------------------------------------- runner interface
     def on_imu(self, t_ns: int, msg) -> list:
         """IMU sample (sensor_msgs/Imu, body rates rad/s) -> [(topic, msg)]."""
-        return self._deliver(C.IMU.name, msg)
+        out = self._released(self.reference.observe_time(int(t_ns)))
+        return out + self._deliver(C.IMU.name, msg)
 
     def on_pose(self, t_ns: int, msg) -> list:
         """Pose sample (geometry_msgs/PoseStamped, world) -> [(topic, msg)]."""
-        self.reference.observe_pose(msg)
-        return self._deliver(C.POSE.name, msg)
+        out = self._released(self.reference.observe_time(int(t_ns)))
+        out += self._released(self.reference.observe_pose(msg))
+        return out + self._deliver(C.POSE.name, msg)
+
+    def _released(self, items: list) -> list:
+        """A held tick the reference released (see ReferenceUnit): publish it through the graph."""
+        if not items:
+            return []
+        out: list = []
+        self._publish(items, out)
+        return self._finish(out)
 
     def on_tick(self, t_ns: int) -> list:
         """Control tick: the first call at or after each period boundary computes (calling it every

@@ -136,9 +136,16 @@ class FilterUnit(Unit):
 
 # ---------------------------------------------------------------- ESO
 class EsoUnit(Unit):
-    """/flap/pose (+ /flap/control/thrust) -> /flap/odom, /flap/eso/disturbance (MODEL.md 4.4)."""
+    """/flap/pose (+ /flap/control/thrust) -> /flap/odom, /flap/eso/disturbance (MODEL.md 4.4).
+
+    The thrust command u_t acts on the robot from its stamp on, so the interval between two poses
+    (s_prev, s] is integrated with the newest command stamped at or before s_prev, whatever order
+    the messages arrived in (over DDS a pose callback may run before a thrust command already
+    queued: the result would depend on the executor). Commands are kept by stamp (the last few).
+    """
 
     node_name = 'eso_node'
+    KEPT_COMMANDS = 16          # thrust commands kept by stamp (a few control periods)
 
     def __init__(self, p: dict, robot: RobotParams):
         super().__init__()
@@ -148,6 +155,7 @@ class EsoUnit(Unit):
         self.timeout_ns = int(p['input_timeout_s'] * 1e9)
         self.hover = (0.0, 0.0, robot.g_m_s2)
         self.thrust_ns = None
+        self.commands: list = []           # (stamp_ns, (ux, uy, uz)), sorted by stamp
 
     def inputs(self):
         return {C.POSE.name: self.on_pose, C.THRUST_COMMAND.name: self.on_thrust}
@@ -158,9 +166,20 @@ class EsoUnit(Unit):
     def on_thrust(self, msg) -> list:
         v = msg.vector
         if math.isfinite(v.x) and math.isfinite(v.y) and math.isfinite(v.z):
-            self.eso.set_input((v.x, v.y, v.z))
-            self.thrust_ns = M.stamp_ns(msg.header)
+            t = M.stamp_ns(msg.header)
+            self.commands.append((t, (v.x, v.y, v.z)))
+            if len(self.commands) > 1 and self.commands[-2][0] > t:
+                self.commands.sort(key=lambda c: c[0])
+            del self.commands[:-self.KEPT_COMMANDS]
+            self.thrust_ns = t if self.thrust_ns is None else max(self.thrust_ns, t)
         return []
+
+    def _input_at(self, t_ns: int):
+        """The command in effect at t_ns: the newest stamped at or before it (None: none yet)."""
+        for stamp, u in reversed(self.commands):
+            if stamp <= t_ns:
+                return stamp, u
+        return None
 
     def on_pose(self, msg) -> list:
         t = M.stamp_ns(msg.header)
@@ -170,9 +189,12 @@ class EsoUnit(Unit):
                 and math.isfinite(q.x) and math.isfinite(q.y) and math.isfinite(q.z) and math.isfinite(q.w)):
             return self.health.report(t, WARN, 'non-finite pose dropped')
         out = self.health.report(t, OK, 'ok') if self.health.state[0] else []
-        if self.thrust_ns is not None and t - self.thrust_ns > self.timeout_ns:
-            self.eso.set_input(self.hover)      # no fresh command: assume hover thrust
-            self.thrust_ns = None
+        start = self.eso._t_ns if self.eso.initialised else t
+        cmd = self._input_at(start)
+        if cmd is None or start - cmd[0] > self.timeout_ns:
+            self.eso.set_input(self.hover)      # no command in effect (or a stale one): assume hover thrust
+        else:
+            self.eso.set_input(cmd[1])
         po, vo, z = self.eso.update(t, pp.x, pp.y, pp.z)
         if self.gate.due(t):
             out.append((C.ODOM.name, M.odometry(t, po, vo, (q.x, q.y, q.z, q.w))))
@@ -188,8 +210,18 @@ class ReferenceUnit(Unit):
     (MODEL.md 5: attitude tasks fly at f_hover with position uncontrolled). Position tasks:
     /flap/setpoint/position. tick(t_ns) computes at the tick time t_ns (the task clock starts at the
     first valid pose's stamp); each setpoint carries the stamp of the newest pose seen (data_ns).
-    The node calls tick on the first sensor message (IMU or pose) stamped at or after each period
-    boundary; the embedded stack calls it from on_tick.
+    The node calls tick on the first sensor message (IMU, /clock or pose) stamped at or after each
+    period boundary; the embedded stack calls it from on_tick.
+
+    Waiting for the due pose (`wait_for_due_pose`): the pose a tick should name is known from the
+    pose stream itself: its period (median of the last `pose_period_samples` stamp intervals) and its
+    latency (median of now - stamp at arrival, now = the newest IMU/clock/tick stamp seen, from
+    observe_time). When the trigger comes before that pose (over DDS an executor may run the IMU or
+    /clock callback before a pose callback already in its queue), the tick is held and computed
+    when the pose arrives, so it names the same pose as the embedded stack, where the pose always
+    comes first. A pose later than `pose_overdue_periods` periods past its due time is not waited
+    for (dropout): the held tick then computes with what it has, at the next message or tick, or
+    (reference_node) after `pose_wait_wall_s` of wall time without one.
     """
 
     node_name = 'reference_node'
@@ -200,8 +232,18 @@ class ReferenceUnit(Unit):
         self.start_delay_ns = int(p['start_delay_s'] * 1e9)
         self.f_hover_hz = robot.f_hover_hz
         self.timeout_ns = int(round(p['input_timeout_s'] * 1e9))
+        self.wait_for_due_pose = bool(p['wait_for_due_pose'])
+        self.overdue_periods = float(p['pose_overdue_periods'])
+        self.pose_wait_wall_s = float(p['pose_wait_wall_s'])
+        n = int(p['pose_period_samples'])
+        from collections import deque
+        self._intervals = deque(maxlen=n)
+        self._latencies = deque(maxlen=n)
         self.t0_ns = None
         self.pose_ns = None
+        self.now_ns = None
+        self.pending_ns = None          # a tick held for its due pose
+        self.held_ticks = 0             # how many ticks waited (introspection, tests)
 
     def inputs(self):
         return {C.POSE.name: self.observe_pose}
@@ -211,26 +253,85 @@ class ReferenceUnit(Unit):
             else [C.SETPOINT_POSITION.name]
         return kind + [C.CONTROL_STATUS.name]
 
+    # ---------------------------------------------------------------- inputs
+    def observe_time(self, t_ns: int) -> list:
+        """The stamp of a non-pose message (IMU, /clock) or of the embedded stack's step. A held
+        tick whose pose is now overdue computes (returns its outputs)."""
+        if self.now_ns is None or t_ns > self.now_ns:
+            self.now_ns = t_ns
+        if self.pending_ns is not None and self.t0_ns is not None and self._overdue(self.pending_ns, t_ns):
+            return self._release()
+        return []
+
     def observe_pose(self, msg) -> list:
         pp, q = msg.pose.position, msg.pose.orientation
         vals = (pp.x, pp.y, pp.z, q.x, q.y, q.z, q.w)
-        if all(math.isfinite(v) for v in vals):
-            self.pose_ns = M.stamp_ns(msg.header)
-            if self.t0_ns is None:
-                self.t0_ns = self.pose_ns
-                self.task.p0 = np.array(vals[:3])
-                if self.task.kind == 'attitude':
-                    self.task.R0 = quat_to_rot(vals[3:])
+        if not all(math.isfinite(v) for v in vals):
+            return []
+        stamp = M.stamp_ns(msg.header)
+        if self.pose_ns is not None and stamp > self.pose_ns:
+            self._intervals.append(stamp - self.pose_ns)
+        if self.now_ns is not None:
+            self._latencies.append(max(0, self.now_ns - stamp))
+        self.pose_ns = stamp if self.pose_ns is None else max(self.pose_ns, stamp)
+        if self.t0_ns is None:
+            self.t0_ns = self.pose_ns
+            self.task.p0 = np.array(vals[:3])
+            if self.task.kind == 'attitude':
+                self.task.R0 = quat_to_rot(vals[3:])
+        if self.pending_ns is not None and not self._pose_due(self.pending_ns):
+            return self._release()
         return []
 
+    # ---------------------------------------------------------------- the due pose
+    @staticmethod
+    def _median(values) -> float:
+        v = sorted(values)
+        return float(v[len(v) // 2])
+
+    def _pose_due(self, t_ns: int) -> bool:
+        """True when a newer pose than the newest seen should have arrived by the tick at t_ns."""
+        if not (self.wait_for_due_pose and self.t0_ns is not None and self._intervals and self._latencies):
+            return False
+        period, latency = self._median(self._intervals), self._median(self._latencies)
+        # the next pose is stamped pose_ns + period and arrives latency later: due if that is by t_ns
+        return self.pose_ns + period + latency <= t_ns and not self._overdue(t_ns, t_ns)
+
+    def _overdue(self, tick_ns: int, now_ns: int) -> bool:
+        if not (self._intervals and self._latencies):
+            return True
+        period, latency = self._median(self._intervals), self._median(self._latencies)
+        return now_ns - (self.pose_ns + period + latency) > self.overdue_periods * period or now_ns > tick_ns + \
+            self.overdue_periods * period
+
+    def release(self) -> list:
+        """Compute the held tick now, with the newest pose there is ([] when none is held)."""
+        return self._release() if self.pending_ns is not None else []
+
+    def _release(self) -> list:
+        t, self.pending_ns = self.pending_ns, None
+        return self._compute(t)
+
+    # ---------------------------------------------------------------- the tick
     @property
     def started(self) -> bool:
         return self.t0_ns is not None
 
     def tick(self, t_ns: int) -> list:
-        """Setpoints for the control tick at t_ns (ns). Before the first pose (mocap latency) the
-        task's start setpoint is published with no pose named, so every tick is answered (the
-        downstream units then hold their safe outputs)."""
+        """Setpoints for the control tick at t_ns (ns), now or, when the pose due by then has not
+        arrived yet, when it does (see the class docstring; [] until then). Before the first pose
+        (mocap latency: the simulator's t = 0 pose arrives 5 ms late) the task's start setpoint is
+        published with no pose named, so every tick is answered (the downstream units then hold
+        their safe outputs)."""
+        out = self._release() if self.pending_ns is not None else []
+        self.observe_time(t_ns)
+        if self._pose_due(t_ns):
+            self.pending_ns = t_ns
+            self.held_ticks += 1
+            return out
+        return out + self._compute(t_ns)
+
+    def _compute(self, t_ns: int) -> list:
         if self.t0_ns is None:
             out = self.health.report(t_ns, WARN, 'no valid pose yet: task not started')
             t_s, d = 0.0, -1

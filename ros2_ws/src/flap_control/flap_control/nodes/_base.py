@@ -31,11 +31,14 @@ def _has_nan(msg) -> bool:
     return False
 
 
-def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None, hooks: dict | None = None) -> int:
+def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None, hooks: dict | None = None,
+                  wall_timer: tuple | None = None) -> int:
     """Start rclpy, declare parameters, build the unit with build(params, extra_values), wire it, spin.
 
     hooks: {topic: handler(unit, msg) -> list} replacing (or adding) subscriptions: the reference
-    node's data-driven tick on /flap/pose and /flap/imu.
+    node's data-driven tick on /flap/pose and /flap/imu. wall_timer: (period_s(params), handler(unit,
+    wall_s) -> list) called on a steady (wall) clock, whatever the node's time source: the reference
+    node's bound on how long a tick waits for its pose.
     """
     ensure_local_dds()
     import rclpy
@@ -100,6 +103,13 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
         for topic, cb in handlers.items():
             t = C.TOPICS_BY_NAME[topic]
             node.create_subscription(_msg_class(t.type), topic, cb, C.topic_qos(t))
+        if wall_timer is not None:
+            import time as _time
+
+            from rclpy.clock import Clock, ClockType
+            period_of, on_wall = wall_timer
+            node.create_timer(period_of(params), lambda: publish(on_wall(unit, _time.monotonic())),
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info(f'{node_name} up: in {sorted(handlers)} out {unit.outputs()}')
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -23,21 +23,40 @@ def main(argv=None) -> int:
         return ReferenceUnit(p, make_task(p['task']), load_robot_params(e['robot']))
 
     def on_pose(unit, msg):
-        unit.observe_pose(msg)
-        return on_sensor(unit, msg)
+        # a held tick (ReferenceUnit: triggered before its due pose) computes when that pose arrives
+        return unit.observe_pose(msg) + at(unit, M.stamp_ns(msg.header))
 
     def on_sensor(unit, msg):
-        return at(unit, M.stamp_ns(msg.header))
+        t = M.stamp_ns(msg.header)
+        return unit.observe_time(t) + at(unit, t)
 
     def on_clock(unit, msg):
         # /clock is reliable: under sim time a lost best-effort IMU sample cannot skip a tick
-        return at(unit, int(msg.clock.sec) * 1_000_000_000 + int(msg.clock.nanosec))
+        t = int(msg.clock.sec) * 1_000_000_000 + int(msg.clock.nanosec)
+        return unit.observe_time(t) + at(unit, t)
 
     def at(unit, t):
         return unit.tick(t) if gate['g'].due(t) else []
 
+    held = {'tick': None, 'since': 0.0}
+
+    def on_wall(unit, wall_s):
+        # a tick held for its pose (ReferenceUnit) waits at most pose_wait_wall_s of wall time: under
+        # lockstep a lost pose would otherwise stall the graph until the simulator's lockstep timeout
+        if unit.pending_ns is None:
+            held['tick'] = None
+            return []
+        if held['tick'] != unit.pending_ns:
+            held['tick'], held['since'] = unit.pending_ns, wall_s
+            return []
+        if wall_s - held['since'] < unit.pose_wait_wall_s:
+            return []
+        held['tick'] = None
+        return unit.release()
+
     return run_unit_node('reference_node', build, extra=('robot',), argv=argv,
-                         hooks={C.POSE.name: on_pose, C.IMU.name: on_sensor, C.CLOCK.name: on_clock})
+                         hooks={C.POSE.name: on_pose, C.IMU.name: on_sensor, C.CLOCK.name: on_clock},
+                         wall_timer=(lambda p: max(1e-3, 0.25 * p['pose_wait_wall_s']), on_wall))
 
 
 if __name__ == '__main__':
