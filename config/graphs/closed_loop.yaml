@@ -29,7 +29,9 @@ nodes:
       # Before t = 0 it waits (up to wait_timeout_s) until every control node's inputs are subscribed
       # (wait_for: pose by ESO, reference and attitude; ...) and, with a recorder in the graph, until
       # the recorder subscribes to each of these topics too, so the bag holds the control topics from
-      # t = 0 (wait_for_recorder adds the recorder to every count).
+      # t = 0 (wait_for_recorder adds the recorder to every count). Then 1.5 s for the control nodes'
+      # subscriptions to each other (0.5 s left the attitude node without the t = 0 rates in about
+      # 1 run of 7 on a loaded 2-core machine: it answered t = 0 with neutral outputs).
       - {scenario: $(arg scenario), pacing: $(arg pacing), control_period_s: 0.01,
          lockstep_required: [wing_bias_left, wing_bias_right, rudder, flap_frequency],
          lockstep_timeout_s: 2.0, lockstep_on_timeout: hold, wait_for_subscribers: 1, wait_timeout_s: 20.0,
@@ -37,7 +39,7 @@ nodes:
                     '/flap/odom:1', '/flap/eso/disturbance:1', '/flap/setpoint/position:1',
                     '/flap/setpoint/attitude:1', '/flap/actuators/command:1', '/flap/control/torque:0',
                     '/flap/control/status:0'],
-         wait_for_recorder: true}
+         wait_for_recorder: true, start_settle_s: 1.5}
   - name: filter_node
     package: flap_control
     executable: filter_node

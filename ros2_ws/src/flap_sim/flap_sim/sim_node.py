@@ -11,7 +11,8 @@ matched before t = 0; TOPIC may be any contract topic, e.g. '/flap/odom:1' waits
 node), wait_for_recorder (true: when a node named 'recorder' is in the graph, each wait_for count
 grows by one, because the recorder subscribes to every contract topic: so the control nodes'
 outputs are matched to the recorder too and the bag has them from t = 0), wait_timeout_s (then it
-starts anyway, with a warning).
+starts anyway, with a warning), start_settle_s (s of wall time after the waits, before t = 0: the
+nodes' subscriptions to each other, which sim_node cannot see matched, get this long to match).
 
 Subscribes /flap/actuators/command (JointState, merged by name; unknown names and NaN rejected
 with a warning, the last good value kept). Publishes /clock and every topic of messages.SimOutputs.
@@ -31,7 +32,8 @@ from flap_msgs_py.env import ensure_local_dds
 
 PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed': -1, 'control_period_s': 0.01,
           'lockstep_required': [''], 'lockstep_timeout_s': 5.0, 'lockstep_on_timeout': 'abort',
-          'wait_for_subscribers': 0, 'wait_for': [''], 'wait_for_recorder': False, 'wait_timeout_s': 10.0}
+          'wait_for_subscribers': 0, 'wait_for': [''], 'wait_for_recorder': False, 'wait_timeout_s': 10.0,
+          'start_settle_s': 0.5}
 RECORDER_NODE = 'recorder'       # flap_msgs_py.launcher.RECORDER_NAME
 
 
@@ -144,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
                 log.warning(f'wait: subscribers after {p["wait_timeout_s"]} s: {missing}; starting anyway')
                 break
             rclpy.spin_once(node, timeout_sec=0.05)
-        time.sleep(0.5)          # let the late joiners' other subscriptions match too
+        time.sleep(p['start_settle_s'])   # let the subscriptions between the other nodes match too
     log.info(f'scenario {sc.name}: robot {sim.robot.name}, {sc.duration_s:g} s, seed {sim.seed}, pacing {pacing}')
     tick_steps = max(1, int(round(p['control_period_s'] / sim.dt_s)))
 
@@ -190,7 +192,8 @@ def main(argv: list[str] | None = None) -> int:
                 lag = sim.time_s - (time.monotonic() - wall0)
                 if lag > 0:
                     time.sleep(lag)
-        publish_due()
+        # (the state after the last step went out in the loop: publishing due() again at the same step
+        # would repeat every periodic sample stamped with the end time)
         pubs[contract.SIM_STATUS.name].publish(outputs.status())
         log.info(f'ended: {sim.end_reason}: {sim.end_detail}')
         code = 0 if sim.success else 1
