@@ -6,8 +6,9 @@ flap_msgs_py.contract; a bag may hold any subset (a real flight has no aero topi
 no position setpoints). Per-strip aero elements (large) are not loaded here: `read_elements` reads
 them for chosen instants only.
 
-Time axis: log time of each message (the sim clock for simulator bags, record_time_stamp for imported
-flights), minus the log time of the bag's first message. Setpoint layouts
+Time axis: each sample's header stamp (its log time when it has no header or a zero stamp: the sim
+clock for simulator bags, record_time_stamp for imported flights), minus the log time of the bag's
+first message; series are sorted by it. Message rates and gaps (`times_ns`) stay on log times. Setpoint layouts
 (trajectory_msgs/MultiDOFJointTrajectory, first point, first transform): position setpoint
 translation = p_d (m, world), velocities[0].linear = v_d, accelerations[0].linear = a_d; attitude
 setpoint rotation = R_d, velocities[0].angular = Omega_d (rad/s body), accelerations[0].angular =
@@ -25,6 +26,31 @@ import numpy as np
 
 from flap_msgs_py import contract as C
 from flap_msgs_py.conversions import NS_PER_S, quaternion_msg_to_rot
+
+def _sample_time_ns(msg, log_ns: int, stamped: dict, topic: str) -> int:
+    """When a sample was taken: its header stamp, or its log time when it has no header. A zero stamp
+    is taken as t = 0 on the project's own topics (flap_msgs_py.contract: their publishers stamp
+    every message; the simulator's first samples are stamped 0) and on a topic that has carried a
+    nonzero stamp; elsewhere (an unstamped foreign publisher) the log time stands in. Over DDS the
+    recorder logs a message at its arrival on the recorder's clock, up to tens of ms after (or,
+    under /clock, before) its stamp; the stamp is what the simulator and the controllers used, so
+    series built on it line up across topics and match the embedded runner's bags, which log every
+    message at its stamp."""
+    header = getattr(msg, 'header', None)
+    if header is None:
+        return log_ns
+    st = header.stamp
+    stamp = int(st.sec) * NS_PER_S + int(st.nanosec)
+    if stamp != 0:
+        stamped[topic] = True
+        return stamp
+    return 0 if (topic in C.TOPICS_BY_NAME or stamped.get(topic) or log_ns == 0) else log_ns
+
+
+def _time_order(t_list) -> np.ndarray:
+    """Indices that sort a series by sample time (stable: arrival order among equal stamps)."""
+    return np.argsort(np.asarray(t_list, dtype=np.int64), kind='stable')
+
 
 def _before_task_start(msg) -> bool:
     """True for a setpoint published before the reference node saw a pose (flap_control.messages
@@ -112,6 +138,7 @@ def load_run(path) -> RunData:
     cmd: dict = {}
     js: dict = {}
     times: dict = {}
+    stamped: dict = {}                 # topic -> a nonzero header stamp was seen (see _sample_time_ns)
     t0 = None
 
     def add(name, t_ns, row):
@@ -126,6 +153,7 @@ def load_run(path) -> RunData:
         if topic not in DECODED_TOPICS:      # only counted (rates); per-strip clouds: read_elements
             continue
         msg = reader.decode(topic, type_name, t_ns, data)
+        t_ns = _sample_time_ns(msg, t_ns, stamped, topic)
         if topic == C.POSE.name:
             p = msg.pose.position
             add('pose', t_ns, (p.x, p.y, p.z) + tuple(quaternion_msg_to_rot(msg.pose.orientation).ravel()))
@@ -200,9 +228,11 @@ def load_run(path) -> RunData:
     for name, (width, split) in layouts.items():
         t_list, rows = acc[name]
         if rows:
-            series[name] = Series(ts(t_list), split(_stack(rows, width)))
-    commands = {n: Series(ts(t), {'value': np.asarray(v)}) for n, (t, v) in cmd.items()}
-    joint_states = {n: Series(ts(t), {'position': np.asarray(v)}) for n, (t, v) in js.items()}
+            order = _time_order(t_list)
+            series[name] = Series(ts(t_list)[order], split(_stack(rows, width)[order]))
+    commands = {n: Series(ts(t)[_time_order(t)], {'value': np.asarray(v)[_time_order(t)]}) for n, (t, v) in cmd.items()}
+    joint_states = {n: Series(ts(t)[_time_order(t)], {'position': np.asarray(v)[_time_order(t)]})
+                    for n, (t, v) in js.items()}
     times_ns = {k: np.asarray(v, dtype=np.int64) for k, v in times.items()}
     t_end = max((int(v.max()) for v in times_ns.values() if v.size), default=t0)
     report = None
