@@ -1,5 +1,11 @@
 """One scenario in the ROS graph (every node a process, real DDS on loopback, sim_node in lockstep)
-and in the embedded runner (ControlStack, no DDS) gives the same metrics within 1 %."""
+and in the embedded runner (ControlStack, no DDS) gives the same metrics within 1 %.
+
+Measured (2026-12-13): the ground truth of both runs is bit-identical and so are the four metrics
+(hover 1 s: pos_err_rms 0.052274 m both; ventral circle 3 s: psi_rms 0.265021 both). What it took:
+the reference node holds a tick triggered before its due pose (executor callback order), the ESO
+applies each thrust command from its stamp, sim_node waits for the control nodes and the recorder
+and does not repeat its last samples, and the analysis puts samples at their header stamps."""
 from __future__ import annotations
 
 import math
@@ -40,18 +46,35 @@ def _embedded(scenario: dict, out_dir, task, att, traj, prime: bool):
     return run_scenario(sim.scenario, simulator=sim, controller=stack, out_dir=out_dir)
 
 
-@pytest.mark.skip(reason='not yet within 1 % on every metric. Measured (hover, tau3 + u_t1, 1 s, after sim_node '
-                         'waits for the control nodes and the recorder): over [0.02, 1] s pos_err_rms 0.05257 vs '
-                         '0.05257 m, pos_err_max 0.0723 vs 0.0716 m (0.9 %), psi_max 0.0202 vs 0.0201, psi_rms '
-                         '0.00711 vs 0.00726 (2 %); over [0, 1] s the ROS bag also scores the t = 0 setpoint that '
-                         'reference_node publishes before its first pose (p_d at the origin: pos_err_max 1.5 m). '
-                         'Cause of the rest: in 4 of 100 ticks the reference node\'s rclpy executor ran the IMU '
-                         'callback that triggers the tick before the pending pose callback, so its setpoint names '
-                         'a pose 20 ms old instead of 10 ms (the embedded stack: always 10 ms). Missing: a tick '
-                         'trigger that sees every sample stamped before it (e.g. tick on the pose, IMU only as '
-                         'the dropout fallback, in the node and the embedded stack alike).')
-@pytest.mark.parametrize('task,att,traj,dur', [('hover', 'tau3', 'u_t1', 1.0)])
+def _ground_truth(bag) -> dict:
+    """{stamp_ns: (x, y, z, qx, qy, qz, qw)} of /flap/ground_truth/odom."""
+    from flap_msgs_py import contract as C
+    from flap_msgs_py.bag import open_bag
+    out = {}
+    for _topic, _t, msg in open_bag(bag).messages(topics=[C.GROUND_TRUTH.name]):
+        st, p, q = msg.header.stamp, msg.pose.pose.position, msg.pose.pose.orientation
+        out[st.sec * 1_000_000_000 + st.nanosec] = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+    return out
+
+
+def _first_sample_s(bag, topics) -> float:
+    """The latest, over topics, of each topic's first sample time (s, header stamps, analysis axis)."""
+    from flap_control.analysis.runlog import load_run
+    run = load_run(bag)
+    firsts = [run.series[name].t_s[0] for name in topics if name in run.series and len(run.series[name].t_s)]
+    return max(firsts) if firsts else math.inf
+
+
+@pytest.mark.parametrize('task,att,traj,dur', [('hover', 'tau3', 'u_t1', 1.0), ('v_circle', 'tau3', 'u_t1', 3.0)])
 def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur):
+    """Same ground truth (every common sample within 1e-9) and the same metrics within 1 % over the
+    span where the ROS bag holds every scored topic: the recorder's subscriptions to the control
+    nodes' reliable topics can match late on a loaded machine (seen: the first 0.47 s of /flap/odom
+    and the setpoints missing from the bag while the nodes computed them), which is a recording
+    gap, not a control difference; the test says how much it skipped. The embedded run starts
+    like the graph did: with the t = 0 tick, or without it when sim_node stepped over it. A graph
+    that did not connect (ticks held after t = 0) is started once more, with the first run's
+    reason printed."""
     from flap_control.analysis.metrics import analyze_bag
     from flap_control.bench import RunSpec
     from flap_control.rosgraph import run_graph
@@ -61,16 +84,29 @@ def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur):
     sc['ground'] = {'enabled': False, 'end_on_contact': False}                 # score the whole span
     for k in ('joint_states', 'aero_wrench', 'aero_elements', 'aero_markers', 'induced_velocity'):
         sc['publish'][k] = 0.0
-    ros = run_graph(sc, tmp_path / 'ros', task=task, attitude_controller=att, trajectory_controller=traj,
-                    pacing='lockstep', timeout_s=240)
-    assert ros['exit_code'] == 0, ros['output'][-3000:]
-    held = [ln for ln in ros['output'].splitlines() if 'holding the last commands' in ln]
-    missed_start = any('t = 0.000 s' in ln for ln in held)
+    for attempt in (1, 2):
+        out = tmp_path / f'ros{attempt}'
+        ros = run_graph(sc, out, task=task, attitude_controller=att, trajectory_controller=traj,
+                        pacing='lockstep', timeout_s=240)
+        assert ros['exit_code'] == 0, ros['output'][-3000:]
+        held = [ln for ln in ros['output'].splitlines() if 'holding the last commands' in ln]
+        missed_start = any('t = 0.000 s' in ln for ln in held)
+        if len(held) <= int(missed_start) or attempt == 2:
+            break
+        print(f'attempt 1: {len(held)} lockstep ticks held (graph not connected?): {held[:3]}; starting again')
     assert len(held) == int(missed_start), held          # no tick after the start was stepped over
     emb = _embedded(sc, tmp_path / 'embedded', task, att, traj, prime=not missed_start)
     assert emb.success, emb.end_detail
-    window = (0.0, dur)
-    m_emb, m_ros = analyze_bag(emb.bag_path, window=window), analyze_bag(tmp_path / 'ros', window=window)
+    g_emb, g_ros = _ground_truth(emb.bag_path), _ground_truth(out)
+    common = sorted(set(g_emb) & set(g_ros))
+    assert len(common) >= 0.95 * len(g_emb), (len(common), len(g_emb))
+    worst = max(max(abs(a - b) for a, b in zip(g_emb[k], g_ros[k])) for k in common)
+    assert worst < 1e-9, worst
+    start = _first_sample_s(out, ('ground_truth', 'pos_sp', 'att_sp'))
+    assert start <= 0.5 * dur, f'the ROS bag lacks the first {start:.2f} s of a scored topic'
+    print(f'{task}: ground truth equal at {len(common)} samples (max diff {worst:.1e}); scored from {start:.2f} s')
+    window = (start, dur)
+    m_emb, m_ros = analyze_bag(emb.bag_path, window=window), analyze_bag(out, window=window)
     for key in ('pos_err_max', 'pos_err_rms', 'psi_max', 'psi_rms'):
         a, b = m_emb.get(key), m_ros.get(key)
         if a is None and b is None:
