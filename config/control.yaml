@@ -122,17 +122,20 @@ attitude_node:
     # Gain sets: the values above are the paper's ('paper', MODEL.md 4.3 and 4.7). The default
     # 'xwing_sim' keeps every controller gain and the paper's axes and limits, and scales the pitch and
     # yaw allocation gains down (k_pitch 1 -> 0.25, k_yaw 0.3 -> 0.05; roll -0.5 kept). Why, measured
-    # on the simulated X-wing (README flap_control "Allocation gains"): with the paper's gains the
-    # wing biases run a limit cycle, bang-bang between about +-0.79 rad at 5-7 Hz (tau1 + u_t2 hover:
+    # on the simulated X-wing (README flap_control "Gain sets"): with the paper's gains the wing
+    # biases run a limit cycle, bang-bang between about +-0.79 rad at 5-7 Hz (tau1 + u_t2 hover:
     # bias std 0.57 rad, 93 % of its power at 3-10 Hz): the loop gain is too high for this plant and
     # only the bias limits and the servo slew (pi/3 per 0.1 s) bound the oscillation (with a 10x faster
     # servo the paper set loses the robot in 1.4 s). tau1 + u_t2 still hovers through the limit cycle,
     # tau3 + u_t1 and tau1 + u_t1 do not (lost after 3.8-4.4 s). With this set the bias std falls to
-    # 0.03-0.07 rad and tau3 + u_t1 hovers (|e_p| RMS 0.009 m after 4 s) and flies the 30 s ventral
-    # circle (|e_p| RMS 0.17 m). Grid behind the choice (tau3 + u_t1, seeds 1-2): hover flies for
-    # k_pitch 0.12..0.4, k_yaw 0.05..0.2, k_roll -0.1..-0.35 except high k_yaw with low |k_roll|; the
-    # ventral circle flies for k_pitch 0.2..0.3 with k_roll -0.35 or -0.5 and loses the robot at 0.12
-    # and 0.4. Select the paper's with gain_set: paper.
+    # 0.03-0.07 rad and tau3 + u_t1 hover (|e_p| RMS 0.009 m after 4 s, seeds 1-3) and fly the 30 s
+    # ventral circle (|e_p| RMS 0.17 m). Grid behind the choice (tau3 + u_t1, seeds 1-2, k_roll -0.5):
+    # k_pitch 0.2..0.3 fly the circle, 0.12 and 0.4 lose it. k_yaw trades the yaw task against the
+    # rest: task c (yaw at pi/2 rad/s) with tau3 has Psi RMS 1.22 / 0.37 / 0.15 / 0.10 at k_yaw 0.05 /
+    # 0.1 / 0.2 / 0.3, but the circle's |e_p| RMS grows 0.17 / 0.18 / 0.25 m (at 0.3 one seed of two is
+    # lost), and in `flap bench control` k_yaw 0.1 also loses b1 with tau3 (Psi RMS 0.14 -> 0.53, MAX
+    # 2) and the point-to-point task with u_t1 (ground contact at 9.7 s). So 0.05.
+    # Select the paper's with gain_set: paper.
     gain_set: xwing_sim
     gain_sets:
       xwing_sim:
