@@ -104,7 +104,7 @@ def test_embedded_closed_loop_runs_every_controller_and_reports_loss():
 def test_embedded_closed_loop_hovers_at_start_point(attitude, trajectory, rms_bound):
     """MODEL.md / issue 5: the embedded closed loop hovers at 1.5 m for 10 s with position error below
     0.3 m after settling (t > 4 s), with the default gains (set 'xwing_sim'). Measured, seeds 1-3: the
-    proposed tau3 + u_t1 |e_p| RMS 0.0085-0.0087 m, max 0.017-0.019 m; tau1 + u_t2 (no disturbance
+    proposed tau3 + u_t1 |e_p| RMS 0.0087-0.0096 m, max 0.019-0.021 m; tau1 + u_t2 (no disturbance
     feed-forward, so it sags under the thrust-to-frequency model error) RMS 0.248 m, max 0.26 m."""
     from flap_control.bench import RunSpec, run_one
     o = run_one(RunSpec('hover', 'position', attitude, trajectory, duration_s=10.0))
