@@ -18,12 +18,18 @@ graph:
   name: hil
   use_sim_time: true
   args:
-    scenario: hover_open_loop   # start hovering upright at 1.5 m (config/scenarios/)
+    scenario: graphs/hil_scenario.yaml   # upright at 1.5 m, free; only the topics HIL uses (see there)
     duration_s: 5.0             # s
-    pacing: realtime            # the bridge's TX loop and timeouts run on wall time
+    # Paced (default): sim_node in lockstep on the RC receiver, which lets the simulated world step past
+    # tick t once the controllers have commanded tick t - 10 ms (rc_receiver_node pace_*), so the
+    # world waits for their compute on a loaded machine instead of racing it. The link (bridge TX at
+    # 50 Hz wall time, the receiver's 70 ms signal loss, the decoding) is unchanged. Unpaced, as
+    # before: pacing:=realtime pace_period_s:=0.0.
+    pacing: lockstep
+    pace_period_s: 0.01         # s, 0 = the receiver publishes each frame as it comes (realtime pacing)
     task: hover                 # config/tasks.yaml
-    attitude_controller: tau1   # the pair that hovers the simulated X-wing (README flap_control)
-    trajectory_controller: u_t2
+    attitude_controller: tau3   # the paper's proposed pair (control.yaml's default gain set xwing_sim)
+    trajectory_controller: u_t1
     use_rate_filter: true
     robot: default
     protocol: multiprotocol     # multiprotocol | sbus | crsf
@@ -43,6 +49,8 @@ nodes:
     parameters:
       # hold t = 0 until the recorder and the bridge (+ recorder) subscribe to the sim's outputs
       - {scenario: $(arg scenario), duration_s: $(arg duration_s), pacing: $(arg pacing),
+         control_period_s: 0.01, lockstep_required: [wing_bias_left, wing_bias_right, rudder, flap_frequency],
+         lockstep_timeout_s: 2.0, lockstep_on_timeout: hold,
          wait_for_subscribers: 1, wait_for: ['/flap/pose:2'], wait_timeout_s: 30.0}
     remaps:
       /flap/pose: $(arg mocap_topic)
@@ -53,31 +61,35 @@ nodes:
     executable: rc_receiver_node
     parameters:
       - {link: $(arg link), output_topic: /flap/hil/actuators/command, protocol: $(arg protocol),
-         hold_until_armed: true}
+         hold_until_armed: true, pace_period_s: $(arg pace_period_s), hold_robot: $(arg robot)}
   - name: bridge_node
     package: flap_bridge
     executable: bridge_node
     parameters:
       - {port: $(arg link), protocol: $(arg protocol), mocap_source: ros, mocap_topic: $(arg mocap_topic),
-         arm_on_ready: true, arm_ready_hold_s: 0.3,
+         arm_on_ready: true, arm_ready_hold_s: 0.1, arm_ready_max_age_s: 0.05,
          command_timeout_s: $(arg command_timeout_s), pose_timeout_s: $(arg pose_timeout_s)}
   - name: filter_node
     package: flap_control
     executable: filter_node
-    parameters: [control.yaml]
+    parameters: []
   - name: eso_node
     package: flap_control
     executable: eso_node
-    parameters: [control.yaml, {robot: $(arg robot)}]
+    parameters: [{robot: $(arg robot)}]
   - name: reference_node
     package: flap_control
     executable: reference_node
-    parameters: [control.yaml, {task: $(arg task), robot: $(arg robot)}]
+    parameters: [{task: $(arg task), robot: $(arg robot)}]
   - name: trajectory_node
     package: flap_control
     executable: trajectory_node
-    parameters: [control.yaml, {task: $(arg task), controller: $(arg trajectory_controller), robot: $(arg robot)}]
+    # The differential tracker's numba kernel in plain Python (0.3 ms per tick): its first call
+    # (cache load) took 0.3 s of CPU, 1-2 s of wall time on the loaded machine, at the second tick,
+    # and the whole control chain stood still meanwhile.
+    env: {NUMBA_DISABLE_JIT: '1'}
+    parameters: [{task: $(arg task), controller: $(arg trajectory_controller), robot: $(arg robot)}]
   - name: attitude_node
     package: flap_control
     executable: attitude_node
-    parameters: [control.yaml, {controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}]
+    parameters: [{controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}]

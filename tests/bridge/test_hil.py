@@ -1,10 +1,13 @@
 """Hardware in the loop without hardware: `flap launch config/graphs/hil.yaml` closes the loop
 controllers -> bridge_node -> RC frames on a pty -> rc_receiver_node -> sim_node -> mocap topic ->
-bridge_node -> controllers, and its MCAP shows it. Slow: the whole graph (10 processes) runs."""
+bridge_node -> controllers, the robot hovers (tau3 + u_t1), and its MCAP shows it. Slow: the whole
+graph (10 processes) runs."""
 from __future__ import annotations
 
 import bisect
+import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -28,7 +31,8 @@ def _warm_jit_caches():
 
 
 def _run_hil(tmp_path, repo_root, attempt: int):
-    """One `flap launch config/graphs/hil.yaml` run of 3 s; returns (log, bag, armed frames at the sim)."""
+    """One `flap launch config/graphs/hil.yaml` run of 3 s; returns (log, bag folder, bag, the sim's
+    commands (log time ns, values) from the RC link while armed)."""
     out = tmp_path / f'hil{attempt}'
     link = tmp_path / f'tty{attempt}' / 'ttyRC'
     cmd = [sys.executable, '-m', 'flap_msgs_py.cli', 'launch', str(repo_root / 'config' / 'graphs' / 'hil.yaml'),
@@ -42,14 +46,20 @@ def _run_hil(tmp_path, repo_root, attempt: int):
         pytest.fail(f'HIL graph did not end in 240 s:\n{log[-4000:]}')
     assert proc.returncode == 0, log[-4000:]
     bag = open_bag(out)
-    rx = [(t_ns, joint_state_to_dict(m)) for _, t_ns, m in bag.messages(['/flap/hil/actuators/command'])]
-    return log, bag, [(t, v) for t, v in rx if v.get('flap_frequency', 0.0) > 0.0]
+    # armed = after the bridge's first status saying so (stamped in sim time; the receiver's pre-arm
+    # answers in paced mode carry the scenario's start commands, not decoded frames)
+    armed_ns = next((stamp_to_ns(m.header.stamp) for _, _, m in bag.messages(['/flap/bridge/status'])
+                     if any(kv.key == 'state' and kv.value == 'armed' for st in m.status for kv in st.values)), None)
+    rx = [(t_ns, stamp_to_ns(m.header.stamp), joint_state_to_dict(m))
+          for _, t_ns, m in bag.messages(['/flap/hil/actuators/command'])]
+    armed = [] if armed_ns is None else [(t, v) for t, st, v in rx if st >= armed_ns and v.get('flap_frequency', 0.0) > 0.0]
+    return log, out, bag, armed
 
 
 def test_hil_graph_closes_the_loop_through_the_serial_link(tmp_path, repo_root):
     _warm_jit_caches()
-    log, bag, armed = _run_hil(tmp_path, repo_root, 0)
-    print(f'HIL: {len(armed)} armed frames reached the simulator')
+    log, out, bag, armed = _run_hil(tmp_path, repo_root, 0)
+    print(f'HIL: {len(armed)} armed commands reached the simulator over the RC link')
     assert 'first armed frame' in log, log[-4000:]
 
     # 0. the serial link itself: the receiver never lost the signal (70 ms), the bridge sent every frame
@@ -70,6 +80,11 @@ def test_hil_graph_closes_the_loop_through_the_serial_link(tmp_path, repo_root):
     # bridge latches failsafe (geofence, or stale commands when the controllers stall) and this fails here.
     assert len(armed) >= 10, (f'only {len(armed)} armed frames reached the simulator; bridge failsafes: '
                               f'{[ln for ln in log.splitlines() if "bridge failsafe" in ln]}')
+    assert 'bridge failsafe' not in log, [ln for ln in log.splitlines() if 'bridge failsafe' in ln]
+    # the receiver really decoded frames off the pty: 50 Hz of wall time for the whole run, no byte dropped
+    m = re.search(r'RC receiver: (\d+) frames, (\d+) bytes dropped', log)
+    assert m is not None, log[-4000:]
+    assert int(m.group(1)) >= 100 and int(m.group(2)) == 0, m.group(0)
 
     topics = bag.topics()
     for t in ('/mocap/flapper/pose', '/flap/pose', '/flap/imu', '/flap/actuators/command',
@@ -96,14 +111,32 @@ def test_hil_graph_closes_the_loop_through_the_serial_link(tmp_path, repo_root):
         i = bisect.bisect_right(cmd_t, t) - 1
         if i >= 0:
             # the frame carries one of the commands of the last TX periods (commands come at 100 Hz,
-            # frames at 50 Hz, plus the link's latency): the closest of the last four
+            # two messages per tick, frames at 50 Hz of wall time, plus the link's latency): the closest
+            # of the last eight
             err.append(min(max(abs(v[k] - cmd_v[j][k]) for k in ('rudder', 'wing_bias_left', 'wing_bias_right'))
-                           for j in range(max(0, i - 3), i + 1)))
+                           for j in range(max(0, i - 7), i + 1)))
     err = np.array(err)
     # exact up to quantisation for one of the commands in flight; the median must be tiny
     assert np.median(err) < 0.01, f'median servo mismatch {np.median(err):.4f} rad'
+    # and the servos moved: what reached the sim is the controllers' varying output, not a held value
+    left = np.array([v['wing_bias_left'] for _, v in armed])
+    assert len(np.unique(np.round(left, 4))) > 10 and np.std(left) > 1e-3, (len(np.unique(left)), np.std(left))
 
     # 3. the bridge reported its state and rates
     states = {kv.value for _, _, m in bag.messages(['/flap/bridge/status']) for st in m.status for kv in st.values
               if kv.key == 'state'}
     assert 'armed' in states
+
+    # 4. it hovers: `flap analyze` of the bag (ground truth vs the position setpoint, automatic
+    #    steady-state window). Measured with tau3 + u_t1, paced (README flap_bridge, HIL): 5 s runs
+    #    |e_p| RMS 0.038 m, max 0.082 m, Psi RMS 0.023 (window [1, 5] s); the bounds keep ~3x margin.
+    #    Before the pacing, the gain-set and the arming fixes the robot was lost within 1-2 s.
+    js = tmp_path / 'metrics.json'
+    res = subprocess.run([sys.executable, '-m', 'flap_msgs_py.cli', 'analyze', str(out), '--no-plots', '--json', str(js),
+                          '--out', str(tmp_path / 'analysis')], capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    metrics = json.loads(js.read_text())
+    print('HIL hover:', {k: metrics[k] for k in ('window_s', 'pos_err_rms', 'pos_err_max', 'psi_rms', 'psi_max')})
+    assert metrics['pos_err_rms'] < 0.12, metrics
+    assert metrics['pos_err_max'] < 0.25, metrics
+    assert metrics['psi_rms'] < 0.08, metrics

@@ -14,7 +14,10 @@ Parameters (empty / 0 = take config/bridge.yaml's value): config, port, protocol
 mocap_topic, tx_rate_hz, qualisys_host, qualisys_port, qualisys_body, command_timeout_s,
 pose_timeout_s; arm_on_ready (default false; only for
 hardware-in-the-loop simulation: arms once, after commands and a pose inside the geofence have been
-fresh for arm_ready_hold_s (safety clock), and never while ROS time has not started).
+fresh for arm_ready_hold_s (safety clock), and never while ROS time has not started). "Fresh" for
+this auto-arm is tighter than the failsafe timeouts: the newest command must have arrived, and be
+stamped, at most arm_ready_max_age_s ago (and the newest pose have arrived as recently), all through
+the hold, i.e. the controllers' command stream is live, not merely within command_timeout_s.
 The node starts disarmed; on shutdown it sends failsafe frames for a few periods before closing.
 Timing (the module drops the link after 70 ms without a frame): the callbacks run on ONE executor
 thread, the frames on the TX thread (serial_tx); startup objects are frozen out of the GC; the whole
@@ -45,6 +48,7 @@ PARAMETERS = {
     'pose_timeout_s': 0.0,
     'arm_on_ready': False,
     'arm_ready_hold_s': 0.2,
+    'arm_ready_max_age_s': 0.05,
 }
 
 
@@ -139,7 +143,11 @@ def main(args: list[str] | None = None) -> int:
         t_ns = stamp_to_ns(msg.header.stamp)
         publish_sample(t_ns, core.on_mocap(t_ns, pos, R))
 
+    live = {'command_rx': None, 'command_stamp': None}      # auto-arm: is the command stream live?
+
     def on_command(msg: JointState) -> None:
+        live['command_rx'] = core.clock()
+        live['command_stamp'] = stamp_to_ns(msg.header.stamp) * 1e-9
         try:
             values = joint_state_to_dict(msg)
         except ValueError as exc:
@@ -182,11 +190,23 @@ def main(args: list[str] | None = None) -> int:
 
     auto_arm = {'pending': bool(p['arm_on_ready']), 'ready_since': None}
 
+    def not_live(now: float) -> bool:
+        # HIL: the failsafe's command_timeout_s is widened to 1 s there, so a command merely "not stale"
+        # can be the controllers' t = 0 output followed by a 1-2 s stall (their first real tick loads
+        # the numba kernels on a loaded machine): arming then sent that one old command for 1 s, then
+        # tripped the stale-command failsafe. Auto-arm waits until commands arrive, stamped, within
+        # arm_ready_max_age_s of now, and the pose arrives as recently.
+        age = p['arm_ready_max_age_s']
+        if age <= 0.0:
+            return False
+        rx, st, pose = live['command_rx'], live['command_stamp'], core.safety.last_pose_s
+        return rx is None or st is None or pose is None or now - rx > age or now - st > age or now - pose > age
+
     def on_auto_arm_timer() -> None:
         if not auto_arm['pending']:
             return
         now = core.clock()
-        if now <= 0.0 or core.safety.ready(now) is not None:      # ROS time not started, or not ready
+        if now <= 0.0 or core.safety.ready(now) is not None or not_live(now):   # ROS time not started, not ready
             auto_arm['ready_since'] = None
             return
         if auto_arm['ready_since'] is None:
