@@ -67,8 +67,14 @@ nodes:
     executable: bridge_node
     parameters:
       - {port: $(arg link), protocol: $(arg protocol), mocap_source: ros, mocap_topic: $(arg mocap_topic),
+         # arm once the command stream is live (newest command arrived and stamped within 0.05 s of sim
+         # time, the pose too) for 0.1 s; unpaced on a loaded machine that may never hold (0 = off)
          arm_on_ready: true, arm_ready_hold_s: 0.1, arm_ready_max_age_s: 0.05,
          command_timeout_s: $(arg command_timeout_s), pose_timeout_s: $(arg pose_timeout_s)}
+  # The control nodes take config/control.yaml's values as their declared defaults (gain sets applied),
+  # as in closed_loop.yaml. Passing control.yaml as a parameter file made its base allocation gains
+  # set ROS parameters, which win over the default set xwing_sim: the HIL robot flew the paper's
+  # allocation (wing biases bang-bang at +-0.65..0.78 rad) and was lost.
   - name: filter_node
     package: flap_control
     executable: filter_node

@@ -4,7 +4,7 @@
 # rates (/clock at 1 kHz reaches every use_sim_time node: 10 processes x 1000 callbacks/s; the aero
 # wrench, per-surface wrenches, strips, markers, induced velocity and joint states are published and
 # recorded but read by no HIL node). The sim then ran behind wall time in catch-up bursts and the
-# controllers lagged it by 0.3-0.9 s of sim time (README flap_bridge, HIL). /clock at 100 Hz still
+# controllers lagged it by 0.3-0.9 s of sim time (README flap_bridge, HIL). /clock at 200 Hz still
 # lands on every 10 ms control boundary (reference_node's tick trigger).
 scenario:
   name: hil
@@ -16,5 +16,5 @@ scenario:
   sensor_noise: true
   start: {position: [0.0, 0.0, 1.5], rpy: [0.0, 0.0, 0.0]}
   commands: {wing_bias_left: 0.0, wing_bias_right: 0.0, rudder: 0.0}
-  publish: {clock: 100 Hz, aero_wrench: 0 Hz, aero_elements: 0 Hz, aero_markers: 0 Hz, induced_velocity: 0 Hz,
+  publish: {clock: 200 Hz, aero_wrench: 0 Hz, aero_elements: 0 Hz, aero_markers: 0 Hz, induced_velocity: 0 Hz,
             joint_states: 0 Hz}
