@@ -18,7 +18,7 @@ graph:
   name: hil
   use_sim_time: true
   args:
-    scenario: graphs/hil_scenario.yaml   # upright at 1.5 m, free; only the topics HIL uses (see there)
+    scenario: hil_hover                  # config/scenarios/hil_hover.yaml: upright at 1.5 m, free; only the topics HIL uses
     duration_s: 5.0             # s
     # Paced (default): sim_node in lockstep on the RC receiver, which lets the simulated world step past
     # tick t once the controllers have commanded tick t - 10 ms (rc_receiver_node pace_*), so the
