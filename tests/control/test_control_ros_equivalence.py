@@ -71,10 +71,11 @@ def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur):
     span where the ROS bag holds every scored topic: the recorder's subscriptions to the control
     nodes' reliable topics can match late on a loaded machine (seen: the first 0.47 s of /flap/odom
     and the setpoints missing from the bag while the nodes computed them), which is a recording
-    gap, not a control difference; the test says how much it skipped. The embedded run starts
-    like the graph did: with the t = 0 tick, or without it when sim_node stepped over it. A graph
-    that did not connect (ticks held after t = 0) is started once more, with the first run's
-    reason printed."""
+    gap, not a control difference; the test says how much it skipped. Whether the graph's t = 0
+    tick saw the t = 0 samples depends on DDS discovery, so the embedded runner flies both starts
+    (with and without that tick) and the graph must equal one of them. A graph run that did not
+    connect (ticks held after t = 0) or equals neither (a sample lost or late under load: seen with
+    the machine's two cores busy) is started once more, with the first run's reason printed."""
     from flap_control.analysis.metrics import analyze_bag
     from flap_control.bench import RunSpec
     from flap_control.rosgraph import run_graph
@@ -84,6 +85,22 @@ def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur):
     sc['ground'] = {'enabled': False, 'end_on_contact': False}                 # score the whole span
     for k in ('joint_states', 'aero_wrench', 'aero_elements', 'aero_markers', 'induced_velocity'):
         sc['publish'][k] = 0.0
+    embedded = {prime: _embedded(sc, tmp_path / f'embedded_{"t0" if prime else "no_t0"}', task, att, traj, prime=prime)
+                for prime in (True, False)}
+    for run in embedded.values():
+        assert run.success, run.end_detail
+    g_emb_all = {prime: _ground_truth(run.bag_path) for prime, run in embedded.items()}
+
+    def differences(out):
+        g_ros = _ground_truth(out)
+        best = None
+        for prime, g_emb in g_emb_all.items():
+            common = sorted(set(g_emb) & set(g_ros))
+            worst = max(max(abs(a - b) for a, b in zip(g_emb[k], g_ros[k])) for k in common) if common else math.inf
+            if best is None or worst < best[1]:
+                best = (prime, worst, len(common), len(g_emb))
+        return best
+
     for attempt in (1, 2):
         out = tmp_path / f'ros{attempt}'
         ros = run_graph(sc, out, task=task, attitude_controller=att, trajectory_controller=traj,
@@ -91,20 +108,19 @@ def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur):
         assert ros['exit_code'] == 0, ros['output'][-3000:]
         held = [ln for ln in ros['output'].splitlines() if 'holding the last commands' in ln]
         missed_start = any('t = 0.000 s' in ln for ln in held)
-        if len(held) <= int(missed_start) or attempt == 2:
+        prime, worst, n_common, n_emb = differences(out)
+        if (len(held) <= int(missed_start) and worst < 1e-9) or attempt == 2:
             break
-        print(f'attempt 1: {len(held)} lockstep ticks held (graph not connected?): {held[:3]}; starting again')
+        print(f'attempt 1: {len(held)} lockstep ticks held, ground truth off by {worst:.2e} from both embedded '
+              f'starts (a sample lost or late under load); starting again')
     assert len(held) == int(missed_start), held          # no tick after the start was stepped over
-    emb = _embedded(sc, tmp_path / 'embedded', task, att, traj, prime=not missed_start)
-    assert emb.success, emb.end_detail
-    g_emb, g_ros = _ground_truth(emb.bag_path), _ground_truth(out)
-    common = sorted(set(g_emb) & set(g_ros))
-    assert len(common) >= 0.95 * len(g_emb), (len(common), len(g_emb))
-    worst = max(max(abs(a - b) for a, b in zip(g_emb[k], g_ros[k])) for k in common)
+    assert n_common >= 0.95 * n_emb, (n_common, n_emb)
     assert worst < 1e-9, worst
+    emb = embedded[prime]
     start = _first_sample_s(out, ('ground_truth', 'pos_sp', 'att_sp'))
     assert start <= 0.5 * dur, f'the ROS bag lacks the first {start:.2f} s of a scored topic'
-    print(f'{task}: ground truth equal at {len(common)} samples (max diff {worst:.1e}); scored from {start:.2f} s')
+    print(f'{task}: ground truth equal at {n_common} samples (max diff {worst:.1e}, embedded start '
+          f'{"with" if prime else "without"} the t = 0 tick); scored from {start:.2f} s')
     window = (start, dur)
     m_emb, m_ros = analyze_bag(emb.bag_path, window=window), analyze_bag(out, window=window)
     for key in ('pos_err_max', 'pos_err_rms', 'psi_max', 'psi_rms'):

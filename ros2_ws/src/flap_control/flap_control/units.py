@@ -244,6 +244,7 @@ class ReferenceUnit(Unit):
         self.now_ns = None
         self.pending_ns = None          # a tick held for its due pose
         self.held_ticks = 0             # how many ticks waited (introspection, tests)
+        self.inputs_seen = 0            # observe_time/observe_pose calls (the node's wall-time release)
 
     def inputs(self):
         return {C.POSE.name: self.observe_pose}
@@ -257,6 +258,7 @@ class ReferenceUnit(Unit):
     def observe_time(self, t_ns: int) -> list:
         """The stamp of a non-pose message (IMU, /clock) or of the embedded stack's step. A held
         tick whose pose is now overdue computes (returns its outputs)."""
+        self.inputs_seen += 1
         if self.now_ns is None or t_ns > self.now_ns:
             self.now_ns = t_ns
         if self.pending_ns is not None and self.t0_ns is not None and self._overdue(self.pending_ns, t_ns):
@@ -264,6 +266,7 @@ class ReferenceUnit(Unit):
         return []
 
     def observe_pose(self, msg) -> list:
+        self.inputs_seen += 1
         pp, q = msg.pose.position, msg.pose.orientation
         vals = (pp.x, pp.y, pp.z, q.x, q.y, q.z, q.w)
         if not all(math.isfinite(v) for v in vals):

@@ -38,18 +38,24 @@ def main(argv=None) -> int:
     def at(unit, t):
         return unit.tick(t) if gate['g'].due(t) else []
 
-    held = {'tick': None, 'since': 0.0}
+    held = {'tick': None, 'since': 0.0, 'mark': None}
 
     def on_wall(unit, wall_s):
         # a tick held for its pose (ReferenceUnit) waits at most pose_wait_wall_s of wall time: under
-        # lockstep a lost pose would otherwise stall the graph until the simulator's lockstep timeout
+        # lockstep a lost pose would otherwise stall the graph until the simulator's lockstep timeout.
+        # It is released only when no input arrived over one whole timer period after that time: a
+        # process that was merely not scheduled runs this timer before the queued pose's callback
+        # (rclpy takes timers first), and releasing then would make the result depend on the load.
         if unit.pending_ns is None:
             held['tick'] = None
             return []
         if held['tick'] != unit.pending_ns:
-            held['tick'], held['since'] = unit.pending_ns, wall_s
+            held['tick'], held['since'], held['mark'] = unit.pending_ns, wall_s, None
             return []
         if wall_s - held['since'] < unit.pose_wait_wall_s:
+            return []
+        if held['mark'] != unit.inputs_seen:
+            held['mark'] = unit.inputs_seen
             return []
         held['tick'] = None
         return unit.release()
