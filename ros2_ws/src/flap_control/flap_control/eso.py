@@ -60,6 +60,11 @@ class ExtendedStateObserver:
     def initialised(self) -> bool:
         return self._t_ns is not None
 
+    @property
+    def time_ns(self):
+        """Stamp (ns) of the sample the state is at; None before the first."""
+        return self._t_ns
+
     def set_input(self, u_t) -> None:
         """Virtual input u_t (world, m/s^2) applied from now on (the last control tick's)."""
         self.u_t = [float(u_t[0]), float(u_t[1]), float(u_t[2])]

@@ -154,7 +154,6 @@ class EsoUnit(Unit):
         self.gate = PeriodGate(p['publish_period_s'])
         self.timeout_ns = int(p['input_timeout_s'] * 1e9)
         self.hover = (0.0, 0.0, robot.g_m_s2)
-        self.thrust_ns = None
         self.commands: list = []           # (stamp_ns, (ux, uy, uz)), sorted by stamp
 
     def inputs(self):
@@ -171,7 +170,6 @@ class EsoUnit(Unit):
             if len(self.commands) > 1 and self.commands[-2][0] > t:
                 self.commands.sort(key=lambda c: c[0])
             del self.commands[:-self.KEPT_COMMANDS]
-            self.thrust_ns = t if self.thrust_ns is None else max(self.thrust_ns, t)
         return []
 
     def _input_at(self, t_ns: int):
@@ -189,7 +187,7 @@ class EsoUnit(Unit):
                 and math.isfinite(q.x) and math.isfinite(q.y) and math.isfinite(q.z) and math.isfinite(q.w)):
             return self.health.report(t, WARN, 'non-finite pose dropped')
         out = self.health.report(t, OK, 'ok') if self.health.state[0] else []
-        start = self.eso._t_ns if self.eso.initialised else t
+        start = self.eso.time_ns if self.eso.initialised else t
         cmd = self._input_at(start)
         if cmd is None or start - cmd[0] > self.timeout_ns:
             self.eso.set_input(self.hover)      # no command in effect (or a stale one): assume hover thrust
@@ -287,25 +285,28 @@ class ReferenceUnit(Unit):
         return []
 
     # ---------------------------------------------------------------- the due pose
-    @staticmethod
-    def _median(values) -> float:
-        v = sorted(values)
-        return float(v[len(v) // 2])
+    def _stream(self):
+        """(period, latency) of the pose stream in ns (medians of the recent samples); None until known."""
+        if not (self._intervals and self._latencies):
+            return None
+        i, lat = sorted(self._intervals), sorted(self._latencies)
+        return float(i[len(i) // 2]), float(lat[len(lat) // 2])
 
     def _pose_due(self, t_ns: int) -> bool:
         """True when a newer pose than the newest seen should have arrived by the tick at t_ns."""
-        if not (self.wait_for_due_pose and self.t0_ns is not None and self._intervals and self._latencies):
+        stream = self._stream() if (self.wait_for_due_pose and self.t0_ns is not None) else None
+        if stream is None:
             return False
-        period, latency = self._median(self._intervals), self._median(self._latencies)
         # the next pose is stamped pose_ns + period and arrives latency later: due if that is by t_ns
-        return self.pose_ns + period + latency <= t_ns and not self._overdue(t_ns, t_ns)
+        return self.pose_ns + stream[0] + stream[1] <= t_ns and not self._overdue(t_ns, t_ns, stream)
 
-    def _overdue(self, tick_ns: int, now_ns: int) -> bool:
-        if not (self._intervals and self._latencies):
+    def _overdue(self, tick_ns: int, now_ns: int, stream=None) -> bool:
+        stream = stream or self._stream()
+        if stream is None:
             return True
-        period, latency = self._median(self._intervals), self._median(self._latencies)
-        return now_ns - (self.pose_ns + period + latency) > self.overdue_periods * period or now_ns > tick_ns + \
-            self.overdue_periods * period
+        period, latency = stream
+        return (now_ns - (self.pose_ns + period + latency) > self.overdue_periods * period
+                or now_ns > tick_ns + self.overdue_periods * period)
 
     def release(self) -> list:
         """Compute the held tick now, with the newest pose there is ([] when none is held)."""

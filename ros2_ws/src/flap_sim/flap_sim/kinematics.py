@@ -267,19 +267,6 @@ def _apply_drives(ctrl, qpos_spring, jnt_range, ck, crank_ff, cj_crank, cj_act, 
 
 
 @numba.njit(cache=True)
-def _surface_wrenches(out_surf, surf_body, bodies, xfrc):
-    """apply_surface_wrenches from the kernel's per-surface output (force, moment about the point)."""
-    for k in range(bodies.shape[0]):
-        for j in range(6):
-            xfrc[bodies[k], j] = 0.0
-    for s in range(surf_body.shape[0]):
-        b = surf_body[s]
-        for j in range(3):
-            xfrc[b, j] += out_surf[0, s, 0 + j]
-            xfrc[b, 3 + j] += out_surf[0, s, 6 + j]
-
-
-@numba.njit(cache=True)
 def simulator_step(fns, m_addr, d_addr, n_sub, strip_from, sub_dt, mj, kin_out, acc_out, ctrl, qacc, xfrc,
                    qpos_spring, jnt_range, wind, wake_of_surface, wake_u, flow_out, wrench_bodies, k_tot, k_strip,
                    drives, wake, dt):
@@ -314,12 +301,12 @@ def simulator_step(fns, m_addr, d_addr, n_sub, strip_from, sub_dt, mj, kin_out, 
         if i >= strip_from:
             blade_elements(k_strip[0], k_strip[1], k_strip[2], k_strip[3], k_strip[4], k_strip[5], k_strip[6],
                            k_strip[7], k_strip[8], k_strip[9])
-            _surface_wrenches(k_strip[9], surf_body, wrench_bodies, xfrc)
+            apply_surface_wrenches(k_strip[9][:, :, 0:3], k_strip[9][:, :, 6:9], surf_body, wrench_bodies, xfrc)
             last_strip = 1
         else:
             blade_elements(k_tot[0], k_tot[1], k_tot[2], k_tot[3], k_tot[4], k_tot[5], k_tot[6], k_tot[7],
                            k_tot[8], k_tot[9])
-            _surface_wrenches(k_tot[9], surf_body, wrench_bodies, xfrc)
+            apply_surface_wrenches(k_tot[9][:, :, 0:3], k_tot[9][:, :, 6:9], surf_body, wrench_bodies, xfrc)
             last_strip = 0
         _mj_call(fns[1], m_addr, d_addr)
         # Simulator._advance_drives

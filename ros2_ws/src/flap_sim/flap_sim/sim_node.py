@@ -119,9 +119,7 @@ def main(argv: list[str] | None = None) -> int:
                       "Fix: e.g. '/flap/pose:2'")
             return 2
         waits.append((topic, int(n), True))
-    own = {contract.CLOCK.name, contract.POSE.name, contract.IMU.name, contract.SIM_STATUS.name,
-           contract.JOINT_STATES.name, contract.GROUND_TRUTH.name, contract.AERO_WRENCH.name,
-           contract.AERO_ELEMENTS.name, contract.AERO_MARKERS.name, contract.INDUCED_VELOCITY.name}
+    own = set(contract.SIM_ONLY_TOPICS) | {contract.CLOCK.name, contract.POSE.name, contract.IMU.name}
 
     def subscribers(topic: str) -> int:
         # a topic sim_node publishes: its publisher's matched subscriptions; else the graph's count

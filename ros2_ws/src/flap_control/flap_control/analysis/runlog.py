@@ -230,9 +230,12 @@ def load_run(path) -> RunData:
         if rows:
             order = _time_order(t_list)
             series[name] = Series(ts(t_list)[order], split(_stack(rows, width)[order]))
-    commands = {n: Series(ts(t)[_time_order(t)], {'value': np.asarray(v)[_time_order(t)]}) for n, (t, v) in cmd.items()}
-    joint_states = {n: Series(ts(t)[_time_order(t)], {'position': np.asarray(v)[_time_order(t)]})
-                    for n, (t, v) in js.items()}
+    def sorted_series(t, v, key):
+        order = _time_order(t)
+        return Series(ts(t)[order], {key: np.asarray(v)[order]})
+
+    commands = {n: sorted_series(t, v, 'value') for n, (t, v) in cmd.items()}
+    joint_states = {n: sorted_series(t, v, 'position') for n, (t, v) in js.items()}
     times_ns = {k: np.asarray(v, dtype=np.int64) for k, v in times.items()}
     t_end = max((int(v.max()) for v in times_ns.values() if v.size), default=t0)
     report = None
