@@ -1,14 +1,14 @@
 # Two commands do all set-up on a fresh machine:
 #   make demo   runs the main job
 #   make test   runs the test suite (what .ci/run calls)
-# Each bootstraps .venv from the pinned requirements and installs the four packages.
+# Each bootstraps .venv from the pinned requirements and installs the five packages.
 
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
-PACKAGES := flap_msgs_py flap_sim flap_control flap_bridge
+PACKAGES := flap_msgs_py flap_sim flap_control flap_bridge flap_tools
 # Debian packages the project needs at run time (offscreen rendering for `flap render`).
 APT_PACKAGES := libosmesa6 libgl1 libegl1
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
@@ -35,7 +35,7 @@ $(VENV)/.stamp: requirements.txt constraints.txt $(VENV)/.apt-stamp $(foreach p,
 	  $(PIP) install -q --disable-pip-version-check --no-deps --no-build-isolation -e ros2_ws/src/$$p || exit 1; \
 	done
 	@# setup.cfg puts console scripts where `ros2 run` looks ($$prefix/lib/<pkg>/<exe>); expose `flap` on bin/
-	@ln -sf ../lib/flap_msgs_py/flap $(VENV)/bin/flap
+	@ln -sf ../lib/flap_tools/flap $(VENV)/bin/flap
 	@touch $@
 
 venv: $(VENV)/.stamp

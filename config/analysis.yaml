@@ -1,5 +1,5 @@
 # Analysis of logs (`flap analyze`, `flap import`, `flap replay`, `flap render`).
-# Every number with a unit; read through flap_control.analysis.settings (schema with units and ranges).
+# Every number with a unit; read through flap_tools.analysis.settings (schema with units and ranges).
 analysis:
   steady_state:
     # Automatic steady-state window (MODEL.md section 5: metrics "over the steady-state window").

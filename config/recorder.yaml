@@ -1,4 +1,4 @@
-# The recorder node (flap_bridge recorder_node): records every topic into a ROS 2 bag folder
+# The recorder node (flap_msgs_py recorder_node): records every topic into a ROS 2 bag folder
 # (<output_dir>/<bag_name>.mcap + metadata.yaml). `flap launch --record DIR` sets output_dir.
 recorder:
   ros__parameters:

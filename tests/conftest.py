@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SRC_DIRS = [REPO / 'ros2_ws' / 'src' / p for p in ('flap_msgs_py', 'flap_sim', 'flap_control', 'flap_bridge')]
+SRC_DIRS = [REPO / 'ros2_ws' / 'src' / p for p in ('flap_msgs_py', 'flap_sim', 'flap_control', 'flap_bridge', 'flap_tools')]
 SHARED = REPO.parent / 'shared'
 
 if not os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE'):

@@ -353,7 +353,7 @@ def test_bench_prints_the_machine_readable_last_line(capsys):
     """`flap bench aero` runs (a short run; its timings are not asserted) and ends with the line
     other tools parse."""
     import re
-    from flap_sim.bench import aero_main
+    from flap_tools.bench.sim import aero_main
     assert aero_main(['--quick', '--repeats', '1', '--batch', '8']) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     assert re.fullmatch(r'aero_us_per_robot_step=\d+\.\d+ batched8_us_per_robot_step=\d+\.\d+', lines[-1])

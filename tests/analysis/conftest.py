@@ -28,7 +28,7 @@ def flight_logs(reference_dir) -> list[Path]:
 @pytest.fixture(scope='session')
 def imported_tau3(flight_logs, tmp_path_factory) -> Path:
     """The tau3 flight imported into a bag folder."""
-    from flap_bridge.flight_import import import_flight
+    from flap_tools.flight_import import import_flight
     out = tmp_path_factory.mktemp('imp') / 'tau3'
     import_flight([p for p in flight_logs if 'tau3' in p.name][0], out)
     return out

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from flap_control.analysis.metrics import analyze_bag
+from flap_tools.analysis.metrics import analyze_bag
 from flap_msgs_py.bag import BagError, open_bag
 
 

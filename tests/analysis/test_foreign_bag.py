@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from flap_control.analysis.metrics import analyze_bag
+from flap_tools.analysis.metrics import analyze_bag
 
 
 def test_analyze_reads_a_rosbags_written_mcap_bag(tmp_path):

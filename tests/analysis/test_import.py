@@ -10,8 +10,8 @@ import pytest
 from scipy.io import loadmat
 
 from flap_bridge.channel_map import ChannelMap
-from flap_bridge.flight_import import FlightLogError, airborne_segments, load_flight_mat
-from flap_control.analysis.metrics import analyze_bag
+from flap_tools.flight_import import FlightLogError, airborne_segments, load_flight_mat
+from flap_tools.analysis.metrics import analyze_bag
 from flap_msgs_py import contract as C
 from flap_msgs_py.bag import open_bag
 from flap_msgs_py.conversions import quaternion_msg_to_rot, stamp_to_ns

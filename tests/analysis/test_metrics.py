@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import synthetic as S
-from flap_control.analysis import metrics as M
-from flap_control.analysis.settings import SteadyState
+from flap_tools.analysis import metrics as M
+from flap_tools.analysis.settings import SteadyState
 
 
 def brute_upsilon(f, l):
@@ -180,7 +180,7 @@ def test_analyze_cli_rejects_a_bad_window(synthetic_bag):
 
 
 def test_analyze_bag_needs_no_matplotlib(synthetic_bag):
-    code = ('import sys; from flap_control.analysis.metrics import analyze_bag, upsilon; '
+    code = ('import sys; from flap_tools.analysis.metrics import analyze_bag, upsilon; '
             f'm = analyze_bag({str(synthetic_bag)!r}); '
             'assert "matplotlib" not in sys.modules, "metrics imported matplotlib"; print(m["psi_max"])')
     r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)

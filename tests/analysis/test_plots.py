@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 import synthetic as S
-from flap_control.analysis.report import build_figures
-from flap_control.analysis.runlog import load_run
-from flap_control.analysis.summary import summarize
+from flap_tools.analysis.report import build_figures
+from flap_tools.analysis.runlog import load_run
+from flap_tools.analysis.summary import summarize
 
 
 @pytest.fixture(scope='module')

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from flap_control.analysis.replay import replay_topic, run_replay
+from flap_tools.analysis.replay import replay_topic, run_replay
 from flap_msgs_py import contract as C
 from flap_msgs_py.bag import open_bag
 
@@ -19,7 +19,7 @@ SCENARIO = 'attitude_a'       # config/scenarios: task a, tau3, ground off
 
 @pytest.fixture(scope='module')
 def runner_bag(tmp_path_factory):
-    from flap_sim.runner import run_scenario
+    from flap_tools.runner import run_scenario
     out = tmp_path_factory.mktemp('runner') / 'replay_a'
     res = run_scenario(SCENARIO, out_dir=out, duration_s=0.3, seed=3)
     assert res.success, res.end_detail

@@ -2,7 +2,7 @@
 import numpy as np
 
 from flap_control import messages as M
-from flap_control.analysis.runlog import _before_task_start
+from flap_tools.analysis.runlog import _before_task_start
 
 
 def test_setpoint_naming_no_pose_is_before_the_task_start_and_others_are_not():

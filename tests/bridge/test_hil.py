@@ -26,7 +26,7 @@ def _warm_jit_caches():
     """Compile (and cache on disk) the simulator's and controllers' numba kernels once in this process,
     so the graph's node processes load them instead of compiling while the real-time-paced run is
     already going: in a fresh clone the first compile took most of the 3 s window (6-15 armed frames)."""
-    from flap_control.bench import RunSpec, run_one
+    from flap_tools.bench.control import RunSpec, run_one
     run_one(RunSpec('hover', 'position', 'tau1', 'u_t2', duration_s=0.05))
 
 
@@ -35,7 +35,7 @@ def _run_hil(tmp_path, repo_root, attempt: int):
     commands (log time ns, values) from the RC link while armed)."""
     out = tmp_path / f'hil{attempt}'
     link = tmp_path / f'tty{attempt}' / 'ttyRC'
-    cmd = [sys.executable, '-m', 'flap_msgs_py.cli', 'launch', str(repo_root / 'config' / 'graphs' / 'hil.yaml'),
+    cmd = [sys.executable, '-m', 'flap_tools.cli', 'launch', str(repo_root / 'config' / 'graphs' / 'hil.yaml'),
            'duration_s:=3.0', f'link:={link}', '--record', str(out)]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
@@ -132,7 +132,7 @@ def test_hil_graph_closes_the_loop_through_the_serial_link(tmp_path, repo_root):
     #    |e_p| RMS 0.038 m, max 0.082 m, Psi RMS 0.023 (window [1, 5] s); the bounds keep ~3x margin.
     #    Before the pacing, the gain-set and the arming fixes the robot was lost within 1-2 s.
     js = tmp_path / 'metrics.json'
-    res = subprocess.run([sys.executable, '-m', 'flap_msgs_py.cli', 'analyze', str(out), '--no-plots', '--json', str(js),
+    res = subprocess.run([sys.executable, '-m', 'flap_tools.cli', 'analyze', str(out), '--no-plots', '--json', str(js),
                           '--out', str(tmp_path / 'analysis')], capture_output=True, text=True, timeout=240)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     metrics = json.loads(js.read_text())

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from flap_control import so3
+from flap_msgs_py import so3
 from flap_control.allocation import Allocation, AllocationGains
 from flap_control.attitude import AttitudeGains, Tau1, Tau2, Tau3, make_attitude_controller
 from flap_control.desired_attitude import DesiredAttitude, tilt_rotation

@@ -26,7 +26,7 @@ def _embedded(scenario: dict, out_dir, task, att, traj, prime: bool):
     from flap_msgs_py import contract as C
     from flap_msgs_py.conversions import joint_state_to_dict
     from flap_sim.messages import SimOutputs
-    from flap_sim.runner import run_scenario
+    from flap_tools.runner import run_scenario
     from flap_sim.simulator import Simulator
 
     from flap_control.stack import ControlStack
@@ -59,7 +59,7 @@ def _ground_truth(bag) -> dict:
 
 def _first_sample_s(bag, topics) -> float:
     """The latest, over topics, of each topic's first sample time (s, header stamps, analysis axis)."""
-    from flap_control.analysis.runlog import load_run
+    from flap_tools.analysis.runlog import load_run
     run = load_run(bag)
     firsts = [run.series[name].t_s[0] for name in topics if name in run.series and len(run.series[name].t_s)]
     return max(firsts) if firsts else math.inf
@@ -76,9 +76,9 @@ def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur):
     (with and without that tick) and the graph must equal one of them. A graph run that did not
     connect (ticks held after t = 0) or equals neither (a sample lost or late under load: seen with
     the machine's two cores busy) is started once more, with the first run's reason printed."""
-    from flap_control.analysis.metrics import analyze_bag
-    from flap_control.bench import RunSpec
-    from flap_control.rosgraph import run_graph
+    from flap_tools.analysis.metrics import analyze_bag
+    from flap_tools.bench.control import RunSpec
+    from flap_tools.rosgraph import run_graph
     spec = RunSpec(task, 'position', att, traj, duration_s=dur)
     sc = spec.scenario()
     sc['publish'] = {'ground_truth': 100.0, 'clock': 1000.0, 'status': 1.0}   # what the metrics need

@@ -277,7 +277,7 @@ def test_recover_bag_makes_a_killed_bag_complete_for_rosbags(tmp_path):
 
 
 def test_bench_bag_runs_and_prints_every_row(capsys):
-    from flap_msgs_py.cli import main
+    from flap_tools.cli import main
     assert main(['bench', 'bag', '--messages', '200']) == 0
     out = capsys.readouterr().out
     for t in ('sensor_msgs/msg/Imu', 'geometry_msgs/msg/PoseStamped', 'sensor_msgs/msg/JointState'):
@@ -317,7 +317,7 @@ def test_every_contract_type_decodes_from_its_own_schema(tmp_path):
 
 def test_flap_bag_info_and_recover(tmp_path, capsys):
     from std_msgs.msg import String
-    from flap_msgs_py.cli import main
+    from flap_tools.cli import main
     w = BagWriter(tmp_path / 'k', chunk_size_bytes=1024)
     for i in range(300):
         w.write('/c', String(data=str(i)), i)

@@ -1,4 +1,4 @@
-"""flap_msgs_py.cdr: the exact CDR length equals what a real DDS subscriber receives.
+"""flap_msgs_py.cdr.size: the exact CDR length equals what a real DDS subscriber receives.
 
 rclpy's serialize_message returns an estimated-size buffer (with an uninitialised tail for e.g. a
 JointState whose last float64 sequence is empty); the bag writer cuts it to cdr_size().
@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from flap_msgs_py.cdr import cdr_size, exact_cdr
+from flap_msgs_py.cdr.size import cdr_size, exact_cdr
 
 pytest.importorskip('rclpy')
 
@@ -95,7 +95,7 @@ def test_identical_messages_give_identical_bytes():
     """rclpy leaves alignment padding uninitialised; exact_cdr zeroes it (deterministic bag files)."""
     from rclpy.serialization import serialize_message
     from geometry_msgs.msg import Vector3Stamped
-    from flap_msgs_py.cdr import padding_gaps
+    from flap_msgs_py.cdr.size import padding_gaps
     msg = Vector3Stamped()
     msg.header.frame_id = 'w'          # header 4 + stamp 8 + length 4 + 'w\0' 2 = 18, padding to 20 for x
     gaps = padding_gaps(msg)

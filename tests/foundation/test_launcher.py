@@ -14,7 +14,7 @@ from flap_msgs_py.launcher import GraphError, add_recorder, find_executable, loa
 
 REPO = Path(__file__).resolve().parents[2]
 SRC = REPO / 'ros2_ws' / 'src'
-PACKAGES = ('flap_msgs_py', 'flap_sim', 'flap_control', 'flap_bridge')
+PACKAGES = ('flap_msgs_py', 'flap_sim', 'flap_control', 'flap_bridge', 'flap_tools')
 
 
 def console_scripts(pkg: str) -> set[str]:
@@ -115,7 +115,7 @@ def test_dry_run_prints_every_command(tmp_path, capsys):
     assert launcher.main(['record_test', '--record', str(tmp_path / 'b'), '--dry-run']) == 0
     out = capsys.readouterr().out.splitlines()
     assert [line.split(':')[0] for line in out] == ['recorder', 'chatter', 'pose_talker']
-    assert 'lib/flap_bridge/recorder_node --ros-args -r __node:=recorder' in out[0]
+    assert 'lib/flap_msgs_py/recorder_node --ros-args -r __node:=recorder' in out[0]
     assert not (tmp_path / 'b').exists()
 
 

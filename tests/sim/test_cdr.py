@@ -4,11 +4,9 @@ our padding is zero)."""
 import numpy as np
 import pytest
 
-from flap_msgs_py.cdr import cdr_size
+from flap_msgs_py.cdr.size import cdr_size
 from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp, np_to_vector3, quat_to_rot
-from flap_sim import cdr
-
-
+from flap_msgs_py.cdr.size import encoders as cdr
 class _Same:
     def __init__(self, msg):
         self.msg = msg
@@ -82,7 +80,7 @@ def test_pointcloud_encoder_matches_rclpy():
 
 def test_encode_controller_messages_matches_rclpy():
     """cdr.encode (the embedded runner's bag path for a controller's outputs) writes the bytes of
-    rclpy's serialize_message cut by flap_msgs_py.cdr.exact_cdr, nonzero covariances included."""
+    rclpy's serialize_message cut by flap_msgs_py.cdr.size.exact_cdr, nonzero covariances included."""
     from builtin_interfaces.msg import Duration
     from geometry_msgs.msg import Transform, Twist, Vector3Stamped
     from nav_msgs.msg import Odometry
@@ -91,7 +89,7 @@ def test_encode_controller_messages_matches_rclpy():
     from sensor_msgs.msg import Imu, JointState
     from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
-    from flap_msgs_py.cdr import exact_cdr
+    from flap_msgs_py.cdr.size import exact_cdr
     rng = np.random.default_rng(7)
 
     def v3(m):

@@ -12,7 +12,7 @@ from flap_msgs_py.env import local_dds_env
 @pytest.mark.slow
 def test_sim_node_and_recorder_through_flap_launch(tmp_path, repo_root):
     out = tmp_path / 'simrun'
-    proc = subprocess.run([sys.executable, '-m', 'flap_msgs_py.cli', 'launch', 'sim', 'duration_s:=0.3',
+    proc = subprocess.run([sys.executable, '-m', 'flap_tools.cli', 'launch', 'sim', 'duration_s:=0.3',
                            '--record', str(out)], cwd=repo_root, env=local_dds_env(), capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
@@ -31,7 +31,7 @@ def _lockstep_run(repo_root, tmp_path, tag):
     responder = subprocess.Popen([sys.executable, str(repo_root / 'tests' / 'sim' / 'responder_node.py'),
                                   '--out', str(cmds)], cwd=repo_root, env=env, start_new_session=True)
     try:
-        proc = subprocess.run([sys.executable, '-m', 'flap_msgs_py.cli', 'launch', 'sim', 'pacing:=lockstep',
+        proc = subprocess.run([sys.executable, '-m', 'flap_tools.cli', 'launch', 'sim', 'pacing:=lockstep',
                                'duration_s:=0.3', 'subscribers:=2', '--record', str(out)],
                               cwd=repo_root, env=env, capture_output=True, text=True, timeout=150)
     finally:

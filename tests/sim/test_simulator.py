@@ -6,7 +6,7 @@ import pytest
 
 from flap_msgs_py.bag import open_bag
 from flap_msgs_py.config import ConfigError
-from flap_sim.runner import run_scenario
+from flap_tools.runner import run_scenario
 from flap_sim.scenario import load_scenario, load_sim_settings
 from flap_sim.sensors import ImuSensor, MocapSensor
 from flap_sim.simulator import END_DURATION, END_GROUND, END_NAN, Simulator
@@ -189,7 +189,7 @@ def test_fixed_body_moves_with_the_held_velocity_and_wind_changes_forces():
 
 
 def test_flap_run_cli_exit_codes_and_no_silent_overwrite(tmp_path, capsys):
-    from flap_sim.runner import main
+    from flap_tools.runner import main
     out = str(tmp_path / 'drop')
     assert main(['drop_to_ground', '--out', out, '--no-progress']) == 1          # ended by ground contact
     assert 'ground_contact' in capsys.readouterr().out

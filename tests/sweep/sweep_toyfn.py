@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from flap_control.sweep.runfn import base_row
+from flap_tools.sweep.runfn import base_row
 
 
 def toy_run(run):

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import yaml
 
-from flap_control.sweep.cli import main
+from flap_tools.sweep.cli import main
 
 REPO = Path(__file__).resolve().parents[2]
 GAIN = REPO / 'config' / 'sweeps' / 'gain_attitude_a.yaml'
@@ -41,7 +41,7 @@ def test_out_is_required(capsys):
 def test_flap_sweep_console_entry():
     """The `flap` command dispatches `sweep` to this package."""
     flap = REPO / '.venv' / 'bin' / 'flap'
-    cmd = [str(flap)] if flap.exists() else [sys.executable, '-m', 'flap_msgs_py.cli']
+    cmd = [str(flap)] if flap.exists() else [sys.executable, '-m', 'flap_tools.cli']
     r = subprocess.run(cmd + ['sweep', str(GAIN), '--list', '--limit', '2'], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 0, r.stderr
@@ -49,7 +49,7 @@ def test_flap_sweep_console_entry():
 
 
 def test_set_overrides_every_run(capsys):
-    from flap_control.sweep.spec import load_spec
+    from flap_tools.sweep.spec import load_spec
 
     s = load_spec(GAIN, {'duration': 3.0, 'start.position[2]': 2.0})
     r = s.run(7)
@@ -87,7 +87,7 @@ def test_unreachable_dask_address_fails_cleanly(tmp_path, capsys):
 
 def test_bench_prints_its_figures(capsys):
     """`flap bench sweep` runs (executor-only workload here; figures are printed, not asserted)."""
-    from flap_control.sweep.bench import main as bench
+    from flap_tools.bench.sweep import main as bench
 
     assert bench(['--workload', 'cpu', '--cpu-ms', '20', '--runs', '4', '--repeat', '1', '--noop-tasks', '20']) == 0
     out = capsys.readouterr().out

@@ -9,13 +9,13 @@ import re
 import pytest
 import yaml
 
-pytest.importorskip('flap_sim.runner', reason='the embedded runner (flap_sim.runner) runs the sweep')
+pytest.importorskip('flap_tools.runner', reason='the embedded runner (flap_tools.runner) runs the sweep')
 
-from flap_control.sweep.cli import main  # noqa: E402
-from flap_control.sweep.driver import run_sweep  # noqa: E402
-from flap_control.sweep.executors import DaskExecutor, LocalPoolExecutor  # noqa: E402
-from flap_control.sweep.results import read_results  # noqa: E402
-from flap_control.sweep.spec import load_spec  # noqa: E402
+from flap_tools.sweep.cli import main  # noqa: E402
+from flap_tools.sweep.driver import run_sweep  # noqa: E402
+from flap_tools.sweep.executors import DaskExecutor, LocalPoolExecutor  # noqa: E402
+from flap_tools.sweep.results import read_results  # noqa: E402
+from flap_tools.sweep.spec import load_spec  # noqa: E402
 from flap_msgs_py.bag import open_bag  # noqa: E402
 
 SPEC = {'sweep': {
@@ -122,7 +122,7 @@ def test_sigterm_keeps_finished_runs_and_resume_completes(tmp_path):
     p.write_text(yaml.safe_dump(spec))
     out = tmp_path / 'out'
     flap = Path(sys.executable).parent / 'flap'
-    cmd = [str(flap)] if flap.exists() else [sys.executable, '-m', 'flap_msgs_py.cli']
+    cmd = [str(flap)] if flap.exists() else [sys.executable, '-m', 'flap_tools.cli']
     proc = subprocess.Popen(cmd + ['sweep', str(p), '--out', str(out), '--workers', '2', '--no-progress'],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:

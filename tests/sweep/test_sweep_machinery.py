@@ -15,10 +15,10 @@ from pathlib import Path
 import pytest
 
 import sweep_toyfn
-from flap_control.sweep.driver import run_sweep
-from flap_control.sweep.executors import DaskExecutor, LocalPoolExecutor, SerialExecutor
-from flap_control.sweep.results import JOURNAL, ResultsError, ResultsStore, read_results
-from flap_control.sweep.spec import spec_from_dict
+from flap_tools.sweep.driver import run_sweep
+from flap_tools.sweep.executors import DaskExecutor, LocalPoolExecutor, SerialExecutor
+from flap_tools.sweep.results import JOURNAL, ResultsError, ResultsStore, read_results
+from flap_tools.sweep.spec import spec_from_dict
 
 HERE = Path(__file__).resolve().parent
 BASE = {'robot': 'xwing', 'duration_s': 1.0, 'toy': {'x': 0.0, 'y': 0.0}}

@@ -7,8 +7,8 @@ import math
 import numpy as np
 
 import sweep_toyfn
-from flap_control.sweep.plots import grid_means, heatmap, make_plots, metric_vs_param, summary_markdown
-from flap_control.sweep.spec import spec_from_dict
+from flap_tools.sweep.plots import grid_means, heatmap, make_plots, metric_vs_param, summary_markdown
+from flap_tools.sweep.spec import spec_from_dict
 
 BASE = {'robot': 'xwing', 'duration_s': 1.0, 'toy': {'x': 0.0, 'y': 0.0}}
 
@@ -112,7 +112,7 @@ def test_summary_names_best_and_worst_settings():
 
 
 def test_ok_fraction_plot_and_robustness_lines():
-    from flap_control.sweep.plots import ok_fraction_vs_param
+    from flap_tools.sweep.plots import ok_fraction_vs_param
 
     s = grid_spec(draws=2)
     rows = rows_of(s, fail={0, 1, 2})  # x=1: 1 of 4 ok; x=2, x=3: all ok

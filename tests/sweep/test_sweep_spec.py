@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from flap_msgs_py.config import ConfigError
-from flap_control.sweep.spec import load_spec, spec_from_dict
+from flap_tools.sweep.spec import load_spec, spec_from_dict
 
 BASE = {'robot': 'xwing', 'duration_s': 2.0, 'wind': {'speed_m_s': 0.0, 'direction_rad': 0.0},
         'start': {'z_m': 1.5}}
@@ -157,7 +157,7 @@ SHIPPED = sorted((Path(__file__).resolve().parents[2] / 'config' / 'sweeps').glo
 
 @pytest.mark.parametrize('path', SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_shipped_specs_parse(path):
-    from flap_control.sweep.spec import get_path
+    from flap_tools.sweep.spec import get_path
 
     s = load_spec(path)
     assert s.n_runs >= 2

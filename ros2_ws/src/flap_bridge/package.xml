@@ -3,20 +3,25 @@
 <package format="3">
   <name>flap_bridge</name>
   <version>0.1.0</version>
-  <description>Real-robot bridge (mocap in, RC/PWM serial out, failsafes) and the MCAP recorder node.</description>
+  <description>Real-robot bridge: motion capture in, RC/PWM serial frames out, failsafes; and the HIL RC receiver.</description>
   <maintainer email="flap-stack@example.org">flap stack developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
+  <!-- Every import of this package, checked by tests/foundation/test_dependencies.py.
+       Keys ending in -pip are PyPI packages (pinned in requirements.txt). -->
   <exec_depend>flap_msgs_py</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>flap_control</exec_depend>
+
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-qtm-rt-pip</exec_depend>
   <exec_depend>python3-serial</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -28,12 +28,11 @@ setup(
     zip_safe=False,
     maintainer='flap stack developers',
     maintainer_email='flap-stack@example.org',
-    description='Real-robot bridge (mocap in, RC/PWM serial out, failsafes) and the MCAP recorder node.',
+    description='Real-robot bridge (mocap in, RC/PWM serial out, failsafes), and the HIL RC receiver.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'bridge_node = flap_bridge.bridge_node:main',
-            'recorder_node = flap_bridge.recorder_node:main',
             'rc_receiver_node = flap_bridge.rc_receiver_node:main',
         ],
     },

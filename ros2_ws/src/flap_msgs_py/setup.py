@@ -28,11 +28,11 @@ setup(
     zip_safe=False,
     maintainer='flap stack developers',
     maintainer_email='flap-stack@example.org',
-    description='Interface contract of the flapping-wing stack: topic names, QoS, frames, joint names, conversions, config loading, graph launcher, MCAP bag writer/reader.',
+    description='Interface contract of the flapping-wing stack: topic names, QoS, frames, joint names, conversions, config loading, shared math, CDR codecs, graph launcher, MCAP bag writer/reader and the recorder node.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'flap = flap_msgs_py.cli:main',
+            'recorder_node = flap_msgs_py.recorder_node:main',
             'talker = flap_msgs_py.talker:main',
         ],
     },

@@ -25,10 +25,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from flap_msgs_py.contract import JOINT_RUDDER, JOINT_WING_BIAS_LEFT, JOINT_WING_BIAS_RIGHT
-
-
-def _clip(x: float, lim: float) -> float:
-    return lim if x > lim else (-lim if x < -lim else x)
+from flap_msgs_py.mixing import clip as _clip
+from flap_msgs_py.mixing import wing_biases
 
 
 @dataclass(frozen=True)
@@ -71,8 +69,8 @@ class Allocation:
 
     @staticmethod
     def biases(pitch_cmd: float, yaw_cmd: float, bias_limit: float) -> tuple[float, float]:
-        """MODEL.md 4.7 table: left = pitch - yaw, right = pitch + yaw, each within +-bias_limit."""
-        return _clip(pitch_cmd - yaw_cmd, bias_limit), _clip(pitch_cmd + yaw_cmd, bias_limit)
+        """The bias table (flap_msgs_py.mixing.wing_biases): left = pitch - yaw, right = pitch + yaw."""
+        return wing_biases(pitch_cmd, yaw_cmd, bias_limit)
 
     def __call__(self, tau) -> dict:
         """{'wing_bias_left', 'wing_bias_right', 'rudder'} in rad for the torque tau (N m, body)."""

@@ -11,7 +11,7 @@ desired R_d, Omega_d (rad/s, body of R_d) and Omega_d_dot (rad/s^2). Output: tor
                                Jbar projected onto J_min I <= Jbar <= J_max I after every step
     tau3 (robust sliding mode): tau1 + v2, v2 = -k_v sgn(e_A)|e_A|^rho_v - delta_b^2 e_A / (delta_b |e_A| + eps)
 
-e_R, e_Omega, alpha_d, e_A come from flap_control.so3 (MODEL.md 4.2). tau2's Jbar is integrated
+e_R, e_Omega, alpha_d, e_A come from flap_msgs_py.so3 (MODEL.md 4.2). tau2's Jbar is integrated
 with the real controller step dt_s (explicit Euler, kept symmetric).
 
 tau2's projection (not in MODEL.md; config/control.yaml attitude_node J_min, J_max, kg m^2): after each
@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import so3
+from flap_msgs_py import so3
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from .so3 import hat
+from flap_msgs_py.so3 import hat
 
 E3 = np.array([0.0, 0.0, 1.0])
 

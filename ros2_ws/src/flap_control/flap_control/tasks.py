@@ -24,7 +24,7 @@ import numpy as np
 from flap_msgs_py.config import Field, config_path, load_config
 from flap_msgs_py.conversions import rot_from_euler_zyx
 
-from .so3 import expm_so3
+from flap_msgs_py.so3 import expm_so3
 
 VEC3 = Field(list, length=3, item=Field(float))
 

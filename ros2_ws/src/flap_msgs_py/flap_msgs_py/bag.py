@@ -357,7 +357,7 @@ class BagWriter:
         if self._serialize is None:
             from rclpy.serialization import serialize_message
 
-            from .cdr import exact_cdr
+            from .cdr.size import exact_cdr
             self._serialize, self._exact = serialize_message, exact_cdr
         # rclpy's buffer has the estimated size and uninitialised padding; exact_cdr gives the bytes a
         # DDS subscriber would receive (strict decoders such as rosbags reject the tail).

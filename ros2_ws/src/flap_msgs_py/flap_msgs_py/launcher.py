@@ -61,7 +61,7 @@ import yaml
 from .config import ConfigError, Field, config_path, load_config, read_yaml, validate
 from .env import local_dds_env
 
-RECORDER_PACKAGE = 'flap_bridge'
+RECORDER_PACKAGE = 'flap_msgs_py'
 RECORDER_EXECUTABLE = 'recorder_node'
 RECORDER_NAME = 'recorder'
 LAUNCHER_CONFIG = 'launcher.yaml'

@@ -20,7 +20,7 @@ import numpy as np
 from flap_msgs_py import contract
 from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp, np_to_vector3
 
-from . import cdr
+from flap_msgs_py.cdr import encoders as cdr
 from .kinematics import wrench_totals
 
 ELEMENT_FIELDS = ('x', 'y', 'z', 'surface', 'alpha', 'alpha_dot', 'u_w_x', 'u_w_y', 'u_w_z',

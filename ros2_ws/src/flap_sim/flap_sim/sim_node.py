@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     log.info(f'scenario {sc.name}: robot {sim.robot.name}, {sc.duration_s:g} s, seed {sim.seed}, pacing {pacing}')
     tick_steps = max(1, int(round(p['control_period_s'] / sim.dt_s)))
 
-    from .cdr import Serialized
+    from flap_msgs_py.cdr.encoders import Serialized
 
     def publish_due():
         # fixed-layout messages go out as CDR bytes (rclpy publish_raw), the rest as messages

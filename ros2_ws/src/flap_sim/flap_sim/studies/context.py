@@ -5,6 +5,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from flap_msgs_py.mixing import wing_biases
+
 from .core import CaseSpec
 from .params import case_timing
 
@@ -58,9 +60,7 @@ class StudyContext:
 def bias_from_commands(pitch_cmd_rad: float, yaw_cmd_rad: float, limit_rad: float = math.pi / 4) -> tuple[float, float]:
     """MODEL.md 4.7: left bias = pitch - yaw, right bias = pitch + yaw, each limited to +-limit_rad.
 
-    Uses the control engineer's allocation (flap_control.allocation.Allocation.biases), the one
-    implementation of the table.
+    The one implementation of the table: flap_msgs_py.mixing.wing_biases.
     """
-    from flap_control.allocation import Allocation
-    left, right = Allocation.biases(float(pitch_cmd_rad), float(yaw_cmd_rad), float(limit_rad))
+    left, right = wing_biases(float(pitch_cmd_rad), float(yaw_cmd_rad), float(limit_rad))
     return float(left), float(right)

@@ -1,5 +1,4 @@
-"""Signal statistics for the studies: whole-cycle windows, the oscillation statistic upsilon (from the
-analysis metrics),
+"""Signal statistics for the studies: whole-cycle windows, the oscillation statistic upsilon,
 Fourier fundamentals (amplitude, phase) and the dominant harmonic of a periodic signal.
 
 All functions take uniformly sampled signals (step dt_s, seconds) and work on whole flapping cycles
@@ -11,13 +10,13 @@ import math
 
 import numpy as np
 
-from flap_control.analysis.metrics import upsilon as _metrics_upsilon
+from flap_msgs_py.signals import upsilon as _upsilon
 
 
 def upsilon(f, dt_s: float) -> float:
     """Oscillation statistic upsilon of MODEL.md section 5 for a signal sampled every dt_s seconds:
-    the one implementation, flap_control.analysis.metrics.upsilon. Units: sqrt(unit(f) * s)."""
-    return float(_metrics_upsilon(np.asarray(f, dtype=float), step_s=dt_s))
+    the one implementation, flap_msgs_py.signals.upsilon. Units: sqrt(unit(f) * s)."""
+    return float(_upsilon(np.asarray(f, dtype=float), step_s=dt_s))
 
 
 def cycle_window(t_s: np.ndarray, t_end_s: float, freq_hz: float, n_cycles: int) -> np.ndarray:
