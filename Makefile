@@ -36,6 +36,8 @@ $(VENV)/.stamp: requirements.txt constraints.txt $(VENV)/.apt-stamp $(foreach p,
 	done
 	@# setup.cfg puts console scripts where `ros2 run` looks ($$prefix/lib/<pkg>/<exe>); expose `flap` on bin/
 	@ln -sf ../lib/flap_tools/flap $(VENV)/bin/flap
+	@# compile the numba kernels now (cached beside the sources), not at the first flight
+	$(VENV)/bin/flap warmup
 	@touch $@
 
 venv: $(VENV)/.stamp

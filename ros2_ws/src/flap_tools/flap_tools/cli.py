@@ -23,6 +23,7 @@ SUBCOMMANDS = {
     'sweep': ('flap_tools.sweep.cli:main', 'parameter sweeps and Monte Carlo (local pool, Dask)'),
     'bench': ('flap_tools.cli:bench', 'benchmarks: aero, sim, control, ros, sweep, bag'),
     'demo': ('flap_tools.demo:main', 'the main job of `make demo`'),
+    'warmup': ('flap_tools.warmup:main', 'compile the numba kernels once (make does it when it sets up .venv)'),
     'bag': ('flap_msgs_py.bag:main', 'bag info PATH / bag recover PATH (a killed recording -> complete bag)'),
 }
 
