@@ -1,5 +1,5 @@
-# Quasi-steady blade-element aerodynamics and wing-tail interaction (MODEL.md sections 2 and 3).
-# Read by flap_sim.aero.params.load_aero_params (schema AERO_SCHEMA there). Names follow MODEL.md.
+# Quasi-steady blade-element aerodynamics and wing-tail interaction (docs/model.md sections 2 and 3).
+# Read by flap_sim.aero.params.load_aero_params (schema AERO_SCHEMA there). Names follow docs/model.md.
 aero:
   rho: 1.29 kg/m^3              # air density
   Re: 7000                      # mean Reynolds number (Lee 2016 coefficients)
@@ -14,7 +14,7 @@ aero:
   cop_added_mass: 0.5625        # 9/16
   # strip_point: velocity of each strip's own point (physically right, default).
   # wing_com_plus_offset: the authors' convention (surface com velocity + omega x strip offset), only to
-  # reproduce the published figures (MODEL.md section 1, hover-frequency warning).
+  # reproduce the published figures (docs/model.md section 1, 'Hover frequency').
   strip_velocity: strip_point
   min_speed: 1.0e-9 m/s         # below this relative speed a strip has no translational/rotational force
   induced_flow:

@@ -2,7 +2,7 @@
 # Every number with a unit; read through flap_tools.analysis.settings (schema with units and ranges).
 analysis:
   steady_state:
-    # Automatic steady-state window (MODEL.md section 5: metrics "over the steady-state window").
+    # Automatic steady-state window (docs/model.md section 5: metrics "over the steady-state window").
     # Rule: over the scored span [a, b] (whole log, or the longest airborne segment of a real flight),
     # compute the moving RMS of the error (Psi, or |e_p| for position tasks) over `rms_window_s`.
     # The window starts at the first time t_s >= a + min_settle_s at which that moving RMS stays at or

@@ -25,7 +25,7 @@ bridge:
   # Channel map: joint name -> RC channel (0-based). us = neutral_us + s * us_per_unit * value with
   # s = -1 when inverted, +1 otherwise; clamped to [min_us, max_us]; value first limited to
   # [value_min, value_max] (joint units). failsafe_us: what the channel sends when not armed.
-  # The authors' map (MODEL.md section 6): 0 rudder, 1 left wing bias, 2 flapping motor (inverted:
+  # The authors' map (docs/model.md section 6): 0 rudder, 1 left wing bias, 2 flapping motor (inverted:
   # 900 us = full, 2100 us = stop), 3 right wing bias; PWM limits [900, 2100] us.
   channels:
     count: 16
@@ -39,7 +39,7 @@ bridge:
         inverted: false
         min_us: 900.0
         max_us: 2100.0
-        value_min: -0.7853982     # rad (MODEL.md 1: rudder range +-pi/4)
+        value_min: -0.7853982     # rad (docs/model.md section 1: rudder range +-pi/4)
         value_max: 0.7853982
       wing_bias_left:
         channel: 1

@@ -1,29 +1,29 @@
-# Flight-control gains and limits (MODEL.md section 4; paper values unchanged), in the ROS
+# Flight-control gains and limits (docs/model.md section 4; the paper's values), in the ROS
 # `node: {ros__parameters: ...}` shape. Read by flap_control.params (schemas with units and ranges)
 # for the nodes and for the embedded ControlStack alike. Robot properties (mass, f_hover, frequency
 # band) are NOT here: they come from the robot's config (trim study).
 filter_node:
   ros__parameters:
-    w_n: 50.26548245743669          # rad/s, 2 pi 8 (MODEL.md 4.1)
+    w_n: 50.26548245743669          # rad/s, 2 pi 8 (docs/model.md 4.1)
     zeta: 0.8                       # 1
     max_gap_s: 0.1                  # s, longer IMU gap restarts the filter
     publish_period_s: 0.01          # s, publish filtered rates once per control tick (0: every sample)
     input_timeout_s: 0.1            # s, unused by the filter (kept for the common guard)
 eso_node:
   ros__parameters:
-    G_p: [20.0, 20.0, 20.0]         # MODEL.md 4.4
+    G_p: [20.0, 20.0, 20.0]         # docs/model.md 4.4
     G_v: [10.0, 10.0, 10.0]
     G_z: [5.0, 5.0, 5.0]
     rho_e: 0.5
     max_gap_s: 0.2                  # s, longer pose gap restarts the observer
     max_dt_s: 0.02                  # s, longest interval integrated (a longer one is clipped)
-    step_s: 0.001                   # s, internal Euler step: 1 kHz (MODEL.md 4.4) even on 100 Hz mocap
+    step_s: 0.001                   # s, internal Euler step: 1 kHz (docs/model.md 4.4) even on 100 Hz mocap
     publish_period_s: 0.01          # s, publish odom/disturbance once per control tick (0: every sample)
     input_timeout_s: 0.1            # s, thrust command older than this -> observer uses hover thrust
 reference_node:
   ros__parameters:
     task: hover                     # name in config/tasks.yaml
-    control_period_s: 0.01          # s, control tick (MODEL.md 1: controller 10 ms)
+    control_period_s: 0.01          # s, control tick (docs/model.md section 1: controller 10 ms)
     start_delay_s: 0.0              # s, task clock starts this long after the first pose
     input_timeout_s: 0.1            # s, pose older than this at a tick -> reported
     # A tick triggered (IMU, /clock) before the pose due by then is held until that pose arrives, so
@@ -34,7 +34,7 @@ reference_node:
     pose_wait_wall_s: 0.05          # s (wall), reference_node: a held tick computes without its pose after this
 trajectory_node:
   ros__parameters:
-    controller: u_t1                # u_t1 | u_t2 | u_t3 (MODEL.md 4.5)
+    controller: u_t1                # u_t1 | u_t2 | u_t3 (docs/model.md 4.5)
     control_period_s: 0.01
     input_timeout_s: 0.1            # s, odom older than this at a tick -> hold safe outputs
     u_t1:
@@ -53,18 +53,18 @@ trajectory_node:
       K_ep2: [10.0, 10.0, 10.0]
       K_p2: [0.8, 0.8, 0.8]
       K_ev2: [1.0, 1.0, 1.0]
-      feedforward: true             # add v_d_dot + g e3 (MODEL.md's form has none and cannot hover)
+      feedforward: true             # add v_d_dot + g e3 (the printed u_t2 has none and cannot hover, docs/model.md 4.5)
     u_t3:
       K_s3: [0.5, 0.5, 0.5]
       K_v3: [0.5, 0.5, 0.5]
       K_ep3: [8.0, 8.0, 8.0]
       K_ev3: [0.5, 0.5, 0.5]
     desired_attitude:
-      eps_k: 1.0e-9                 # 1, regulariser of the tilt formula (MODEL.md 4.6)
+      eps_k: 1.0e-9                 # 1, regulariser of the tilt formula (docs/model.md 4.6)
       u_min_m_s2: 1.0e-3            # m/s^2, below: keep the last tilt
       v_min_m_s: 1.0e-3             # m/s, below: keep the last heading
     tracker:
-      K_wf: 8.0                     # 1/s (MODEL.md 4.6)
+      K_wf: 8.0                     # 1/s (docs/model.md 4.6)
       k_Rf: 120.0                   # 1/s^2
       G_f: [1.0, 1.0, 1.0]
       dt_s: 0.001                   # s, 1 kHz
@@ -77,7 +77,7 @@ trajectory_node:
     gain_set: paper
 attitude_node:
   ros__parameters:
-    controller: tau3                # tau1 | tau2 | tau3 (MODEL.md 4.3)
+    controller: tau3                # tau1 | tau2 | tau3 (docs/model.md 4.3)
     control_period_s: 0.01
     input_timeout_s: 0.1            # s, pose/rates older than this at a tick -> neutral actuators
     use_rate_filter: true           # false: use the raw /flap/imu rates (bench comparison)
@@ -90,8 +90,8 @@ attitude_node:
     k_J: 0.1
     sigma: 20.0
     J0: 1.0e-4                      # kg m^2, Jbar(0) = J0 I
-    # tau2 projection (not in MODEL.md 4.3; flap_control/attitude.py): after each step Jbar's eigenvalues
-    # are clipped to [J_min, J_max]. Without it the law drives Jbar indefinite (negative eigenvalue
+    # tau2 projection (not in the paper; docs/model.md 4.3, flap_control/attitude.py): after each step
+    # Jbar's eigenvalues are clipped to [J_min, J_max]. Without it the law drives Jbar indefinite (negative eigenvalue
     # after 0.3 s) and to 0.7..4.6 kg m^2, the term Omega x Jbar Omega reaches |tau| ~ 400 and the
     # robot falls. J_min ~ 1/10 of the body's smallest principal inertia (9.3e-6, robot.yaml) keeps it
     # positive definite; J_max = 10 J0 (~50x the largest, 2.0e-5) bounds |Omega x Jbar Omega| to 0.1 at
@@ -100,7 +100,7 @@ attitude_node:
     J_max: 1.0e-3                   # kg m^2, largest eigenvalue of Jbar
     k_v: 0.15
     rho_v: 0.5
-    allocation:                     # MODEL.md 4.7 (authors' gains and limits; pitch sign checked, below)
+    allocation:                     # docs/model.md 4.7 (authors' gains and limits; pitch sign checked, below)
       # Sign check in simulation (fixed body, cycle-averaged aero moment at f_hover): both biases
       # +0.2 rad (dorsal) give +5.0 mN m about body Y, -0.2 give -5.7; so a positive pitch torque
       # command needs a dorsal (positive) pitch command: k_pitch = +1. The authors' -1 pitches this
@@ -119,10 +119,10 @@ attitude_node:
       rudder_axis: 0                # body axis the rudder serves (paper: 0 = X, roll)
       pitch_trim: 0.0               # rad, both biases at zero torque
       rudder_trim: 0.0              # rad, rudder at zero torque
-    # Gain sets: the values above are the paper's ('paper', MODEL.md 4.3 and 4.7). The default
+    # Gain sets: the values above are the paper's ('paper', docs/model.md 4.3 and 4.7). The default
     # 'xwing_sim' keeps every controller gain and the paper's axes and limits, and scales the pitch and
     # yaw allocation gains down (k_pitch 1 -> 0.25, k_yaw 0.3 -> 0.05; roll -0.5 kept). Why, measured
-    # on the simulated X-wing (README flap_control "Gain sets"): with the paper's gains the wing
+    # on the simulated X-wing (docs/control_tuning.md): with the paper's gains the wing
     # biases run a limit cycle, bang-bang between about +-0.79 rad at 5-7 Hz (tau1 + u_t2 hover:
     # bias std 0.57 rad, 93 % of its power at 3-10 Hz): the loop gain is too high for this plant and
     # only the bias limits and the servo slew (pi/3 per 0.1 s) bound the oscillation (with a 10x faster

@@ -1,8 +1,8 @@
-# The default robot: the authors' X-wing tailed flapping robot (MODEL.md section 1).
+# The default robot: the authors' X-wing tailed flapping robot (docs/model.md section 1).
 # Read by flap_sim.robot.load_robot (schema ROBOT_SCHEMA there). Units: SI, angles in radians.
 #
 # Every body's frame, mass, centre of mass, inertia, joint anchor and axis comes from the authors'
-# Webots model ../shared/reference/geometry/SimpleFlapper0.proto (a Webots Solid's translation and
+# published Webots model SimpleFlapper0.proto (not shipped here; a Webots Solid's translation and
 # rotation = the body frame in its parent; the HingeJoint anchor = the body origin; the HingeJoint
 # axis is written here in the PARENT frame, as in the proto; inertia = [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]
 # about the centre of mass in body axes, as the proto's inertiaMatrix), except where a comment says
@@ -32,8 +32,8 @@ robot:
     bodies:
       - name: torso
         parent: world
-        # MODEL.md section 1 gives the body 0.022 kg; the proto's torso is 0.017863 kg. We use
-        # MODEL.md's mass with the proto's centre of mass and the proto's inertia scaled by the mass
+        # The paper gives the body 0.022 kg (docs/model.md section 1); the proto's torso is 0.017863 kg.
+        # We use the paper's mass with the proto's centre of mass and the proto's inertia scaled by the mass
         # ratio 0.022 / 0.017863 (same mass distribution): proto [1.591e-05, 8.4497e-06, 7.5219e-06,
         # 1.0885e-22, 6.1248e-09, -4.6413e-22].
         mass: 0.022 kg
@@ -109,7 +109,7 @@ robot:
         mesh: rudder.obj
         rgba: [0.9, 0.5, 0.2, 0.8]
         collision: true
-  # Passive pitch (MODEL.md section 1): each wing's hinge carries a torsional spring about the bias
+  # Passive pitch (docs/model.md section 1): each wing's hinge carries a torsional spring about the bias
   # angle its servo sets, with stoppers at +-stop about the bias. The stoppers are MuJoCo joint
   # limits with time constant stop_timeconst (default 2 ms = 2 steps, the stiffest stable at 1 ms).
   passive_hinges:
@@ -119,11 +119,11 @@ robot:
     - {joint: pitch_RD, stiffness: 0.025 N m/rad, stop: 0.7853981634 rad, bias_servo: wing_bias_right, bias_sign: 1.0}
   # bias_sign: hinge angle = bias_sign * bias command. The pitch axes point from each wing's tip to
   # its root, so a positive hinge angle swings a left wing's trailing edge ventrally and a right
-  # wing's dorsally; the signs make a positive bias (MODEL.md 4.7: positive = dorsal) move every
+  # wing's dorsally; the signs make a positive bias (docs/model.md 4.7: positive = dorsal) move every
   # trailing edge towards body -X (test: tests/sim/test_robot.py).
   drives:
     cranks:
-      # Stroke phi = amplitude sin(theta) + mean, theta' = 2 pi f (MODEL.md section 1); f follows the
+      # Stroke phi = amplitude sin(theta) + mean, theta' = 2 pi f (docs/model.md section 1); f follows the
       # command at most frequency_slew per second. Each joint is driven to sign * phi + offset by a
       # stiff PD servo (force kp (target - q) + kv (target' - q')), so the crank's reaction acts on
       # the torso. offset: the proto's two links stand 4.34 deg off mirror symmetry; -0.03787 rad on
@@ -133,7 +133,7 @@ robot:
         amplitude: 0.3926990817 rad      # pi/8
         mean: 0.3926990817 rad           # pi/8: phi in [0, pi/4], peak-to-peak pi/4
         frequency_range: [0.0, 40.0]     # Hz, limits of the commanded frequency
-        frequency_slew: 40.0             # Hz/s, motor spin-up (assumed: MODEL.md gives none)
+        frequency_slew: 40.0             # Hz/s, motor spin-up (assumed: the paper gives none)
         kp: 200.0 N m/rad
         kv: 1.0                          # N m s/rad
         joints:
@@ -144,7 +144,7 @@ robot:
       # position: a PD position servo on a joint.
       - {name: wing_bias_left, command: wing_bias_left, kind: spring_bias, range: [-0.7853981634, 0.7853981634], slew: 10.471975512 rad/s}
       - {name: wing_bias_right, command: wing_bias_right, kind: spring_bias, range: [-0.7853981634, 0.7853981634], slew: 10.471975512 rad/s}
-      # Rudder: MODEL.md gives the range; the slew is taken equal to the bias servos' (pi/3 per 0.1 s).
+      # Rudder: the paper gives the range; the slew is taken equal to the bias servos' (pi/3 per 0.1 s).
       - {name: rudder, command: rudder, kind: position, joint: rudder_hinge, range: [-0.7853981634, 0.7853981634],
          slew: 10.471975512 rad/s, kp: 0.5 N m/rad, kv: 0.005}
   # Aerodynamic surfaces: strip table (config/geometry, via flap_sim.aero.load_strip_table) placed in
@@ -170,8 +170,8 @@ robot:
   # IMU at the torso origin (body frame = IMU frame, contract FRAME_IMU).
   imu_site: {body: torso, pos: [0.0, 0.0, 0.0]}
   flight:
-    # Found by the trim study (flap study trim --robot xwing --strip-velocity strip_point, 2026-12-13T16:01Z): mean thrust = weight
+    # Found by the trim study (flap study trim --robot xwing --strip-velocity strip_point): mean thrust = weight
     # (0.264723 N) at zero bias, body fixed, strip velocity strip_point.
-    # Band = f_hover - 2 .. f_hover + 4 Hz (MODEL.md section 1).
+    # Band = f_hover - 2 .. f_hover + 4 Hz (docs/model.md section 1).
     f_hover: 13.927 Hz
     frequency_band: [11.927, 17.927]     # Hz

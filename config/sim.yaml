@@ -4,7 +4,7 @@ sim:
   sensors:
     # Mocap-like pose (the authors' Qualisys: 100 Hz); noise per sample, per axis.
     mocap: {rate: 100 Hz, latency: 5 ms, position_noise: 0.2 mm, attitude_noise: 0.002 rad}
-    # IMU at the robot's imu_site (the filter, ESO and tracker run at 1 kHz, MODEL.md section 1).
+    # IMU at the robot's imu_site (the filter, ESO and tracker run at 1 kHz, docs/model.md section 1).
     # Noise per sample; bias: initial N(0, sigma), random walk per sqrt(s). Typical MEMS figures.
     imu: {rate: 1000 Hz, latency: 0 ms, gyro_noise: 0.003 rad/s, gyro_bias_sigma: 0.005 rad/s, gyro_bias_walk: 0.0005,
           accel_noise: 0.05 m/s^2, accel_bias_sigma: 0.05 m/s^2, accel_bias_walk: 0.001, orientation_noise: 0.002 rad}

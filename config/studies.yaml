@@ -26,7 +26,7 @@ studies:
     freq_step_hz: 1.0              # Hz
   averaged_wrench:
     freq_step_hz: 2.0              # Hz
-    pitch_commands: ["-22.5 deg", 0.0, "22.5 deg"]   # rad: pi/8 steps (MODEL.md 4.7 cases a..i)
+    pitch_commands: ["-22.5 deg", 0.0, "22.5 deg"]   # rad: pi/8 steps (docs/model.md 4.7 cases a..i)
     yaw_commands: ["-22.5 deg", 0.0, "22.5 deg"]     # rad
   rudder_wrench:
     freq_step_hz: 2.0              # Hz
@@ -41,4 +41,4 @@ studies:
     freq_step_hz: 1.0              # Hz
     search_max_hz: 60.0            # Hz: if thrust stays below the weight, the grid extends up to here
     band_below_hz: 2.0             # Hz: controller band = f_hover - band_below ...
-    band_above_hz: 4.0             # Hz: ... f_hover + band_above (MODEL.md section 1)
+    band_above_hz: 4.0             # Hz: ... f_hover + band_above (docs/model.md section 1)

@@ -1,4 +1,4 @@
-# Reference tasks of MODEL.md section 5 (read by flap_control.tasks; schema TASK_SCHEMA there).
+# Reference tasks of docs/model.md section 5 (read by flap_control.tasks; schema TASK_SCHEMA there).
 # Attitude tasks start at the identity attitude and fly at the robot's constant hover frequency with
 # position uncontrolled (ground disabled); position tasks are relative to the start point (hovering
 # upright 1.5 m above the ground). Angles in rad, rates in rad/s, lengths in m, times in s.

@@ -36,8 +36,8 @@ graph:
     link: /tmp/flap_hil/ttyRC   # the pty's slave as the bridge's serial port
     mocap_topic: /mocap/flapper/pose
     # Failsafe timeouts in simulated time. The real robot's are config/bridge.yaml's 0.2 s / 0.1 s;
-    # this 10-process graph on a small shared machine runs well below real time and delivers in
-    # bursts (sim-time gaps of 0.2-0.5 s seen on 2 loaded cores), so the HIL default is wider.
+    # on a 2-core machine this 10-process graph runs well below real time and delivers in bursts
+    # (sim-time gaps of 0.2-0.5 s), so the HIL default is wider.
     # 0 = bridge.yaml's values.
     command_timeout_s: 1.0
     pose_timeout_s: 1.0

@@ -103,8 +103,8 @@ robot:
        span_axis: [1.0, 0.0, 0.0], chord_axis: [0.0, -1.0, 0.0], induced: none}
   imu_site: {body: torso, pos: [0.0, 0.0, 0.0]}
   flight:
-    # Found by the trim study (flap study trim --robot hummingbird --strip-velocity strip_point, 2026-12-13T15:20Z): mean thrust = weight
+    # Found by the trim study (flap study trim --robot hummingbird --strip-velocity strip_point): mean thrust = weight
     # (0.11772 N) at zero bias, body fixed, strip velocity strip_point.
-    # Band = f_hover - 2 .. f_hover + 4 Hz (MODEL.md section 1).
+    # Band = f_hover - 2 .. f_hover + 4 Hz (docs/model.md section 1).
     f_hover: 32.449 Hz
     frequency_band: [30.449, 36.449]     # Hz

@@ -1,4 +1,4 @@
-# Attitude task 'e' of config/tasks.yaml (MODEL.md section 5): start at identity 1.5 m up, constant
+# Attitude task 'e' of config/tasks.yaml (docs/model.md section 5): start at identity 1.5 m up, constant
 # hover frequency, position uncontrolled, ground disabled; only the attitude is scored.
 scenario:
   name: attitude_e

@@ -1,10 +1,10 @@
 # The HIL graph's scenario (config/graphs/hil.yaml): hover_open_loop's start (upright at 1.5 m, free,
 # ground off, sensor noise on) with the simulator publishing only what hardware in the loop uses.
-# Why: on a 2-core machine the ten HIL processes plus the recorder could not keep up with the default
+# Why: on a 2-core machine the ten HIL processes plus the recorder cannot keep up with the default
 # rates (/clock at 1 kHz reaches every use_sim_time node: 10 processes x 1000 callbacks/s; the aero
-# wrench, per-surface wrenches, strips, markers, induced velocity and joint states are published and
-# recorded but read by no HIL node). The sim then ran behind wall time in catch-up bursts and the
-# controllers lagged it by 0.3-0.9 s of sim time (README flap_bridge, HIL). /clock at 200 Hz still
+# wrench, per-surface wrenches, strips, markers, induced velocity and joint states would be published
+# and recorded but read by no HIL node). At those rates the sim runs behind wall time in catch-up
+# bursts and the controllers lag it by 0.3-0.9 s of sim time. /clock at 200 Hz still
 # lands on every 10 ms control boundary (reference_node's tick trigger).
 scenario:
   name: hil

@@ -1,4 +1,4 @@
-# Position task 'v_circle' of config/tasks.yaml (MODEL.md section 5), relative to the start point: the
+# Position task 'v_circle' of config/tasks.yaml (docs/model.md section 5), relative to the start point: the
 # robot starts hovering upright 1.5 m above the ground (as in the real flights); ground enabled, so
 # a crash ends the run with ground_contact.
 scenario:

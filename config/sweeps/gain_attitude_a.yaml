@@ -1,6 +1,6 @@
-# Gain sweep of the attitude controller's k_R and k_Omega (MODEL.md 4.3) on attitude task (a):
+# Gain sweep of the attitude controller's k_R and k_Omega (docs/model.md 4.3) on attitude task (a):
 # Omega_d = [pi/2, 0, 0] rad/s from the identity attitude, hover frequency, position uncontrolled,
-# ground disabled (MODEL.md 5). Controller tau3 (the proposed one: tau1 = -k_R e_R - k_Omega e_Omega
+# ground disabled (docs/model.md 5). Controller tau3 (the proposed one: tau1 = -k_R e_R - k_Omega e_Omega
 # plus the sliding-mode and robust terms). Paper gains: k_R = 2, k_Omega = 0.2 (in the grid).
 #   flap sweep config/sweeps/gain_attitude_a.yaml --out out/gain_attitude_a
 sweep:
@@ -21,8 +21,7 @@ sweep:
   design: grid
   draws: 1
   parameters:
-    # Octave steps around the paper's gains (k_R = 2, k_Omega = 0.2), down to where flap_control's
-    # README finds the closed loop holds attitude better on this robot.
+    # Octave steps around the paper's gains (k_R = 2, k_Omega = 0.2), from 1/8 to 2x of each.
     control.attitude_node.k_R: {values: [0.25, 0.5, 1.0, 2.0, 4.0]}
     control.attitude_node.k_Omega: {values: [0.025, 0.05, 0.1, 0.2, 0.4]}
   metrics: [psi_max, psi_rms]

@@ -1,4 +1,4 @@
-# Robustness Monte Carlo of the proposed controllers (attitude tau3, trajectory u_t1; MODEL.md 4.3,
+# Robustness Monte Carlo of the proposed controllers (attitude tau3, trajectory u_t1; docs/model.md 4.3,
 # 4.5) holding a hover: 200 runs with random steady wind (speed and direction in the horizontal
 # plane) and a random mass error of the simulated robot that the controllers do not know about
 # (every body's mass and inertia scaled; the controllers keep the nominal robot).
