@@ -55,8 +55,10 @@ bridge:
         # f_full_hz = 1200 us / us_per_unit. Default 50 us/Hz: f_full_hz = 24 Hz, above the top of
         # the robot's band (robot config flight.frequency_band); a real robot replaces it with its measured frequency-vs-throttle
         # calibration. Commanded frequencies are limited to the robot's controller band
-        # (band_from_robot; value_min/value_max when that is ''); the stop (0 Hz) is only sent as
-        # failsafe / disarmed.
+        # (band_from_robot; value_min/value_max when that is ''): below the band (negative included)
+        # the motor stop (failsafe_us) is sent, above it the command is rejected and the bridge goes
+        # to failsafe; never a throttle outside the band. failsafe_us must be the stop (0 Hz): a
+        # config whose failsafe or disarmed pulse is a throttle, or without this joint, is refused.
         channel: 2
         neutral_us: 2100.0
         us_per_unit: 50.0         # us/Hz
@@ -81,6 +83,10 @@ bridge:
     pose_timeout_s: 0.1           # no mocap pose for this long -> failsafe (10 frames at 100 Hz)
     geofence_min_m: [-3.0, -3.0, 0.0]    # world ENU box the robot must stay in
     geofence_max_m: [3.0, 3.0, 3.5]
+    # A joint value with |value| above this (joint units: rad, Hz) is treated like NaN: rejected, so
+    # that joint's command goes stale (failsafe after command_timeout_s). Every joint the channel map
+    # drives must be fresh (stamp advancing, within command_timeout_s) and finite while armed.
+    command_abs_max: 1000.0
 
   mocap:
     source: ros                   # ros (PoseStamped topic) | qualisys (qtm-rt client)

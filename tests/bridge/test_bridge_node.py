@@ -18,7 +18,7 @@ from bridge_pty import PtyPort
 
 pytestmark = pytest.mark.ros
 
-CMD = {'wing_bias_left': 0.1, 'wing_bias_right': -0.2, 'rudder': 0.3, 'flap_frequency': 19.0}
+CMD = {'wing_bias_left': 0.1, 'wing_bias_right': -0.2, 'rudder': 0.3, 'flap_frequency': 15.0}
 
 
 def arm_until_ok(node, client, spin_until, timeout_s=10.0):

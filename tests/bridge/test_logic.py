@@ -27,7 +27,8 @@ def test_default_map_is_the_authors(cmap):
     assert fs[2] == 2100.0                      # motor stop
     assert fs[0] == fs[1] == fs[3] == 1500.0    # servos neutral
     # inverted motor: more frequency -> shorter pulse; full throttle is 900 us
-    assert cmap.to_us({'flap_frequency': 20.0})[2] < cmap.to_us({'flap_frequency': 10.0})[2]
+    f = s['flap_frequency']
+    assert cmap.to_us({'flap_frequency': f.value_max})[2] < cmap.to_us({'flap_frequency': f.value_min})[2] < 2100.0
     assert cmap.to_us({'flap_frequency': 1e3})[2] >= 900.0
 
 
@@ -48,8 +49,10 @@ def test_frequency_band_comes_from_the_robot(cmap, repo_root):
     rp = load_robot_params('default')
     s = cmap.specs['flap_frequency']
     assert (s.value_min, s.value_max) == (rp.f_min_hz, rp.f_max_hz)
-    # a command below the band does not stop the motor while armed: it is held at the band's bottom
-    assert cmap.to_us({'flap_frequency': 0.0})[2] == pytest.approx(2100 - 50 * rp.f_min_hz)
+    # inside the band: linear; outside it (below, negative, above) the motor stop, never a throttle
+    assert cmap.to_us({'flap_frequency': rp.f_min_hz})[2] == pytest.approx(2100 - 50 * rp.f_min_hz)
+    for f in (0.0, -5.0, -1e9, rp.f_min_hz - 0.01, rp.f_max_hz + 0.01, 1e9):
+        assert cmap.to_us({'flap_frequency': f})[2] == 2100.0, f
     data = yaml.safe_load((repo_root / 'config' / 'bridge.yaml').read_text())['bridge']['channels']
     data['band_from_robot'] = ''
     data['joints']['flap_frequency']['value_min'] = 5.0
@@ -79,74 +82,136 @@ def test_bad_channel_map_names_key_and_fix(tmp_path, repo_root):
         load_bridge_config(p)
 
 
+JOINTS = ('rudder', 'flap_frequency')
+
+
 def _safety():
-    return Safety(SafetyConfig(0.2, 0.1, (-1.0, -1.0, 0.0), (1.0, 1.0, 2.0)))
+    return Safety(SafetyConfig(0.2, 0.1, (-1.0, -1.0, 0.0), (1.0, 1.0, 2.0), 1e3), joints=JOINTS)
+
+
+def _cmd(s, t, joints=JOINTS):
+    """Commands for joints stamped and arriving at t (both clocks)."""
+    return s.on_command(t, joints, t, wall_s=t)
+
+
+def _pose(s, t, p=(0, 0, 1), finite=True, stamp=None):
+    return s.on_pose(t, p, finite, stamp_s=t if stamp is None else stamp, wall_s=t)
 
 
 def test_safety_starts_disarmed_and_arms_only_when_fresh():
     s = _safety()
-    assert s.state == State.DISARMED and not s.output(0.0)
-    ok, why = s.arm(0.0)
+    assert s.state == State.DISARMED and not s.output(0.0, 0.0)
+    ok, why = s.arm(0.0, 0.0)
     assert not ok and 'command' in why
-    s.on_command(1.0)
-    s.on_pose(1.0, (0, 0, 1))
-    assert s.arm(1.05)[0] and s.output(1.05)
+    _cmd(s, 1.0, ('rudder',))
+    _pose(s, 1.0)
+    ok, why = s.arm(1.05, 1.05)
+    assert not ok and "'flap_frequency'" in why          # every joint must be fresh, not just one
+    _cmd(s, 1.0)
+    assert s.arm(1.05, 1.05)[0] and s.output(1.05, 1.05)
 
 
-@pytest.mark.parametrize('scenario', ['command_stale', 'pose_stale', 'nan_pose', 'geofence', 'fault', 'disarm'])
+@pytest.mark.parametrize('scenario', ['command_stale', 'pose_stale', 'nan_pose', 'geofence', 'fault', 'disarm',
+                                      'one_joint_stale', 'frozen_pose_stamp', 'backwards_pose_stamp',
+                                      'frozen_command_stamp', 'wall_stale', 'clock_backwards'])
 def test_safety_failsafe_scenarios_latch(scenario):
     s = _safety()
-    s.on_command(0.0)
-    s.on_pose(0.0, (0, 0, 1))
-    assert s.arm(0.0)[0]
-    t = 0.05
+    _cmd(s, 0.0)
+    _pose(s, 0.0)
+    assert s.arm(0.0, 0.0)[0]
+    t, wall = 0.05, 0.05
     if scenario == 'command_stale':
-        s.on_pose(0.25, (0, 0, 1))
-        t = 0.25
+        _pose(s, 0.25)
+        t = wall = 0.25
     elif scenario == 'pose_stale':
-        s.on_command(0.15)
-        t = 0.15
+        _cmd(s, 0.15)
+        t = wall = 0.15
     elif scenario == 'nan_pose':
-        s.on_pose(0.05, (float('nan'), 0, 1), finite=False)
+        _pose(s, 0.05, (float('nan'), 0, 1), finite=False)
     elif scenario == 'geofence':
-        s.on_pose(0.05, (0, 1.2, 1))
+        _pose(s, 0.05, (0, 1.2, 1))
     elif scenario == 'fault':
         s.on_fault(0.05, 'serial write error')
-    else:
+    elif scenario == 'disarm':
         s.disarm(0.05)
-    assert not s.output(t)
-    assert s.state == (State.DISARMED if scenario == 'disarm' else State.FAILSAFE)
+    elif scenario == 'one_joint_stale':               # rudder keeps coming, flap_frequency does not
+        for k in range(1, 26):
+            _cmd(s, 0.01 * k, ('rudder',))
+            _pose(s, 0.01 * k)
+        t = wall = 0.25
+    elif scenario in ('frozen_pose_stamp', 'backwards_pose_stamp'):
+        for k in range(1, 16):                        # frames keep arriving, their stamps do not advance
+            stamp = 0.0 if scenario == 'frozen_pose_stamp' else -0.01 * k
+            assert not _pose(s, 0.01 * k, stamp=stamp)
+            _cmd(s, 0.01 * k)
+        t = wall = 0.15
+    elif scenario == 'frozen_command_stamp':
+        for k in range(1, 26):
+            assert s.on_command(0.01 * k, JOINTS, 0.0, wall_s=0.01 * k) == list(JOINTS)   # not used
+            _pose(s, 0.01 * k)
+        t = wall = 0.25
+    elif scenario == 'wall_stale':                    # the safety (sim) clock stands still, wall time runs
+        wall = 0.25
+        t = 0.0
+    else:                                             # the safety clock jumps back 5 s
+        assert s.output(0.05, 0.05)
+        _cmd(s, 0.05)
+        _pose(s, 0.05)
+        t = -4.95
+    assert not s.output(t, wall)
+    assert s.state == (State.DISARMED if scenario == 'disarm' else State.FAILSAFE), s.reason
     # inputs coming back do not clear the latch
-    s.on_command(t + 0.01)
-    s.on_pose(t + 0.01, (0, 0, 1))
-    assert not s.output(t + 0.01)
-    assert s.arm(t + 0.01)[0] and s.output(t + 0.01)
+    t2 = max(t, wall) + 0.01
+    _cmd(s, t2)
+    _pose(s, t2)
+    assert not s.output(t2, t2)
+    assert s.arm(t2, t2)[0] and s.output(t2, t2)
+
+
+def test_backwards_stamp_rebaselines_only_while_not_armed():
+    """A restarted source (stamps reset to 0) can be armed on again once disarmed, not while armed."""
+    s = _safety()
+    _cmd(s, 10.0)
+    _pose(s, 10.0)
+    assert not _pose(s, 10.01, stamp=0.0)             # older stamp: new baseline, not fresh
+    assert _pose(s, 10.02, stamp=0.01)                # the restarted stream is fresh again
+    _cmd(s, 10.02)
+    assert s.arm(10.02, 10.02)[0]
+    assert not _pose(s, 10.03, stamp=0.0)
+    assert not _pose(s, 10.04, stamp=0.005)           # armed: must pass the newest stamp (0.01)
+    assert not s.output(10.2, 10.2) and 'stale mocap pose' in s.reason
 
 
 def test_rearm_refused_outside_geofence():
     s = _safety()
-    s.on_command(0.0)
-    s.on_pose(0.0, (0, 0, 2.5))
-    ok, why = s.arm(0.0)
+    _cmd(s, 0.0)
+    _pose(s, 0.0, (0, 0, 2.5))
+    ok, why = s.arm(0.0, 0.0)
     assert not ok and 'geofence' in why
 
 
-def test_safety_runs_on_the_core_clock(bridge_cfg):
-    """Under use_sim_time the node gives BridgeCore the ROS clock: staleness is judged in that time,
-    not in wall time (a simulator slower than real time is not 'stale')."""
+def test_safety_runs_on_the_core_clock_and_wall_time(bridge_cfg):
+    """Under use_sim_time the node gives BridgeCore the ROS clock: inputs must be fresh in that time
+    AND in wall time (a stopped sim clock cannot hide a stream that stopped)."""
     import time
 
     import numpy as np
 
     from flap_bridge.core import BridgeCore
     t = [100.0]
+    cmd = {'rudder': 0.2, 'wing_bias_left': 0.0, 'wing_bias_right': 0.0, 'flap_frequency': 15.0}
     core = BridgeCore(bridge_cfg, clock=lambda: t[0])
-    core.on_command({'rudder': 0.2})
-    core.on_mocap(0, [0, 0, 1.5], np.eye(3))
+    core.on_command(cmd, 100.0)
+    core.on_mocap(100_000_000_000, [0, 0, 1.5], np.eye(3))
     assert core.arm()[0]
-    time.sleep(0.3)                              # wall time passes, the clock does not
     assert core.pulses()[0] == pytest.approx(1500 + 0.2 * 763.9437)
-    t[0] += core.cfg['safety']['pose_timeout_s'] + 0.01
+    t[0] += core.cfg['safety']['pose_timeout_s'] + 0.01        # safety clock past the pose timeout
+    assert core.pulses() == core.channel_map.failsafe_us()
+    assert core.safety.state == State.FAILSAFE and 'pose' in core.safety.reason
+    core.on_command(cmd, 101.0)
+    core.on_mocap(101_000_000_000, [0, 0, 1.5], np.eye(3))
+    assert core.arm()[0]
+    time.sleep(core.cfg['safety']['command_timeout_s'] + 0.05)   # wall time passes, the clock does not
     assert core.pulses() == core.channel_map.failsafe_us()
     assert core.safety.state == State.FAILSAFE
 

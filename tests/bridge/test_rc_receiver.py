@@ -47,7 +47,7 @@ def test_bridge_to_receiver_over_pty(bridge_cfg, protocol):
         assert not fs and first['flap_frequency'] == pytest.approx(0.0, abs=0.05)   # disarmed: motor stop
         for _ in range(50):
             now = time.monotonic()
-            core.on_command(CMD, now)
+            core.on_command(CMD, now, now)
             core.on_mocap(int(now * 1e9), [0, 0, 1.5], np.eye(3), now)
             if core.arm(now)[0]:
                 break
@@ -55,7 +55,7 @@ def test_bridge_to_receiver_over_pty(bridge_cfg, protocol):
         t_arm = time.monotonic()
         for _ in range(20):
             now = time.monotonic()
-            core.on_command(CMD, now)
+            core.on_command(CMD, now, now)
             core.on_mocap(int(now * 1e9), [0, 0, 1.5], np.eye(3), now)
             time.sleep(0.01)
         after = [v for t, v, f in got.items if t > t_arm + 0.05 and not f]

@@ -19,7 +19,7 @@ from flap_bridge.protocols import get_protocol
 from bridge_pty import PtyPort
 
 TCGETS2 = 0x802C542A   # Linux ioctl: struct termios2 with the exact (custom) speeds
-HOVER = {'wing_bias_left': 0.2, 'wing_bias_right': -0.1, 'rudder': 0.05, 'flap_frequency': 18.0}
+HOVER = {'wing_bias_left': 0.2, 'wing_bias_right': -0.1, 'rudder': 0.05, 'flap_frequency': 15.0}
 
 
 def test_pty_line_settings_100000_8e2():
@@ -63,7 +63,7 @@ class Feeder:
         while not self._stop.is_set():
             now = time.monotonic()
             if self.commands:
-                self.core.on_command(HOVER, now)
+                self.core.on_command(HOVER, now, now)
             if self.mocap:
                 p = [float('nan')] * 3 if self.nan else list(self.position)
                 R = np.full((3, 3), np.nan) if self.nan else np.eye(3)

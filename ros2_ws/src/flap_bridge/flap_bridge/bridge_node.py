@@ -18,7 +18,8 @@ fresh for arm_ready_hold_s (safety clock), and never while ROS time has not star
 this auto-arm is tighter than the failsafe timeouts: the newest command must have arrived, and be
 stamped, at most arm_ready_max_age_s ago (and the newest pose have arrived as recently), all through
 the hold, i.e. the controllers' command stream is live, not merely within command_timeout_s.
-The node starts disarmed; on shutdown it sends failsafe frames for a few periods before closing.
+Under use_sim_time the node never arms on a real serial port, nor before /clock has started (see
+flap_bridge.core). The node starts disarmed; on shutdown it sends failsafe frames for a few periods before closing.
 Timing (the module drops the link after 70 ms without a frame): the callbacks run on ONE executor
 thread, the frames on the TX thread (serial_tx); startup objects are frozen out of the GC; the whole
 process runs at SCHED_FIFO `serial.realtime_priority` when that is permitted (status: tx_realtime).
@@ -108,10 +109,11 @@ def main(args: list[str] | None = None) -> int:
         rclpy.shutdown()
         return 2
 
-    # Safety time: the node clock under use_sim_time (HIL: the simulator's time), else monotonic.
+    # Safety time: the node clock under use_sim_time (HIL: the simulator's time), else monotonic; the
+    # inputs are judged on time.monotonic as well, and sim time arms only on a pty link (core.py).
     sim_time = bool(node.get_parameter('use_sim_time').value)
     clock = (lambda: node.get_clock().now().nanoseconds * 1e-9) if sim_time else None
-    core = BridgeCore(cfg, log=lambda msg: log.info(msg), clock=clock)
+    core = BridgeCore(cfg, log=lambda msg: log.info(msg), clock=clock, sim_time=sim_time)
     pose_pub = node.create_publisher(PoseStamped, POSE.name, topic_qos(POSE))
     imu_pub = node.create_publisher(Imu, IMU.name, topic_qos(IMU))
     status_pub = node.create_publisher(DiagnosticArray, BRIDGE_STATUS.name, topic_qos(BRIDGE_STATUS))
@@ -153,7 +155,7 @@ def main(args: list[str] | None = None) -> int:
         except ValueError as exc:
             log.warning(f'{ACTUATOR_COMMAND.name}: {exc}; message ignored', throttle_duration_sec=1.0)
             return
-        rejected = core.on_command(values)
+        rejected = core.on_command(values, live['command_stamp'])
         if rejected:
             log.warning(f'{ACTUATOR_COMMAND.name}: {rejected}', throttle_duration_sec=1.0)
 
@@ -212,7 +214,7 @@ def main(args: list[str] | None = None) -> int:
         if auto_arm['ready_since'] is None:
             auto_arm['ready_since'] = now
         if now - auto_arm['ready_since'] >= p['arm_ready_hold_s']:
-            ok, why = core.safety.arm(now)
+            ok, why = core.arm(now)
             if ok:
                 auto_arm['pending'] = False
                 log.info(f'armed (arm_on_ready, inputs fresh for {p["arm_ready_hold_s"]} s)')

@@ -9,9 +9,11 @@ with s = -1 for an inverted channel, +1 otherwise. Joint values are in the contr
 (rad for wing biases and rudder, Hz for flap_frequency). The flapping motor channel maps frequency
 linearly to throttle: 0 Hz = stop (neutral_us, 2100 us), full throttle (900 us) at
 1200 us / us_per_unit; commanded frequencies are first limited to the robot's controller band
-(`band_from_robot`: the robot config's flight.frequency_band, else value_min..value_max), so armed
-flight never stops the motor by a low command. Not armed -> failsafe_us
-(motor stop, servos neutral). Channels no joint uses carry unused_us.
+(`band_from_robot`: the robot config's flight.frequency_band, else value_min..value_max): a
+frequency below the band (negative included) sends the motor stop (failsafe_us), one above it is
+refused (`reject_reason`; BridgeCore then goes to failsafe): the motor never gets a throttle outside
+the band. Not armed -> failsafe_us (motor stop, servos neutral). Channels no joint uses carry
+unused_us. Servo joints are limited to value_min..value_max.
 
     cmap = ChannelMap.from_config()
     us = cmap.to_us({'rudder': 0.1, 'flap_frequency': 18.0})   # list of `count` pulse widths
@@ -46,11 +48,18 @@ class ChannelSpec:
     failsafe_us: float
 
     @property
+    def motor(self) -> bool:
+        """The flapping motor (flap_frequency): out-of-band values stop it or are refused, never limited."""
+        return self.joint == JOINT_FLAP_FREQUENCY
+
+    @property
     def sign(self) -> float:
         return -1.0 if self.inverted else 1.0
 
     def value_to_us(self, value: float) -> float:
-        """Joint value -> pulse width (us), value and pulse both limited."""
+        """Joint value -> pulse width (us), value and pulse both limited; the motor outside its band: stop."""
+        if self.motor and not self.value_min <= float(value) <= self.value_max:
+            return self.failsafe_us
         v = min(max(float(value), self.value_min), self.value_max)
         us = self.neutral_us + self.sign * self.us_per_unit * v
         return min(max(us, self.min_us), self.max_us)
@@ -114,6 +123,19 @@ class ChannelMap:
     @property
     def joints(self) -> tuple[str, ...]:
         return tuple(self.specs)
+
+    def reject_reason(self, joint: str, value: float, abs_max: float) -> str | None:
+        """Why a commanded value must not be used (None: usable): unknown joint, non-finite or
+        |value| > abs_max, a motor frequency above its band."""
+        s = self.specs.get(joint)
+        if s is None:
+            return f'unknown joint name {joint!r}; expected one of {sorted(self.specs)}'
+        v = float(value)
+        if not math.isfinite(v) or abs(v) > abs_max:
+            return f'value {value!r} for {joint!r} not finite or |value| > {abs_max:g}; ignored'
+        if s.motor and v > s.value_max:
+            return f'{joint} {v:g} above the band [{s.value_min:g}, {s.value_max:g}]; refused (failsafe)'
+        return None
 
     def failsafe_us(self) -> list[float]:
         """Pulse widths sent when not armed: motor stop, servos neutral, unused channels unused_us."""

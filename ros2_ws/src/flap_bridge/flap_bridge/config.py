@@ -5,11 +5,11 @@
 """
 from __future__ import annotations
 
+import copy
 import os
 
-import copy
-
 from flap_msgs_py.config import ConfigError, Field, config_path, load_config, read_yaml, validate
+from flap_msgs_py.contract import JOINT_FLAP_FREQUENCY
 
 BRIDGE_CONFIG = 'bridge.yaml'
 
@@ -57,6 +57,8 @@ SCHEMA = {
         'pose_timeout_s': Field(float, unit='s', range=(0.001, 10.0)),
         'geofence_min_m': Field(list, item=Field(float, unit='m'), length=3),
         'geofence_max_m': Field(list, item=Field(float, unit='m'), length=3),
+        'command_abs_max': Field(float, range=(1e-6, None),
+                                 doc='joint values of larger magnitude are treated like NaN (joint units)'),
     },
     'mocap': {
         'source': Field(str, choices=('ros', 'qualisys')),
@@ -77,6 +79,33 @@ SCHEMA = {
 }
 
 
+def check_safe(cfg: dict, source: str) -> dict:
+    """Refuse a validated config whose channel map could command throttle while disarmed or in
+    failsafe, or that drives no motor joint. Raises ConfigError (one line: file, key, value, fix)."""
+    joints = cfg['channels']['joints']
+    key = f'bridge.channels.joints.{JOINT_FLAP_FREQUENCY}'
+    if JOINT_FLAP_FREQUENCY not in joints:
+        raise ConfigError(f'{source}: key bridge.channels.joints: value {sorted(joints)} has no '
+                          f'{JOINT_FLAP_FREQUENCY!r} joint, so the motor channel would carry '
+                          f'channels.unused_us ({cfg["channels"]["unused_us"]} us) unchecked. Fix: add a '
+                          f'{JOINT_FLAP_FREQUENCY} joint for the motor channel, with failsafe_us at motor stop')
+    m = joints[JOINT_FLAP_FREQUENCY]
+    sign = -1.0 if m['inverted'] else 1.0
+    stop_us = m['neutral_us']                              # 0 Hz
+    fs = stop_us if m['failsafe_us'] is None else m['failsafe_us']
+    f_fs = (fs - stop_us) / (sign * m['us_per_unit'])
+    if f_fs > 0.0:
+        what = 'failsafe_us' if m['failsafe_us'] is not None else 'neutral_us'
+        raise ConfigError(f'{source}: key {key}.{what}: value {fs} commands {f_fs:.2f} Hz of throttle whenever '
+                          f'disarmed or in failsafe. Fix: set failsafe_us to the motor stop pulse {stop_us} us '
+                          f'(the pulse at 0 Hz, neutral_us), or fix inverted/neutral_us if the stop is elsewhere')
+    if not m['min_us'] <= stop_us <= m['max_us']:
+        raise ConfigError(f'{source}: key {key}.neutral_us: value {stop_us} (motor stop) outside '
+                          f'[min_us, max_us] = [{m["min_us"]}, {m["max_us"]}], so the stop cannot be sent. '
+                          'Fix: widen the limits to include the stop pulse')
+    return cfg
+
+
 def load_bridge_config(path: str | os.PathLike | None = None, overrides: dict | None = None) -> dict:
     """Validated `bridge:` section of config/bridge.yaml (or of path).
 
@@ -85,7 +114,7 @@ def load_bridge_config(path: str | os.PathLike | None = None, overrides: dict | 
     """
     p = config_path(path or BRIDGE_CONFIG)
     if not overrides:
-        return load_config(p, SCHEMA, section='bridge')
+        return check_safe(load_config(p, SCHEMA, section='bridge'), str(p))
     data = read_yaml(p)
     if not isinstance(data, dict) or not isinstance(data.get('bridge'), dict):
         raise ConfigError(f'{p}: key \'bridge\': missing required section. Fix: add a top-level bridge: mapping')
@@ -96,4 +125,5 @@ def load_bridge_config(path: str | os.PathLike | None = None, overrides: dict | 
         for k in parents:
             d = d.setdefault(k, {})
         d[leaf] = value
-    return validate(section, SCHEMA, f'{p} (with overrides {sorted(overrides)})', 'bridge')
+    source = f'{p} (with overrides {sorted(overrides)})'
+    return check_safe(validate(section, SCHEMA, source, 'bridge'), source)

@@ -1,11 +1,16 @@
 """BridgeCore: everything the bridge does, without ROS (bridge_node is a thin rclpy wrapper around it).
 
-Time: the safety logic (staleness, arming) runs on `clock()` (default time.monotonic; bridge_node
-passes the ROS clock under use_sim_time, so a simulator slower than real time in hardware-in-the-loop
-runs is judged in its own time); measured rates are wall rates (time.monotonic).
+Time: the safety logic judges every input on two clocks (see safety.py): time.monotonic (always)
+and `clock()` (default time.monotonic; bridge_node passes the ROS clock under use_sim_time), and by
+the input's own source stamp, which must advance. Measured rates are wall rates (time.monotonic).
+Sim time (sim_time=True) is for hardware-in-the-loop runs only: arming is then refused unless the
+serial port is a pseudo-terminal (`link_is_pty`: the port, symlinks resolved, is a character
+device with a Unix98 pty slave major number) and the clock has started (> 0, i.e. /clock arrives).
 
 Inputs (any thread; `now_s` is a `clock()` reading, taken when omitted):
-  on_command(values, now_s)           actuator joint values by name (merged with the last ones)
+  on_command(values, stamp_s, now_s)  actuator joint values by name, source stamp (s); each value
+                                      checked (finite, |v| <= safety.command_abs_max, motor band)
+                                      and used only when its joint's stamp advanced
   on_mocap(t_ns, p_m, R, now_s)       a mocap frame (source stamp, world position m, R body->world)
   arm(now_s) / disarm(now_s)
 Output: the TX loop (SerialTx) calls frame(now_s) each period: the channel map's pulses for the
@@ -16,13 +21,13 @@ frame itself, so a trigger reaches the port within one TX period whatever the in
 """
 from __future__ import annotations
 
+import os
+import stat
 import threading
 import time
 from typing import Callable, Mapping
 
 import numpy as np
-
-from flap_msgs_py.conversions import merge_joint_values
 
 from .channel_map import ChannelMap
 from .config import load_bridge_config
@@ -31,6 +36,20 @@ from .protocols import Protocol, get_protocol
 from .rates import RateMeter
 from .safety import Safety, SafetyConfig
 from .serial_tx import SerialTx
+
+
+# Linux Unix98 pty slaves (/dev/pts/N): character devices with majors 136-143 (kernel devices.txt)
+PTY_SLAVE_MAJORS = range(136, 144)
+
+
+def link_is_pty(port: str) -> bool:
+    """True when `port` (symlinks resolved) is a pseudo-terminal slave, i.e. a HIL / test link, not a
+    USB serial adapter or UART."""
+    try:
+        st = os.stat(os.path.realpath(port))
+    except OSError:
+        return False
+    return stat.S_ISCHR(st.st_mode) and os.major(st.st_rdev) in PTY_SLAVE_MAJORS
 
 
 def protocol_from_config(serial_cfg: Mapping) -> Protocol:
@@ -47,14 +66,15 @@ class BridgeCore:
     """Channel map + safety + protocol + TX loop + mocap processing. cfg: validated bridge.yaml section."""
 
     def __init__(self, cfg: Mapping | None = None, log: Callable[[str], None] | None = None,
-                 clock: Callable[[], float] | None = None):
+                 clock: Callable[[], float] | None = None, sim_time: bool = False):
         self.cfg = cfg if cfg is not None else load_bridge_config()
         self.clock = clock or time.monotonic
+        self.sim_time = bool(sim_time)
         s, m = self.cfg['serial'], self.cfg['mocap']
         self.log = log or (lambda msg: None)
         self.channel_map = ChannelMap.from_dict(self.cfg['channels'])
         self.protocol = protocol_from_config(s)
-        self.safety = Safety(SafetyConfig.from_dict(self.cfg['safety']))
+        self.safety = Safety(SafetyConfig.from_dict(self.cfg['safety']), joints=self.channel_map.joints)
         self.processor = PoseProcessor(m['dropout_s'], m['rate_filter_w_n'], m['rate_filter_zeta'])
         self.commands = RateMeter()
         self.mocap = RateMeter()
@@ -63,6 +83,7 @@ class BridgeCore:
         self.last_us: list[float] = self.channel_map.failsafe_us()
         self.last_sample: MocapSample | None = None
         self._lock = threading.Lock()
+        self._tick_lock = threading.Lock()          # clock reading + safety.output, in order
         self._last_state = self.safety.state
         self.realtime = 'off'                    # bridge_node: what apply_realtime_priority did
         self.tx = SerialTx(s['port'], self.protocol, s['tx_rate_hz'], self.frame, s['reconnect_period_s'],
@@ -77,16 +98,31 @@ class BridgeCore:
         self.tx.stop()
 
     # ---------------------------------------------------------------- inputs
-    def on_command(self, values: Mapping[str, float], now_s: float | None = None) -> dict[str, str]:
-        """Merge joint values by name; returns {name: reason} of rejected entries (unknown / non-finite)."""
+    def on_command(self, values: Mapping[str, float], stamp_s: float, now_s: float | None = None) -> dict[str, str]:
+        """Use the valid joint values, stamped stamp_s (source time, s); returns {name: reason} of the
+        rejected ones (unknown, non-finite or huge, above the motor band, stamp not advancing). A
+        motor frequency above its band is also a fault (failsafe when armed)."""
         now_s = self.clock() if now_s is None else now_s
+        wall_s = time.monotonic()
+        abs_max = self.safety.config.command_abs_max
+        rejected, valid = {}, {}
+        for name, value in values.items():
+            why = self.channel_map.reject_reason(name, value, abs_max)
+            if why is None:
+                valid[name] = float(value)
+            else:
+                rejected[name] = why
+                if name in self.channel_map.specs and self.channel_map.specs[name].motor:
+                    self.safety.on_fault(now_s, f'command refused: {why}')
+        for name in self.safety.on_command(now_s, valid, stamp_s, wall_s):
+            rejected[name] = f'stamp {stamp_s:.6f} s not newer than the last {name!r} (frozen or backwards); ignored'
+            del valid[name]
         with self._lock:
-            self.values, rejected = merge_joint_values(self.values, values, allowed=self.channel_map.joints)
+            self.values.update(valid)
             if rejected:
                 self.rejected = rejected
-        if len(rejected) < len(values):
-            self.safety.on_command(now_s)
-            self.commands.tick(time.monotonic())
+        if valid:
+            self.commands.tick(wall_s)
         return rejected
 
     def on_mocap(self, t_ns: int, position_m, R, now_s: float | None = None) -> MocapSample:
@@ -94,12 +130,26 @@ class BridgeCore:
         now_s = self.clock() if now_s is None else now_s
         sample = self.processor.update(t_ns, position_m, R)
         self.mocap.tick(time.monotonic())
-        self.safety.on_pose(now_s, sample.position_m if sample.valid else None, sample.valid)
+        self.safety.on_pose(now_s, sample.position_m if sample.valid else None, sample.valid, stamp_s=t_ns * 1e-9)
         self.last_sample = sample
         return sample
 
+    def sim_time_problem(self, now_s: float) -> str | None:
+        """Why sim time forbids arming now (None: allowed, or not on sim time)."""
+        if not self.sim_time:
+            return None
+        if not link_is_pty(self.tx.port_name):
+            return (f'sim time (use_sim_time) on {self.tx.port_name}, which is not a pseudo-terminal: a real '
+                    'serial link never arms on sim time. Fix: use_sim_time:=false')
+        if now_s <= 0.0:
+            return 'sim time has not started (ROS time 0: no /clock)'
+        return None
+
     def arm(self, now_s: float | None = None) -> tuple[bool, str]:
-        ok, why = self.safety.arm(self.clock() if now_s is None else now_s)
+        """Arm request (refused with the reason unless every input is fresh; see sim_time_problem)."""
+        now_s = self.clock() if now_s is None else now_s
+        problem = self.sim_time_problem(now_s)
+        ok, why = (False, f'arming refused: {problem}') if problem else self.safety.arm(now_s)
         self.log(why)
         return ok, why
 
@@ -109,8 +159,10 @@ class BridgeCore:
 
     # ---------------------------------------------------------------- output
     def pulses(self, now_s: float | None = None) -> list[float]:
-        """Pulse widths (us) to send at now_s (a clock() reading)."""
-        if self.safety.output(self.clock() if now_s is None else now_s):
+        """Pulse widths (us) to send at now_s (a clock() reading, taken when omitted)."""
+        with self._tick_lock:
+            armed = self.safety.output(self.clock() if now_s is None else now_s, time.monotonic())
+        if armed:
             with self._lock:
                 return self.channel_map.to_us(self.values)
         return self.channel_map.failsafe_us()
@@ -138,6 +190,8 @@ class BridgeCore:
         return {
             'state': self.safety.state.value,
             'reason': self.safety.reason,
+            'ready': self.sim_time_problem(self.clock()) or self.safety.ready(self.clock()) or 'yes',
+            'sim_time': str(self.sim_time),
             'protocol': self.protocol.name,
             'port': self.tx.port_name,
             'connected': str(self.tx.connected),
