@@ -202,7 +202,7 @@ def test_bridge_node_qualisys_source(tmp_path):
         poses = []
         node.create_subscription(PoseStamped, POSE.name, lambda m: poses.append(m), topic_qos(POSE))
         cmd_pub = node.create_publisher(JointState, ACTUATOR_COMMAND.name, topic_qos(ACTUATOR_COMMAND))
-        node.create_timer(0.01, lambda: cmd_pub.publish(make_joint_state(0, CMD)))
+        node.create_timer(0.01, lambda: cmd_pub.publish(make_joint_state(time.time_ns(), CMD)))   # stamps advance
         arm = node.create_client(SetBool, BRIDGE_ARM.name)
 
         def spin_until(pred, timeout_s, what):

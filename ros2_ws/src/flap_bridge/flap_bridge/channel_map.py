@@ -133,9 +133,14 @@ class ChannelMap:
         v = float(value)
         if not math.isfinite(v) or abs(v) > abs_max:
             return f'value {value!r} for {joint!r} not finite or |value| > {abs_max:g}; ignored'
-        if s.motor and v > s.value_max:
+        if self.above_motor_band(joint, v):
             return f'{joint} {v:g} above the band [{s.value_min:g}, {s.value_max:g}]; refused (failsafe)'
         return None
+
+    def above_motor_band(self, joint: str, value: float) -> bool:
+        """True for a finite motor frequency above its band (a controller fault, not a glitch)."""
+        s = self.specs.get(joint)
+        return s is not None and s.motor and math.isfinite(float(value)) and float(value) > s.value_max
 
     def failsafe_us(self) -> list[float]:
         """Pulse widths sent when not armed: motor stop, servos neutral, unused channels unused_us."""

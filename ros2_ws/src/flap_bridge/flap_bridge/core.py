@@ -112,7 +112,7 @@ class BridgeCore:
                 valid[name] = float(value)
             else:
                 rejected[name] = why
-                if name in self.channel_map.specs and self.channel_map.specs[name].motor:
+                if self.channel_map.above_motor_band(name, value):
                     self.safety.on_fault(now_s, f'command refused: {why}')
         for name in self.safety.on_command(now_s, valid, stamp_s, wall_s):
             rejected[name] = f'stamp {stamp_s:.6f} s not newer than the last {name!r} (frozen or backwards); ignored'
