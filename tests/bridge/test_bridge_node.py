@@ -138,7 +138,7 @@ def test_bridge_node_end_to_end(tmp_path):
               f'p99 {1e3 * np.percentile(gaps, 99):.1f} ms; gaps > 30 ms (t, ms, frames in the next read): {big}')
         tx_gaps = [b for b in big if b[1] >= 70 and b[2] < 3]
         assert not tx_gaps, tx_gaps
-        assert kv['state'] == 'failsafe' and 'stale pose' in kv['reason']
+        assert kv['state'] == 'failsafe' and 'stale mocap pose' in kv['reason']
         assert abs(float(kv['tx_rate_hz']) - 50.0) < 5 and kv['tx_late_ticks'] == '0' and kv['connected'] == 'True'
         assert float(kv['tx_max_gap_s']) < 0.070
         assert kv['tx_realtime'].startswith(('SCHED_FIFO', 'not permitted'))   # config: realtime_priority 10
