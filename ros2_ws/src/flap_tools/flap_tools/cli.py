@@ -23,6 +23,9 @@ SUBCOMMANDS = {
     'sweep': ('flap_tools.sweep.cli:main', 'parameter sweeps and Monte Carlo (local pool, Dask)'),
     'bench': ('flap_tools.cli:bench', 'benchmarks: aero, sim, control, ros, sweep, bag'),
     'demo': ('flap_tools.demo:main', 'the main job of `make demo`'),
+    'arm': ('flap_bridge.operator_cli:arm_main', 'arm the real-robot bridge (refused unless every input is fresh)'),
+    'disarm': ('flap_bridge.operator_cli:disarm_main', 'disarm the bridge: motor stop, servos neutral'),
+    'status': ('flap_bridge.operator_cli:status_main', "the bridge's status: state, reason, rates, link"),
     'bag': ('flap_msgs_py.bag:main', 'bag info PATH / bag recover PATH (a killed recording -> complete bag)'),
 }
 
