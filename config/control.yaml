@@ -119,6 +119,11 @@ attitude_node:
       rudder_axis: 0                # body axis the rudder serves (paper: 0 = X, roll)
       pitch_trim: 0.0               # rad, both biases at zero torque
       rudder_trim: 0.0              # rad, rudder at zero torque
+    # A user attitude controller (flap_control.plugin.Controller, docs/plugin_controllers.md) replacing
+    # `controller`: its factory by dotted name ('package.module:factory') and the factory's keyword
+    # arguments (its gains, SI units). '' = the built-in law above.
+    plugin: ''
+    plugin_params: {}
     # Gain sets: the values above are the paper's ('paper', MODEL.md 4.3 and 4.7). The default
     # 'xwing_sim' keeps every controller gain and the paper's axes and limits, and scales the pitch and
     # yaw allocation gains down (k_pitch 1 -> 0.25, k_yaw 0.3 -> 0.05; roll -0.5 kept). Why, measured

@@ -4,11 +4,10 @@ thrust command from its stamp."""
 from __future__ import annotations
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped, Vector3Stamped
 
 from flap_msgs_py import contract as C
-from flap_control import messages as M
-from flap_control.params import load_all
+from flap_control.params import eso_params, load_all, reference_params
+from flap_control.records import PoseSample, StampedVector
 from flap_control.robot_params import load_robot_params
 from flap_control.tasks import make_task
 from flap_control.units import EsoUnit, ReferenceUnit
@@ -16,30 +15,23 @@ from flap_control.units import EsoUnit, ReferenceUnit
 MS = 1_000_000
 
 
-def _pose(stamp_ns: int, z: float = 1.5) -> PoseStamped:
-    m = PoseStamped()
-    m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-    m.pose.position.z = z
-    m.pose.orientation.w = 1.0
-    return m
+def _pose(stamp_ns: int, z: float = 1.5) -> PoseSample:
+    return PoseSample(stamp_ns, C.FRAME_WORLD, (0.0, 0.0, z), (0.0, 0.0, 0.0, 1.0))
 
 
-def _thrust(stamp_ns: int, u) -> Vector3Stamped:
-    m = Vector3Stamped()
-    m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-    m.vector.x, m.vector.y, m.vector.z = u
-    return m
+def _thrust(stamp_ns: int, u) -> StampedVector:
+    return StampedVector(stamp_ns, C.FRAME_WORLD, tuple(u))
 
 
 def _reference():
-    p = load_all()['reference_node']
+    p = reference_params(load_all()['reference_node'])
     return ReferenceUnit(p, make_task('hover'), load_robot_params('default'))
 
 
 def _named_pose(out) -> int:
     sp = [msg for topic, msg in out if topic == C.SETPOINT_POSITION.name]
     assert len(sp) == 1, out
-    return M.parse_setpoint(sp[0])[7]
+    return sp[0].data_ns
 
 
 def test_reference_holds_a_tick_triggered_before_its_due_pose_and_names_that_pose():
@@ -82,7 +74,7 @@ def test_reference_does_not_wait_for_an_overdue_pose():
 
 
 def test_eso_result_does_not_depend_on_the_order_of_thrust_and_pose():
-    p, robot = load_all()['eso_node'], load_robot_params('default')
+    p, robot = eso_params(load_all()['eso_node']), load_robot_params('default')
     rng = np.random.default_rng(3)
     poses = [(t * 10 * MS, 1.5 + 0.01 * rng.standard_normal()) for t in range(30)]
     thrusts = [(t * 10 * MS, (0.1 * rng.standard_normal(), 0.0, 9.81 + rng.standard_normal())) for t in range(30)]

@@ -10,22 +10,26 @@
   (child_frame_id = world says so), orientation passed through from the pose.
 - Vector3Stamped for disturbance z (N, world), thrust u_t (m/s^2, world) and torque tau (N m, body).
 Message classes are imported once at module level (message packages, no rclpy node needed).
+
+This module is the edge between the units (flap_control.records) and ROS 2: X_from_msg / X_to_msg per
+record, and from_msg(topic, msg) / to_msg(record) through the DECODERS / ENCODERS tables that the
+nodes (nodes/_base.py) and the embedded ControlStack use.
 """
 from __future__ import annotations
-
-import math
-
-import numpy as np
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Quaternion, Transform, Twist, Vector3, Vector3Stamped
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
+from flap_msgs_py import contract as C
 from flap_msgs_py.contract import FRAME_BODY, FRAME_WORLD
-from flap_msgs_py.conversions import NS_PER_S, quat_to_rot, rot_to_quat
+from flap_msgs_py.conversions import NS_PER_S
+
+from .records import (ActuatorCommand, HealthStatus, ImuSample, OdometrySample, PoseSample, Setpoint,
+                      StampedVector)
 
 
 def stamp(t_ns: int):
@@ -37,76 +41,114 @@ def stamp_ns(header) -> int:
     return int(header.stamp.sec) * NS_PER_S + int(header.stamp.nanosec)
 
 
-def finite(*values) -> bool:
-    for v in values:
-        if not math.isfinite(v):
-            return False
-    return True
-
-
-# Setpoints built in this process remember their numbers, so an in-process consumer (the embedded
-# ControlStack) skips decoding them again; a message from DDS is a new object and is decoded.
-_PARSED: dict = {}
-_PARSED_MAX = 64
-
-
-def setpoint_msg(t_ns: int, p, R, v, w, a, wd, data_ns: int | None = None):
-    """MultiDOFJointTrajectory setpoint (see module docstring). data_ns: stamp of the newest pose the
-    tick acts on (carried as points[0].time_from_start = t_ns - data_ns; default t_ns)."""
+def setpoint_to_msg(sp: Setpoint):
+    """MultiDOFJointTrajectory of a Setpoint (see module docstring)."""
+    t_ns = sp.t_ns
     msg = MultiDOFJointTrajectory()
     msg.header.stamp = stamp(t_ns)
     msg.header.frame_id = FRAME_WORLD
     msg.joint_names = [FRAME_BODY]
-    q = rot_to_quat(R)
+    p, q, v, w, a, wd = sp.p_d, sp.q_d, sp.v_d, sp.Omega_d, sp.a_d, sp.Omega_d_dot
     pt = MultiDOFJointTrajectoryPoint()
     # data_ns < 0: no pose yet; the age then reaches back before t = 0 so no input can be waited for
-    age = 0 if data_ns is None else (int(t_ns) + 1 if data_ns < 0 else max(0, int(t_ns) - int(data_ns)))
+    age = t_ns + 1 if sp.data_ns < 0 else t_ns - sp.data_ns
     pt.time_from_start.sec, pt.time_from_start.nanosec = age // NS_PER_S, age % NS_PER_S
     pt.transforms = [Transform(translation=Vector3(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                               rotation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))]
+                               rotation=Quaternion(x=q[0], y=q[1], z=q[2], w=q[3]))]
     pt.velocities = [Twist(linear=Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2])),
                            angular=Vector3(x=float(w[0]), y=float(w[1]), z=float(w[2])))]
     pt.accelerations = [Twist(linear=Vector3(x=float(a[0]), y=float(a[1]), z=float(a[2])),
                               angular=Vector3(x=float(wd[0]), y=float(wd[1]), z=float(wd[2])))]
     msg.points = [pt]
-    vals = np.array([p[0], p[1], p[2], v[0], v[1], v[2], w[0], w[1], w[2], a[0], a[1], a[2], wd[0], wd[1], wd[2]],
-                    dtype=float)
-    if np.all(np.isfinite(vals)) and np.all(np.isfinite(R)):
-        if len(_PARSED) >= _PARSED_MAX:
-            _PARSED.clear()
-        _PARSED[id(msg)] = (msg, (int(t_ns), vals[0:3], quat_to_rot(q), vals[3:6], vals[6:9], vals[9:12], vals[12:15],
-                                  int(t_ns) - age))
     return msg
 
 
-def parse_setpoint(msg):
-    """MultiDOFJointTrajectory -> (t_ns, p, R, v, w, a, wd, data_ns); ValueError if malformed/NaN."""
-    hit = _PARSED.get(id(msg))
-    if hit is not None and hit[0] is msg:
-        return hit[1]
+def setpoint_msg(t_ns: int, p, R, v, w, a, wd, data_ns: int | None = None):
+    """The message of Setpoint.build(t_ns, p, R, v, w, a, wd, data_ns) (tests, synthetic bags)."""
+    return setpoint_to_msg(Setpoint.build(t_ns, p, R, v, w, a, wd, data_ns))
+
+
+def setpoint_from_msg(msg) -> Setpoint:
+    """MultiDOFJointTrajectory -> Setpoint (non-finite values are kept: the unit rejects them);
+    ValueError when it has no point/transform or a zero quaternion."""
     if not msg.points or not msg.points[0].transforms:
         raise ValueError('setpoint has no point/transform')
     pt = msg.points[0]
     tr = pt.transforms[0]
-    p = np.array([tr.translation.x, tr.translation.y, tr.translation.z])
+    p = (tr.translation.x, tr.translation.y, tr.translation.z)
     q = (tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w)
-    zero = np.zeros(3)
+    zero = (0.0, 0.0, 0.0)
     if pt.velocities:
         t = pt.velocities[0]
-        v, w = np.array([t.linear.x, t.linear.y, t.linear.z]), np.array([t.angular.x, t.angular.y, t.angular.z])
+        v, w = (t.linear.x, t.linear.y, t.linear.z), (t.angular.x, t.angular.y, t.angular.z)
     else:
         v, w = zero, zero
     if pt.accelerations:
         t = pt.accelerations[0]
-        a, wd = np.array([t.linear.x, t.linear.y, t.linear.z]), np.array([t.angular.x, t.angular.y, t.angular.z])
+        a, wd = (t.linear.x, t.linear.y, t.linear.z), (t.angular.x, t.angular.y, t.angular.z)
     else:
         a, wd = zero, zero
-    if not (np.all(np.isfinite(p)) and finite(*q) and np.all(np.isfinite(v)) and np.all(np.isfinite(w))
-            and np.all(np.isfinite(a)) and np.all(np.isfinite(wd))):
-        raise ValueError('setpoint holds a non-finite value')
     t = stamp_ns(msg.header)
     d = pt.time_from_start
-    return t, p, quat_to_rot(q), v, w, a, wd, t - (int(d.sec) * NS_PER_S + int(d.nanosec))
+    return Setpoint.from_quaternion(t, p, q, v, w, a, wd, t - (int(d.sec) * NS_PER_S + int(d.nanosec)))
+
+
+# ---------------------------------------------------------------- sensors in
+def imu_from_msg(msg) -> ImuSample:
+    o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+    return ImuSample(stamp_ns(msg.header), msg.header.frame_id, (o.x, o.y, o.z, o.w), (w.x, w.y, w.z),
+                     (a.x, a.y, a.z), tuple(msg.orientation_covariance), tuple(msg.angular_velocity_covariance),
+                     tuple(msg.linear_acceleration_covariance))
+
+
+def imu_to_msg(s: ImuSample):
+    msg = Imu()
+    msg.header.stamp = stamp(s.t_ns)
+    msg.header.frame_id = s.frame_id
+    o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+    o.x, o.y, o.z, o.w = s.orientation
+    w.x, w.y, w.z = s.angular_velocity
+    a.x, a.y, a.z = s.linear_acceleration
+    msg.orientation_covariance = s.orientation_covariance
+    msg.angular_velocity_covariance = s.angular_velocity_covariance
+    msg.linear_acceleration_covariance = s.linear_acceleration_covariance
+    return msg
+
+
+def pose_from_msg(msg) -> PoseSample:
+    pp, q = msg.pose.position, msg.pose.orientation
+    return PoseSample(stamp_ns(msg.header), msg.header.frame_id, (pp.x, pp.y, pp.z), (q.x, q.y, q.z, q.w))
+
+
+def odometry_from_msg(msg) -> OdometrySample:
+    pp, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
+    return OdometrySample(stamp_ns(msg.header), (pp.x, pp.y, pp.z), (v.x, v.y, v.z), (q.x, q.y, q.z, q.w))
+
+
+def odometry_to_msg(s: OdometrySample):
+    return odometry(s.t_ns, s.position, s.velocity, s.orientation)
+
+
+def vector_from_msg(msg) -> StampedVector:
+    v = msg.vector
+    return StampedVector(stamp_ns(msg.header), msg.header.frame_id, (v.x, v.y, v.z))
+
+
+def vector_to_msg(s: StampedVector):
+    return vector3_stamped(s.t_ns, s.frame_id, s.vector)
+
+
+def clock_ns(msg) -> int:
+    """rosgraph_msgs/Clock -> its time in ns (the reference node's tick trigger under sim time)."""
+    return int(msg.clock.sec) * NS_PER_S + int(msg.clock.nanosec)
+
+
+def command_to_msg(c: ActuatorCommand):
+    return joint_command(c.t_ns, c.values)
+
+
+def status_to_msg(s: HealthStatus):
+    return status_msg(s.t_ns, s.node, s.level, s.message)
 
 
 def vector3_stamped(t_ns: int, frame_id: str, v):
@@ -135,21 +177,6 @@ def odometry(t_ns: int, p, v, q_xyzw):
     return msg
 
 
-class Command:
-    """An actuator command inside the control process: stamp (ns) and {joint name: value}.
-
-    Units return these on /flap/actuators/command; a node publishes each as a JointState
-    (to_msg), the embedded stack merges those of one tick by name into one JointState."""
-
-    __slots__ = ('t_ns', 'values')
-
-    def __init__(self, t_ns: int, values: dict):
-        self.t_ns, self.values = int(t_ns), values
-
-    def to_msg(self):
-        return joint_command(self.t_ns, self.values)
-
-
 def joint_command(t_ns: int, values: dict):
     msg = JointState()
     msg.header.stamp = stamp(t_ns)
@@ -166,3 +193,28 @@ def status_msg(t_ns: int, node: str, level: int, message: str, values: dict | No
     st.values = [KeyValue(key=str(k), value=str(v)) for k, v in (values or {}).items()]
     msg.status = [st]
     return msg
+
+
+# ---------------------------------------------------------------- the edge's tables
+# {topic: message -> record} for every topic a unit subscribes to, {record type: record -> message}
+# for what units publish (a topic's record type is fixed by the contract's message type).
+DECODERS = {
+    C.IMU.name: imu_from_msg, C.IMU_FILTERED.name: imu_from_msg, C.POSE.name: pose_from_msg,
+    C.ODOM.name: odometry_from_msg, C.ESO_DISTURBANCE.name: vector_from_msg,
+    C.THRUST_COMMAND.name: vector_from_msg, C.SETPOINT_POSITION.name: setpoint_from_msg,
+    C.SETPOINT_ATTITUDE.name: setpoint_from_msg, C.CLOCK.name: clock_ns,
+}
+ENCODERS = {
+    ImuSample: imu_to_msg, OdometrySample: odometry_to_msg, StampedVector: vector_to_msg,
+    Setpoint: setpoint_to_msg, ActuatorCommand: command_to_msg, HealthStatus: status_to_msg,
+}
+
+
+def to_msg(record):
+    """The ROS 2 message of a record (ENCODERS)."""
+    return ENCODERS[type(record)](record)
+
+
+def from_msg(topic: str, msg):
+    """The record of a message on topic (DECODERS); ValueError when it cannot be one."""
+    return DECODERS[topic](msg)

@@ -1,10 +1,12 @@
-"""Schemas of config/control.yaml (one per node, `node: {ros__parameters: ...}`) and the objects
-built from them. The nodes and the embedded ControlStack both go through these functions, so the
-two compute with the same numbers. Names follow MODEL.md section 4.
+"""Schemas of config/control.yaml (one per node, `node: {ros__parameters: ...}`) and the typed
+parameter objects built from them (FilterParams ... AttitudeParams, see build_params). The nodes and
+the embedded ControlStack both go through these functions, so the two compute with the same numbers.
+Names follow MODEL.md section 4.
 """
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass, field, fields
+from typing import Any, Mapping, Sequence
 
 from flap_msgs_py.config import Field, config_path, load_config, validate
 
@@ -88,6 +90,9 @@ ATTITUDE = {
     'J_max': Field(float, unit='kg m^2', range=(1e-12, None), doc="tau2: largest eigenvalue of Jbar (projection)"),
     'k_v': Field(float, range=POS), 'rho_v': Field(float, range=(0.0, 1.0)),
     'allocation': ALLOCATION,
+    'plugin': Field(str, default='', doc="dotted name 'package.module:factory' of a user attitude controller "
+                    "(flap_control.plugin.Controller) replacing `controller`; '' = the built-in law"),
+    'plugin_params': Field(dict, default={}, doc='keyword arguments of the plugin factory (its gains, SI units)'),
 }
 ATTITUDE.update(GAIN_SET_KEYS)
 SCHEMAS = {'filter_node': FILTER, 'eso_node': ESO, 'reference_node': REFERENCE,
@@ -195,3 +200,117 @@ def attitude_gains(p: dict) -> AttitudeGains:
 def allocation_gains(p: dict) -> AllocationGains:
     """AllocationGains from attitude_node parameters."""
     return AllocationGains(**p['allocation'])
+
+
+# ---------------------------------------------------------------- typed parameters
+@dataclass(frozen=True)
+class FilterParams:
+    """filter_node (MODEL.md 4.1)."""
+    w_n: float                 # rad/s
+    zeta: float
+    max_gap_s: float
+    publish_period_s: float    # 0: every sample
+    input_timeout_s: float
+
+
+@dataclass(frozen=True)
+class EsoParams:
+    """eso_node (MODEL.md 4.4): diagonal gains G_p, G_v, G_z (3,), exponent rho_e."""
+    G_p: Sequence[float]
+    G_v: Sequence[float]
+    G_z: Sequence[float]
+    rho_e: float
+    max_gap_s: float
+    max_dt_s: float
+    step_s: float
+    publish_period_s: float
+    input_timeout_s: float
+
+
+@dataclass(frozen=True)
+class ReferenceParams:
+    """reference_node: the task by name, the control tick and how a tick waits for its due pose."""
+    task: str
+    control_period_s: float
+    start_delay_s: float
+    input_timeout_s: float
+    wait_for_due_pose: bool
+    pose_period_samples: int
+    pose_overdue_periods: float
+    pose_wait_wall_s: float
+
+
+@dataclass(frozen=True)
+class DesiredAttitudeParams:
+    eps_k: float
+    u_min_m_s2: float
+    v_min_m_s: float
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    K_wf: float                # 1/s
+    k_Rf: float                # 1/s^2
+    G_f: Sequence[float]
+    dt_s: float
+
+
+@dataclass(frozen=True)
+class TrajectoryParams:
+    """trajectory_node (MODEL.md 4.5-4.6); gains: the chosen controller's section (u_t1/u_t2/u_t3)."""
+    controller: str
+    control_period_s: float
+    input_timeout_s: float
+    gains: Mapping[str, Any]
+    desired_attitude: DesiredAttitudeParams
+    tracker: TrackerParams
+    frequency_max_hz: float    # 0: the robot's band top
+
+
+@dataclass(frozen=True)
+class AttitudeParams:
+    """attitude_node (MODEL.md 4.3, 4.7); plugin: dotted name of a user Controller ('' = `controller`)."""
+    controller: str
+    control_period_s: float
+    input_timeout_s: float
+    use_rate_filter: bool
+    gains: AttitudeGains
+    allocation: AllocationGains
+    plugin: str = ''
+    plugin_params: Mapping[str, Any] = field(default_factory=dict)
+
+
+def _flat(cls, p: dict):
+    return cls(**{f.name: p[f.name] for f in fields(cls)})
+
+
+def filter_params(p: dict) -> FilterParams:
+    return _flat(FilterParams, p)
+
+
+def eso_params(p: dict) -> EsoParams:
+    return _flat(EsoParams, p)
+
+
+def reference_params(p: dict) -> ReferenceParams:
+    return _flat(ReferenceParams, p)
+
+
+def trajectory_params(p: dict) -> TrajectoryParams:
+    return TrajectoryParams(p['controller'], p['control_period_s'], p['input_timeout_s'], p[p['controller']],
+                            _flat(DesiredAttitudeParams, p['desired_attitude']), _flat(TrackerParams, p['tracker']),
+                            p['frequency_max_hz'])
+
+
+def attitude_params(p: dict) -> AttitudeParams:
+    return AttitudeParams(p['controller'], p['control_period_s'], p['input_timeout_s'], p['use_rate_filter'],
+                          attitude_gains(p), allocation_gains(p), p.get('plugin') or '', dict(p.get('plugin_params') or {}))
+
+
+BUILDERS = {'filter_node': filter_params, 'eso_node': eso_params, 'reference_node': reference_params,
+            'trajectory_node': trajectory_params, 'attitude_node': attitude_params}
+
+
+def build_params(node: str, p: dict):
+    """The typed parameters of `node` from its validated parameter dict (load_node_params)."""
+    return BUILDERS[node](p)

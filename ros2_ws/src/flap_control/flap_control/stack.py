@@ -2,8 +2,9 @@
 
 It composes exactly the unit objects the ROS nodes wrap (flap_control.units: FilterUnit, EsoUnit,
 ReferenceUnit, TrajectoryUnit, AttitudeUnit) and wires them with an in-process bus that delivers
-each published message, depth-first, to every unit subscribed to its topic, like DDS would, but
-synchronously and in a fixed order. The runner calls, at each 1 ms physics step and every control
+each published record, depth-first, to every unit subscribed to its topic, like DDS would, but
+synchronously and in a fixed order. The stack is the edge: messages in (each decoded once into its
+record, flap_control.messages.from_msg), messages out (to_msg). The runner calls, at each 1 ms physics step and every control
 tick (10 ms):
 
     stack.on_imu(t_ns, imu_msg)    -> [(topic, msg)]   (filtered rates)
@@ -21,6 +22,10 @@ stamped at or after each boundary (the IMU sample at t; the mocap pose arrives l
 
     stack = ControlStack.from_config(task='v_circle', attitude_controller='tau3',
                                      trajectory_controller='u_t1', robot='xwing')
+
+A user attitude controller (flap_control.plugin.Controller) replaces the built-in law by dotted name:
+ControlStack.from_config(task='hover', attitude_plugin='flap_control.examples.pd_attitude:PdAttitude',
+overrides={'attitude_node': {'plugin_params': {...}}}) (docs/plugin_controllers.md).
 """
 from __future__ import annotations
 
@@ -29,7 +34,8 @@ from collections import defaultdict
 from flap_msgs_py import contract as C
 
 from . import messages as M
-from .params import load_all
+from .params import build_params, load_all
+from .records import ActuatorCommand
 from .robot_params import RobotParams, load_robot_params
 from .tasks import make_task
 from .units import (AttitudeUnit, EsoUnit, FilterUnit, PeriodGate, ReferenceUnit, TrajectoryUnit,
@@ -43,14 +49,15 @@ class ControlStack:
         self.params = params
         self.robot = robot
         self.task = task
-        self.filter = FilterUnit(params['filter_node'])
-        self.eso = EsoUnit(params['eso_node'], robot)
-        self.reference = ReferenceUnit(params['reference_node'], task, robot)
-        self.units = [self.filter, self.eso, self.reference, self.attitude_unit(params), ]
-        self.attitude = self.units[-1]
+        typed = {node: build_params(node, p) for node, p in params.items()}
+        self.filter = FilterUnit(typed['filter_node'])
+        self.eso = EsoUnit(typed['eso_node'], robot)
+        self.reference = ReferenceUnit(typed['reference_node'], task, robot)
+        self.attitude = AttitudeUnit(typed['attitude_node'])
+        self.units = [self.filter, self.eso, self.reference, self.attitude]
         self.trajectory = None
         if task.kind == 'position':
-            self.trajectory = TrajectoryUnit(params['trajectory_node'], robot, task.d_T)
+            self.trajectory = TrajectoryUnit(typed['trajectory_node'], robot, task.d_T)
             self.units.insert(3, self.trajectory)
         self._subs = defaultdict(list)
         for u in self.units:
@@ -58,28 +65,28 @@ class ControlStack:
             for topic, handler in u.inputs().items():
                 if topic == C.POSE.name and u is self.reference:
                     continue                      # the reference ticks on on_tick (its node: on pose)
-                self._subs[topic].append(handler)
-        self.tick_gate = PeriodGate(params['reference_node']['control_period_s'])
+                self._subs[topic].append((u, handler))
+        self.tick_gate = PeriodGate(typed['reference_node'].control_period_s)
         self.ticks = 0
-
-    @staticmethod
-    def attitude_unit(params):
-        return AttitudeUnit(params['attitude_node'])
 
     @classmethod
     def from_config(cls, task: str = 'hover', attitude_controller: str | None = None,
                     trajectory_controller: str | None = None, robot=None, use_rate_filter: bool | None = None,
-                    overrides: dict | None = None, control_config=None, tasks_config=None) -> 'ControlStack':
+                    overrides: dict | None = None, control_config=None, tasks_config=None,
+                    attitude_plugin: str | None = None) -> 'ControlStack':
         """Build from config/control.yaml + config/tasks.yaml + the robot's config.
 
         task: name in tasks.yaml; attitude_controller: tau1|tau2|tau3; trajectory_controller:
         u_t1|u_t2|u_t3 (None: control.yaml's choice); robot: robot name/path or RobotParams;
         use_rate_filter: False feeds raw /flap/imu rates to the attitude controller;
-        overrides: {node: {param: value}} on top of control.yaml.
+        overrides: {node: {param: value}} on top of control.yaml; attitude_plugin: dotted name of a
+        user attitude controller (flap_control.plugin), its arguments in attitude_node.plugin_params.
         """
         ov = {k: dict(v) for k, v in (overrides or {}).items()}
         if attitude_controller is not None:
             ov.setdefault('attitude_node', {})['controller'] = attitude_controller
+        if attitude_plugin is not None:
+            ov.setdefault('attitude_node', {})['plugin'] = attitude_plugin
         if trajectory_controller is not None:
             ov.setdefault('trajectory_node', {})['controller'] = trajectory_controller
         if use_rate_filter is not None:
@@ -88,46 +95,61 @@ class ControlStack:
         params = load_all(control_config, ov)
         return cls(params, make_task(task, path=tasks_config), load_robot_params(robot))
 
-    # ---------------------------------------------------------------- bus
+    # ---------------------------------------------------------------- bus (records)
     def _publish(self, items, out: list) -> None:
-        for topic, msg in items:
-            out.append((topic, msg))
-            for handler in self._subs.get(topic, ()):
-                self._publish(handler(msg), out)
+        for topic, rec in items:
+            out.append((topic, rec))
+            for _unit, handler in self._subs.get(topic, ()):
+                self._publish(handler(rec), out)
 
-    def _deliver(self, topic: str, msg) -> list:
+    def _deliver(self, topic: str, rec) -> list:
         out: list = []
-        for handler in self._subs.get(topic, ()):
-            self._publish(handler(msg), out)
+        for _unit, handler in self._subs.get(topic, ()):
+            self._publish(handler(rec), out)
         return self._finish(out) if out else out
 
     @staticmethod
     def _finish(out: list, t_ns: int | None = None) -> list:
-        """Merge the actuator Commands among out into one JointState (last), stamped t_ns or the newest."""
+        """The records of out as messages, the actuator commands merged into one JointState (last),
+        stamped t_ns or the newest."""
         merged: dict = {}
         rest = []
         stamp = -1
-        for topic, msg in out:
-            if topic == C.ACTUATOR_COMMAND.name and isinstance(msg, M.Command):
-                merged.update(msg.values)
-                stamp = max(stamp, msg.t_ns)
+        for topic, rec in out:
+            if type(rec) is ActuatorCommand:
+                merged.update(rec.values)
+                stamp = max(stamp, rec.t_ns)
             else:
-                rest.append((topic, msg))
+                rest.append((topic, M.to_msg(rec)))
         if merged:
             rest.append((C.ACTUATOR_COMMAND.name, M.joint_command(stamp if t_ns is None else t_ns, merged)))
         return rest
 
-    # ---------------------------------------------------------------- runner interface
+    # ---------------------------------------------------------------- runner interface (messages)
     def on_imu(self, t_ns: int, msg) -> list:
         """IMU sample (sensor_msgs/Imu, body rates rad/s) -> [(topic, msg)]."""
         out = self._released(self.reference.observe_time(int(t_ns)))
-        return out + self._deliver(C.IMU.name, msg)
+        return out + self._deliver(C.IMU.name, M.imu_from_msg(msg))
 
     def on_pose(self, t_ns: int, msg) -> list:
         """Pose sample (geometry_msgs/PoseStamped, world) -> [(topic, msg)]."""
+        rec = M.pose_from_msg(msg)
         out = self._released(self.reference.observe_time(int(t_ns)))
-        out += self._released(self.reference.observe_pose(msg))
-        return out + self._deliver(C.POSE.name, msg)
+        out += self._released(self.reference.observe_pose(rec))
+        return out + self._deliver(C.POSE.name, rec)
+
+    def deliver(self, topic: str, msg) -> list:
+        """Any other input message (e.g. a logged /flap/setpoint/attitude in replay) -> [(topic, msg)]:
+        decoded and handed to the units subscribed to topic."""
+        try:
+            rec = M.from_msg(topic, msg)
+        except ValueError as exc:
+            out: list = []
+            t = M.stamp_ns(msg.header)
+            for unit, _handler in self._subs.get(topic, ()):
+                self._publish(unit.on_bad_input(topic, t, str(exc)), out)
+            return self._finish(out)
+        return self._deliver(topic, rec)
 
     def _released(self, items: list) -> list:
         """A held tick the reference released (see ReferenceUnit): publish it through the graph."""
@@ -157,7 +179,9 @@ class ControlStack:
         return {u.node_name: u.health.events for u in self.units}
 
     def describe(self) -> str:
+        a = self.params['attitude_node']
         traj = self.params['trajectory_node']['controller'] if self.trajectory else '-'
-        return (f"task={self.task.name} attitude={self.params['attitude_node']['controller']} trajectory={traj} "
-                f"rate_filter={self.params['attitude_node']['use_rate_filter']} robot={self.robot.name} "
+        law = a['plugin'] or a['controller']
+        return (f"task={self.task.name} attitude={law} trajectory={traj} "
+                f"rate_filter={a['use_rate_filter']} robot={self.robot.name} "
                 f"f_hover={self.robot.f_hover_hz} Hz")

@@ -1,6 +1,7 @@
 """What every control node shares: parameters from config/control.yaml declared as ROS parameters,
-subscriptions/publications from the unit's declared topics with the contract's QoS, a last NaN
-guard on everything published, health changes logged, clean shutdown on SIGINT/SIGTERM.
+subscriptions/publications from the unit's declared topics with the contract's QoS, the conversion
+of messages to the unit's records and back (flap_control.messages), a last NaN guard on everything
+published, health changes logged, clean shutdown on SIGINT/SIGTERM.
 
 Parameters: each key of the node's `ros__parameters` block in config/control.yaml is declared with
 that value as default (nested keys as dotted names, e.g. `u_t1.K_p`), so a graph's parameter file or
@@ -16,7 +17,8 @@ from typing import Callable
 from flap_msgs_py import contract as C
 from flap_msgs_py.env import ensure_local_dds
 
-from ..params import flatten, load_node_params, unflatten, validate_node_params
+from .. import messages as M
+from ..params import build_params, flatten, load_node_params, unflatten, validate_node_params
 
 EXTRA = {'robot': 'xwing', 'task': 'hover'}   # node-level parameters outside control.yaml's schemas
 
@@ -31,14 +33,16 @@ def _has_nan(msg) -> bool:
     return False
 
 
-def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None, hooks: dict | None = None,
+def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
                   wall_timer: tuple | None = None) -> int:
-    """Start rclpy, declare parameters, build the unit with build(params, extra_values), wire it, spin.
+    """Start rclpy, declare parameters, build the unit with build(typed params, extra_values), wire
+    it, spin. Every subscription decodes its message into the topic's record (messages.from_msg; one
+    that cannot be decoded goes to unit.on_bad_input) and publishes the records the handler returns
+    as messages (messages.to_msg).
 
-    hooks: {topic: handler(unit, msg) -> list} replacing (or adding) subscriptions: the reference
-    node's data-driven tick on /flap/pose and /flap/imu. wall_timer: (period_s(params), handler(unit,
-    wall_s) -> list) called on a steady (wall) clock, whatever the node's time source: the reference
-    node's bound on how long a tick waits for its pose.
+    wall_timer: (period_s(unit),
+    handler(unit, wall_s) -> list) called on a steady (wall) clock, whatever the node's time source:
+    the reference node's bound on how long a tick waits for its pose.
     """
     ensure_local_dds()
     import rclpy
@@ -67,7 +71,11 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
             node.get_logger().fatal(str(exc))
             return 2
         extras = {n: node.get_parameter(n).value for n in extra}
-        unit = build(params, extras)
+        try:
+            unit = build(build_params(node_name, params), extras)
+        except (ConfigError, ValueError) as exc:       # e.g. an attitude plugin that cannot be loaded
+            node.get_logger().fatal(str(exc))
+            return 2
         bad = sorted(set(unit.inputs()) & set(C.SIM_ONLY_TOPICS))
         if bad:
             raise RuntimeError(f'{node_name} would subscribe to sim-only topics {bad}')
@@ -77,12 +85,9 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
             pubs[topic] = node.create_publisher(_msg_class(t.type), topic, C.topic_qos(t))
         log = node.get_logger()
 
-        from ..messages import Command
-
         def publish(items):
-            for topic, msg in items:
-                if isinstance(msg, Command):
-                    msg = msg.to_msg()
+            for topic, rec in items:
+                msg = M.to_msg(rec)
                 if _has_nan(msg):
                     log.error(f'dropped a non-finite message on {topic} (bug: units must guard)')
                     continue
@@ -94,12 +99,19 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
                         log.info(f'health: {st.message}')
                 pubs[topic].publish(msg)
 
-        handlers = {topic: (lambda m, _h=h: publish(_h(m))) for topic, h in unit.inputs().items()}
-        for topic, hook in (hooks or {}).items():
-            handlers[topic] = (lambda m, _k=hook, _u=unit: publish(_k(_u, m)))
-        bad = sorted(set(handlers) & set(C.SIM_ONLY_TOPICS))
-        if bad:
-            raise RuntimeError(f'{node_name} would subscribe to sim-only topics {bad}')
+        def receiver(topic, handler):
+            decode = M.DECODERS[topic]
+
+            def cb(msg):
+                try:
+                    rec = decode(msg)
+                except ValueError as exc:
+                    publish(unit.on_bad_input(topic, M.stamp_ns(msg.header), str(exc)))
+                    return
+                publish(handler(rec))
+            return cb
+
+        handlers = {topic: receiver(topic, h) for topic, h in unit.inputs().items()}
         for topic, cb in handlers.items():
             t = C.TOPICS_BY_NAME[topic]
             node.create_subscription(_msg_class(t.type), topic, cb, C.topic_qos(t))
@@ -108,7 +120,7 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
 
             from rclpy.clock import Clock, ClockType
             period_of, on_wall = wall_timer
-            node.create_timer(period_of(params), lambda: publish(on_wall(unit, _time.monotonic())),
+            node.create_timer(period_of(unit), lambda: publish(on_wall(unit, _time.monotonic())),
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info(f'{node_name} up: in {sorted(handlers)} out {unit.outputs()}')
         rclpy.spin(node)

@@ -75,8 +75,6 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
 
     def emit(items, t_ns):
         for topic, msg in items:
-            if hasattr(msg, 'to_msg'):       # flap_control's in-process command -> its JointState
-                msg = msg.to_msg()
             replayed.append((t_ns, topic, msg))
 
     with BagWriter(out_dir, name=out_dir.name, overwrite=True) as bag:
@@ -100,7 +98,7 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
                         from geometry_msgs.msg import Twist
                         msg.points[0].velocities = [Twist()]
                         msg.points[0].accelerations = [Twist()]
-                    emit(stack.attitude.inputs()[C.SETPOINT_ATTITUDE.name](msg), t_ns)
+                    emit(stack.deliver(C.SETPOINT_ATTITUDE.name, msg), t_ns)
             else:
                 # the runner's order per physics step: on_imu, on_pose, then on_tick (gated by the stack's
                 # own period; a no-op when the stack ticks on pose). The runner logs the initial state

@@ -118,10 +118,10 @@ class TickRecorder:
         ticked = False
         for topic, msg in out:
             if topic == C.SETPOINT_ATTITUDE.name:
-                self._R_d = M.parse_setpoint(msg)[2]
+                self._R_d = M.setpoint_from_msg(msg).R_d
                 ticked = True
             elif topic == C.SETPOINT_POSITION.name:
-                self._p_d = M.parse_setpoint(msg)[1]
+                self._p_d = M.setpoint_from_msg(msg).p_d
             elif topic == C.TORQUE_COMMAND.name:
                 tau = (msg.vector.x, msg.vector.y, msg.vector.z)
             elif topic == C.ACTUATOR_COMMAND.name:
