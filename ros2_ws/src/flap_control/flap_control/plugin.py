@@ -8,7 +8,7 @@ actuators (allocation, MODEL.md 4.7) and resets the controller when it returns a
 
 Select one by dotted name ('package.module:factory' or 'package.module.factory') in
 config/control.yaml `attitude_node.plugin` (its keyword arguments in `plugin_params`), with
-ControlStack.from_config(attitude_plugin=...), `flap run --attitude-plugin NAME` or, for the node,
+ControlStack.from_config(attitude_plugin=...) or, for attitude_node,
 `-p plugin:=NAME`. The factory is called as factory(**plugin_params).
 """
 from __future__ import annotations
