@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from flap_msgs_py.config import ConfigError
-from flap_sim.drives import CrankKinematics, SlewLimiter
+from flap_sim.drives import crank_step, new_cranks, new_slew, slew_step
 from flap_sim.robot import build_model, load_robot
 
 
@@ -70,28 +70,29 @@ def test_positive_bias_moves_trailing_edges_dorsally(robot):
 
 
 def test_crank_phase_integrates_frequency_with_slew():
-    crank = CrankKinematics(math.pi / 8, math.pi / 8, (0.0, 40.0), 40.0, initial_freq_hz=0.0)
+    cr = new_cranks([math.pi / 8], [math.pi / 8], [(0.0, 40.0)], [40.0], [0.0], [0.0])
     dt = 1e-3
     theta = 0.0
     for k in range(1000):
-        crank.step(20.0, dt)
+        crank_step(cr, 0, 20.0, dt)
         # frequency ramps at 40 Hz/s, never faster
-        assert crank.freq_hz == pytest.approx(min(20.0, 40.0 * (k + 1) * dt))
-        theta = (theta + 2 * math.pi * crank.freq_hz * dt) % (2 * math.pi)
-    assert crank.theta_rad == pytest.approx(theta)
-    assert crank.phi_rad == pytest.approx(math.pi / 8 * math.sin(theta) + math.pi / 8)
-    assert 0.0 <= crank.phi_rad <= math.pi / 4
-    crank.step(100.0, dt)
-    assert crank.freq_hz <= 40.0                     # clamped to the crank's range
+        assert cr.freq.value[0] == pytest.approx(min(20.0, 40.0 * (k + 1) * dt))
+        theta = (theta + 2 * math.pi * cr.freq.value[0] * dt) % (2 * math.pi)
+    assert cr.theta[0] == pytest.approx(theta)
+    assert cr.phi[0] == pytest.approx(math.pi / 8 * math.sin(theta) + math.pi / 8)
+    assert cr.phi_dot[0] == pytest.approx(math.pi / 8 * math.cos(theta) * 2 * math.pi * 20.0)
+    assert 0.0 <= cr.phi[0] <= math.pi / 4
+    crank_step(cr, 0, 100.0, dt)
+    assert cr.freq.value[0] <= 40.0                  # clamped to the crank's range
 
 
 def test_servo_slew_limit_and_range():
-    s = SlewLimiter(0.0, math.pi / 3 / 0.1, -math.pi / 4, math.pi / 4)
+    s = new_slew([0.0], [math.pi / 3 / 0.1], [-math.pi / 4], [math.pi / 4])
     n = 0
-    while s.value < math.pi / 4 - 1e-12:
-        s.step(10.0, 1e-3)
+    while s.value[0] < math.pi / 4 - 1e-12:
+        slew_step(s, 0, 10.0, 1e-3)
         n += 1
-    assert s.value == pytest.approx(math.pi / 4)
+    assert s.value[0] == pytest.approx(math.pi / 4) and s.rate[0] >= 0.0
     assert n == math.ceil((math.pi / 4) / (math.pi / 3 / 0.1 * 1e-3))   # pi/3 per 0.1 s
 
 

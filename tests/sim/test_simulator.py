@@ -9,7 +9,7 @@ from flap_msgs_py.config import ConfigError
 from flap_tools.runner import run_scenario
 from flap_sim.scenario import load_scenario, load_sim_settings
 from flap_sim.sensors import ImuSensor, MocapSensor
-from flap_sim.simulator import END_DURATION, END_GROUND, END_NAN, Simulator
+from flap_sim.simulator import EndReason, Simulator
 
 HOLD = {'name': 'hold', 'duration': 0.2, 'fixed_body': True, 'ground': {'enabled': False},
         'start': {'position': [0.0, 0.0, 1.5]}}
@@ -80,7 +80,7 @@ def test_fixed_body_holds_the_pose_while_flapping():
         sim.step()
         phis.append(sim.stroke_angles()['stroke'])
     st = sim.true_state()
-    assert sim.end_reason == END_DURATION
+    assert sim.end_reason == EndReason.DURATION
     assert np.allclose(st.position_m, [0.0, 0.0, 1.5], atol=1e-6)
     assert np.allclose(st.R, np.eye(3), atol=1e-6)
     assert max(phis) - min(phis) > 0.7                           # the wings did flap (pi/4 peak to peak)
@@ -104,16 +104,16 @@ def test_commands_merge_by_name_reject_unknown_and_nan():
 def test_ground_contact_and_nan_end_the_run_with_a_reason():
     sim = Simulator(scenario='drop_to_ground')
     sim.run(2000)
-    assert sim.end_reason == END_GROUND and 'ground contact' in sim.end_detail
+    assert sim.end_reason == EndReason.GROUND and 'ground contact' in sim.end_detail
     sim = Simulator(scenario=dict(HOLD, fixed_body=False))
     sim.run(3)
-    sim.data.qvel[sim.root_vadr + 2] = float('nan')
+    sim.data.qvel[sim.root.vadr + 2] = float('nan')
     sim.step()
-    assert sim.end_reason == END_NAN and not sim.success
+    assert sim.end_reason == EndReason.NAN and not sim.success
     fast = dict(HOLD, fixed_body=False, start={'position': [0.0, 0.0, 1.5], 'velocity': [0.0, 60.0, 0.0]})
     sim = Simulator(scenario=fast)
     sim.step()
-    assert sim.end_reason == 'runaway' and 'speed' in sim.end_detail
+    assert sim.end_reason == EndReason.RUNAWAY and 'speed' in sim.end_detail
 
 
 def test_bad_scenario_names_the_key():
@@ -227,7 +227,7 @@ def test_compiled_step_equals_the_python_step():
         assert np.array_equal(fast.tail_induced_velocity, ref.tail_induced_velocity)
         assert fast.wake_delay_s == ref.wake_delay_s or (math.isinf(fast.wake_delay_s) and math.isinf(ref.wake_delay_s))
         assert fast.stroke_angles() == ref.stroke_angles() and fast.crank_frequency_hz == ref.crank_frequency_hz
-        assert all(fast.servo_value(s.name) == ref.servo_value(s.name) for s, *_ in fast.servos)
+        assert all(fast.servo_value(s.name) == ref.servo_value(s.name) for s in fast.robot.servos)
     assert fast.servo_value('rudder') != 0.0 and fast.crank_frequency_hz != ref.robot.f_hover_hz
 
 

@@ -8,14 +8,10 @@ classical acceleration of a point p is a + omega_dot x r + omega x v_p + gravity
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
-from llvmlite import ir
-from numba.core import types
-from numba.extending import intrinsic
-
-from .aero.kernel import blade_elements
 
 
 @numba.njit(cache=True, nogil=True)
@@ -167,182 +163,47 @@ def wake_step(u_hist, speed_hist, state, u_i, freq_hz, dt_s, distance_m, capacit
     return delay
 
 
-# ---------------------------------------------------------------- the whole simulator step, compiled
-# MuJoCo's C functions are called from compiled code through their addresses (an integer argument,
-# so the compiled step can be cached: no address is baked into it). mujoco_functions() gives them.
-@intrinsic
-def _mj_call(typingctx, fn, m, d):
-    """fn(m, d) for a C function `void fn(const mjModel*, mjData*)`; fn, m, d: integer addresses."""
-    if not (isinstance(fn, types.Integer) and isinstance(m, types.Integer) and isinstance(d, types.Integer)):
-        return None
-    sig = types.void(fn, m, d)
+class Wake(NamedTuple):
+    """Wake state of the receiving surfaces' groups (one group per distance from the wings, G >= 0).
 
-    def codegen(context, builder, signature, args):
-        vp = ir.IntType(8).as_pointer()
-        fnty = ir.FunctionType(ir.VoidType(), [vp, vp])
-        f = builder.inttoptr(args[0], fnty.as_pointer())
-        builder.call(f, [builder.inttoptr(args[1], vp), builder.inttoptr(args[2], vp)])
-        return context.get_dummy_value()
-    return sig, codegen
-
-
-_MJ_FUNCTIONS = None
-
-
-def mujoco_functions() -> np.ndarray:
-    """int64 addresses of mj_step1, mj_step2, mj_rnePostConstraint in the libmujoco the mujoco module
-    has loaded (dlopen of the same file returns that library, so its warning handler is the one
-    flap_sim installs)."""
-    global _MJ_FUNCTIONS
-    if _MJ_FUNCTIONS is None:
-        import ctypes
-        import glob
-        import os
-
-        import mujoco
-        libs = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), 'libmujoco.so*')))
-        if not libs:
-            raise RuntimeError('flap_sim: libmujoco.so not found next to the mujoco module')
-        lib = ctypes.CDLL(libs[-1])
-        _MJ_FUNCTIONS = np.array([ctypes.cast(getattr(lib, n), ctypes.c_void_p).value
-                                  for n in ('mj_step1', 'mj_step2', 'mj_rnePostConstraint')], dtype=np.int64)
-    return _MJ_FUNCTIONS
+    producers (P,): surfaces whose translational lift makes the induced flow; surface_group (S,):
+    each surface's group (-1: it receives none); induced (3,): u_i produced at the last step
+    (world, m/s); u_hist (G, n, 3), speed_hist (G, n), ring (G, 2) [head, count]: the groups'
+    histories (wake_step); distance (G,) m; delay (G,) s (inf: no induced flow there yet);
+    u (max(G, 1), 3): the delayed induced velocity each group sees now; rho (kg/m^3), s_d (m^2):
+    the induced-flow model's; capacity_s: the history's length; on: producers and groups exist."""
+    producers: np.ndarray
+    surface_group: np.ndarray
+    induced: np.ndarray
+    u_hist: np.ndarray
+    speed_hist: np.ndarray
+    ring: np.ndarray
+    distance: np.ndarray
+    delay: np.ndarray
+    u: np.ndarray
+    rho: float
+    s_d: float
+    capacity_s: float
+    on: bool
 
 
 @numba.njit(cache=True)
-def _slew_step(st, i, target, dt):
-    """drives.SlewLimiter.step on row i of st = [value, max_rate, low, high, rate] (same operations)."""
-    low = st[i, 2]
-    high = st[i, 3]
-    t = low if low > target else target          # min(max(target, low), high) as Python evaluates it
-    t = high if high < t else t
-    delta = t - st[i, 0]
-    if st[i, 1] > 0.0:
-        lim = st[i, 1] * dt
-        if delta > lim:
-            delta = lim
-        elif delta < -lim:
-            delta = -lim
-    st[i, 0] += delta
-    st[i, 4] = delta / dt
-
-
-@numba.njit(cache=True)
-def _crank_step(ck, cf, c, cmd, dt):
-    """drives.CrankKinematics.step on crank c: ck rows [A, mean, theta, phi, phi_dot, phi_ddot],
-    cf rows its frequency limiter (see _slew_step). Same operations in the same order."""
-    _slew_step(cf, c, cmd, dt)
-    two_pi = 2.0 * math.pi
-    ck[c, 2] = (ck[c, 2] + two_pi * cf[c, 0] * dt) % two_pi
-    a = ck[c, 0]
-    s = math.sin(ck[c, 2])
-    co = math.cos(ck[c, 2])
-    ck[c, 3] = a * s + ck[c, 1]
-    w = two_pi * cf[c, 0]
-    ck[c, 4] = a * co * w
-    ck[c, 5] = (-a) * s * w * w + a * co * 2.0 * math.pi * cf[c, 4]
-
-
-@numba.njit(cache=True)
-def _apply_drives(ctrl, qpos_spring, jnt_range, ck, crank_ff, cj_crank, cj_act, cj_sign, cj_off,
-                  sv, sv_act, sv_pos, sv_ff, sv_last, h_servo, h_sign, h_stop, h_qadr, h_jnt):
-    """Simulator._apply_drives on the drive arrays."""
-    for k in range(cj_crank.shape[0]):
-        c = cj_crank[k]
-        target = ck[c, 3] + crank_ff[c] * ck[c, 4]
-        ctrl[cj_act[k]] = cj_sign[k] * target + cj_off[k]
-    for i in range(sv.shape[0]):
-        if sv_act[i] >= 0:
-            ctrl[sv_act[i]] = sv[i, 0] + sv_ff[i] * sv[i, 4] if sv_pos[i] else sv[i, 0]
-    for i in range(sv.shape[0]):
-        v = sv[i, 0]
-        if v != sv_last[i]:                 # move springs and stoppers only when the bias moved
-            sv_last[i] = v
-            for k in range(h_servo.shape[0]):
-                if h_servo[k] == i:
-                    b = h_sign[k] * v
-                    qpos_spring[h_qadr[k]] = b
-                    jnt_range[h_jnt[k], 0] = b - h_stop[k]
-                    jnt_range[h_jnt[k], 1] = b + h_stop[k]
-
-
-@numba.njit(cache=True)
-def simulator_step(fns, m_addr, d_addr, n_sub, strip_from, sub_dt, mj, kin_out, acc_out, ctrl, qacc, xfrc,
-                   qpos_spring, jnt_range, wind, wake_of_surface, wake_u, flow_out, wrench_bodies, k_tot, k_strip,
-                   drives, wake, dt):
-    """One simulator step of `n_sub` MuJoCo substeps, the operations of Simulator._step_python in
-    its order: per substep the drives' controls, mj_step1, surface kinematics, free flow, the
-    blade-element kernel (k_strip's per-strip outputs from substep strip_from on, else k_tot's
-    totals), the wrenches, mj_step2, the drives' advance, the cranks' prescribed accelerations,
-    mj_rnePostConstraint and the accelerations' kinematics; then the wake update.
-
-    fns: mujoco_functions(); mj: the MuJoCo views of surface_kinematics (xmat .. gravity); kin_out /
-    acc_out: its outputs (origin, R, v, omega, acc, omega_dot, com, v_com, point) for the aero input
-    and for the accelerations; k_tot / k_strip: the kernel's arguments (AeroSystem.kernel_call);
-    drives: (crank state ck, crank frequency limiters cf, crank commands, crank ff, crank joints'
-    crank / actuator / dof / sign / offset, servo limiters, commands, actuator, position flag, ff,
-    last bias, hinges' servo / sign / stop / qpos address / joint id); wake: (producers, rho, S_d,
-    induced out (3,), ring buffers (G, n, 3), speeds (G, n), states (G, 2), distances (G,),
-    capacity s, delays out (G,), wake on (bool)). Returns 1 when the kernel of the last substep
-    was the per-strip one."""
-    (xmat, xipos, cvel, cacc, subtree_com, site_xpos, rootid, surf_body, surf_site, gravity) = mj
-    (ko, kR, kv, kw, ka, kwd, kc, kvc, kp) = kin_out
-    (ao, aR, av, aw, aa, awd, ac, avc, ap) = acc_out
-    (ck, cf, c_cmd, c_ff, cj_crank, cj_act, cj_vadr, cj_sign, cj_off,
-     sv, s_cmd, sv_act, sv_pos, sv_ff, sv_last, h_servo, h_sign, h_stop, h_qadr, h_jnt) = drives
-    last_strip = 0
-    for i in range(n_sub):
-        _apply_drives(ctrl, qpos_spring, jnt_range, ck, c_ff, cj_crank, cj_act, cj_sign, cj_off,
-                      sv, sv_act, sv_pos, sv_ff, sv_last, h_servo, h_sign, h_stop, h_qadr, h_jnt)
-        _mj_call(fns[0], m_addr, d_addr)
-        surface_kinematics(xmat, xipos, cvel, cacc, subtree_com, site_xpos, rootid, surf_body, surf_site, gravity,
-                           ko, kR, kv, kw, ka, kwd, kc, kvc, kp, False)
-        free_flow(wind, wake_of_surface, wake_u, flow_out)
-        if i >= strip_from:
-            blade_elements(k_strip[0], k_strip[1], k_strip[2], k_strip[3], k_strip[4], k_strip[5], k_strip[6],
-                           k_strip[7], k_strip[8], k_strip[9])
-            apply_surface_wrenches(k_strip[9][:, :, 0:3], k_strip[9][:, :, 6:9], surf_body, wrench_bodies, xfrc)
-            last_strip = 1
-        else:
-            blade_elements(k_tot[0], k_tot[1], k_tot[2], k_tot[3], k_tot[4], k_tot[5], k_tot[6], k_tot[7],
-                           k_tot[8], k_tot[9])
-            apply_surface_wrenches(k_tot[9][:, :, 0:3], k_tot[9][:, :, 6:9], surf_body, wrench_bodies, xfrc)
-            last_strip = 0
-        _mj_call(fns[1], m_addr, d_addr)
-        # Simulator._advance_drives
-        for c in range(ck.shape[0]):
-            _crank_step(ck, cf, c, c_cmd[c], sub_dt)
-        for s in range(sv.shape[0]):
-            target = s_cmd[s]
-            lo = sv[s, 2]
-            hi = sv[s, 3]
-            t = lo if lo > target else target
-            t = hi if hi < t else t
-            if sv[s, 4] != 0.0 or sv[s, 0] != t:    # a servo at rest on its target stays there
-                _slew_step(sv, s, target, sub_dt)
-        # Simulator._accelerations
-        for k in range(cj_crank.shape[0]):
-            qacc[cj_vadr[k]] = cj_sign[k] * ck[cj_crank[k], 5]
-        _mj_call(fns[2], m_addr, d_addr)
-        surface_kinematics(xmat, xipos, cvel, cacc, subtree_com, site_xpos, rootid, surf_body, surf_site, gravity,
-                           ao, aR, av, aw, ka, kwd, ac, avc, ap, True)
-    # Simulator._update_wake
-    (producers, rho, s_d, induced, u_hist, speed_hist, states, distances, capacity, delays, wake_on) = wake
-    if wake_on:
-        out_surf = k_strip[9] if last_strip else k_tot[9]
-        p0 = producers[0]
-        lx = out_surf[0, p0, 10]; ly = out_surf[0, p0, 11]; lz = out_surf[0, p0, 12]
-        for k in range(1, producers.shape[0]):
-            p = producers[k]
-            lx += out_surf[0, p, 10]; ly += out_surf[0, p, 11]; lz += out_surf[0, p, 12]
-        lift = np.empty(3)
-        lift[0] = lx; lift[1] = ly; lift[2] = lz
-        induced_velocity(lift, rho, s_d, induced)
-        f = cf[0, 0] if cf.shape[0] > 0 else 0.0
-        for g in range(distances.shape[0]):
-            delays[g] = wake_step(u_hist[g], speed_hist[g], states[g], induced, f, dt, distances[g], capacity,
-                                  wake_u[g])
-    return last_strip
+def update_wake(wake, lift, freq_hz, dt):
+    """Once per simulator step: the producers' translational lift (lift (S, 3), world, N) -> the
+    induced velocity -> every group's history and delayed velocity (flap_sim.aero.WakeDelay)."""
+    if not wake.on:
+        return
+    p0 = wake.producers[0]
+    lx = lift[p0, 0]; ly = lift[p0, 1]; lz = lift[p0, 2]
+    for k in range(1, wake.producers.shape[0]):
+        p = wake.producers[k]
+        lx += lift[p, 0]; ly += lift[p, 1]; lz += lift[p, 2]
+    total = np.empty(3)
+    total[0] = lx; total[1] = ly; total[2] = lz
+    induced_velocity(total, wake.rho, wake.s_d, wake.induced)
+    for g in range(wake.distance.shape[0]):
+        wake.delay[g] = wake_step(wake.u_hist[g], wake.speed_hist[g], wake.ring[g], wake.induced, freq_hz, dt,
+                                  wake.distance[g], wake.capacity_s, wake.u[g])
 
 
 @numba.njit(cache=True)

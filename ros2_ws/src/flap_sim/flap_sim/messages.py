@@ -141,15 +141,16 @@ class SimOutputs:
         names, q, v = self.sim.joint_positions()
         if raw:
             if self._js_names is None:
-                self._js_names = tuple(names) + tuple(c.name for (c, *_r) in self.sim.cranks)
-            cr = [kin for (_c, kin, *_r) in self.sim.cranks]
-            return cdr.joint_state(t_ns, '', self._js_names, q.tolist() + [k.phi_rad for k in cr],
-                                   v.tolist() + [k.phi_dot_rad_s for k in cr])
+                self._js_names = tuple(names) + tuple(c.name for c in self.sim.robot.cranks)
+            cr = self.sim.drives.cranks
+            return cdr.joint_state(t_ns, '', self._js_names, q.tolist() + cr.phi.tolist(),
+                                   v.tolist() + cr.phi_dot.tolist())
         msg = JointState()
         msg.header.stamp = ns_to_stamp(t_ns)
-        msg.name = list(names) + [c.name for (c, *_r) in self.sim.cranks]
-        msg.position = [float(x) for x in q] + [float(kin.phi_rad) for (_c, kin, *_r) in self.sim.cranks]
-        msg.velocity = [float(x) for x in v] + [float(kin.phi_dot_rad_s) for (_c, kin, *_r) in self.sim.cranks]
+        cr = self.sim.drives.cranks
+        msg.name = list(names) + [c.name for c in self.sim.robot.cranks]
+        msg.position = [float(x) for x in q] + cr.phi.tolist()
+        msg.velocity = [float(x) for x in v] + cr.phi_dot.tolist()
         return msg
 
     def wrenches(self, t_ns: int, raw: bool = False) -> list:
@@ -163,10 +164,10 @@ class SimOutputs:
         d = sim.data
         out = []
         F = res.force_total[0]
-        root = sim.root_body
+        root = sim.root.body
         R_root = d.xmat[root].reshape(3, 3)
         com = d.xipos[root]
-        origin = sim._k['origin'][0]
+        origin = sim.kinematics.origin[0]
         Ftot = F.sum(axis=0)
         Mtot = (res.moment_origin[0] + np.cross(origin - com, F)).sum(axis=0)
         msg = WrenchStamped()
@@ -176,7 +177,7 @@ class SimOutputs:
         msg.wrench.torque = np_to_vector3(R_root.T @ Mtot)
         out.append((contract.AERO_WRENCH.name, msg))
         for s, name in enumerate(sim.surface_names):
-            Rb = sim._k['R'][0, s]
+            Rb = sim.kinematics.R[0, s]
             w = WrenchStamped()
             w.header.stamp = msg.header.stamp
             w.header.frame_id = sim.robot.surfaces[s].body
@@ -190,10 +191,10 @@ class SimOutputs:
         res, d = sim.aero, sim.data
         F = res.force_total[0]
         M0 = res.moment_origin[0]
-        root = sim.root_body
+        root = sim.root.body
         R_root = d.xmat[root].reshape(3, 3)
-        origin = sim._k['origin'][0]
-        Rs = sim._k['R'][0]
+        origin = sim.kinematics.origin[0]
+        Rs = sim.kinematics.R[0]
         S = F.shape[0]
         if self._wrench_buf is None or self._wrench_buf[0].shape[0] != S:
             self._wrench_buf = (np.empty((S, 3)), np.empty((S, 3)), np.empty(6))
@@ -295,7 +296,7 @@ class SimOutputs:
         """nav_msgs/Odometry: pose in world; twist in the body frame (child_frame_id), as the standard says."""
         if raw:
             sim = self.sim
-            d, qa, va = sim.data, sim.root_qadr, sim.root_vadr
+            d, qa, va = sim.data, sim.root.qadr, sim.root.vadr
             q = d.qpos[qa + 3:qa + 7]
             sgn = 1.0 if q[0] >= 0 else -1.0
             R = np.zeros(9)
@@ -329,7 +330,7 @@ class SimOutputs:
             st.level = DiagnosticStatus.OK
             st.message = 'running'
         vals = {'scenario': sim.scenario.name, 'time_s': f'{sim.time_s:.3f}', 'seed': str(sim.seed),
-                'end_reason': sim.end_reason or '', 'flap_frequency_hz': f'{sim.crank_frequency_hz:.3f}',
+                'end_reason': sim.end_reason.value if sim.end_reason else '', 'flap_frequency_hz': f'{sim.crank_frequency_hz:.3f}',
                 'wake_delay_s': f'{sim.wake_delay_s:.4f}'}
         vals.update({f'command.{k}': f'{v:.6g}' for k, v in sim.commands.items()})
         st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]

@@ -143,7 +143,7 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
             writer.close()
         if bar is not None:
             bar.close()
-    return RunResult(Path(out_dir) if out_dir is not None else None, sim.end_reason or '', sim.end_detail,
+    return RunResult(Path(out_dir) if out_dir is not None else None, sim.end_reason.value if sim.end_reason else '', sim.end_detail,
                      sim.success, sim.time_s, wall, sim.step_count, n_msgs, counts, rejected_total)
 
 

@@ -172,7 +172,7 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
     cranks = [c.name for c in robot.cranks]
     hinges = [(h.joint, int(m.jnt_qposadr[m.joint(h.joint).id])) for h in robot.passive_hinges]
     tails = [i for i, s in enumerate(robot.surfaces) if s.receives]
-    root = sim.root_body
+    root = sim.root.body
     t = np.empty(n_avg)
     stroke = np.empty((len(cranks), n_avg))
     pitch = np.empty((len(hinges), n_avg))
@@ -196,7 +196,7 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
             stroke[i, k] = phis[c]
         for i, (j, qa) in enumerate(hinges):
             pitch[i, k] = d.qpos[qa] - m.qpos_spring[qa]
-        mujoco.mju_quat2Mat(R, d.qpos[sim.root_qadr + 3:sim.root_qadr + 7])
+        mujoco.mju_quat2Mat(R, d.qpos[sim.root.qadr + 3:sim.root.qadr + 7])
         Rb = R.reshape(3, 3)
         com = d.subtree_com[root]
         f_s = res.force_total[0]                       # (S, 3) world
@@ -207,7 +207,7 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
         induced[k] = sim.induced_velocity
         dl = sim.wake_delay_s
         delay[k] = dl if (tails and math.isfinite(dl)) else math.nan
-        jq[:, k] = d.qpos[sim._joint_qadr]
+        jq[:, k] = d.qpos[sim.root.joint_qadr]
         if comp and res.lift is not None:
             for name, terms in COMPONENTS.items():
                 comp[name][k] = Rb.T @ sum(getattr(res, a)[0].sum(axis=0) for a in terms)

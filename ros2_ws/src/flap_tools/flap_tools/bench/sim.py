@@ -260,7 +260,7 @@ def sim_main(argv: list[str] | None = None) -> int:
         # the blade-element kernel alone, as the simulator calls it (totals only)
         sim = Simulator(scenario=sc)
         sim.run(5)
-        kargs, _res = sim.aero_system.kernel_call(sim._kin, per_strip=False)
+        kargs, _res = sim.aero_system.kernel_call(sim.kinematics, per_strip=False)
         reps = max(200, sim.n_steps // 2) * sim.substeps
         _kernel_loop(1, kargs)
         t0 = time.perf_counter()
