@@ -32,3 +32,7 @@ sim:
   # /flap/aero/markers: false = one arrow per surface (at its force-weighted centre of pressure),
   # true = one segment per strip (400 points per message: slow in Python, ~2 ms each).
   marker_per_strip: false
+  # sim_node: a graph's wait_for_subscribers wait on /flap/sim/status is there for the recorder; while
+  # no node named 'recorder' is in the graph, it ends after this long.
+  node:
+    status_wait: 1 s

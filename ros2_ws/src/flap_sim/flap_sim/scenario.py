@@ -34,6 +34,10 @@ SIM_SCHEMA = {
     'fixed_body_armature': Field(float, range=(0.0, None)),
     'marker_scale': Field(float, range=(0.0, None), doc='m of arrow per N'),
     'marker_per_strip': Field(bool, default=False, doc='one segment per strip instead of one arrow per surface'),
+    'node': {
+        'status_wait': Field(float, unit='s', range=(0.0, None), default=1.0,
+                             doc="sim_node: the longest wait for a /flap/sim/status subscriber while no recorder is in the graph"),
+    },
 }
 _STEP = {'t': Field(float, unit='s', range=(0.0, None)), 'values': Field(dict, item=Field(float))}
 SCENARIO_SCHEMA = {
