@@ -4,9 +4,11 @@ our padding is zero)."""
 import numpy as np
 import pytest
 
+from flap_msgs_py.cdr import encoders as cdr
 from flap_msgs_py.cdr.size import cdr_size
 from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp, np_to_vector3, quat_to_rot
-from flap_msgs_py.cdr.size import encoders as cdr
+
+
 class _Same:
     def __init__(self, msg):
         self.msg = msg
