@@ -199,8 +199,19 @@ def test_flap_run_cli_exit_codes_and_no_silent_overwrite(tmp_path, capsys):
     assert main(['no_such_scenario']) == 2
 
 
+def _arrays(record, prefix=''):
+    """{field path: bytes} of every array in a (nested) NamedTuple of the simulator's state."""
+    out = {}
+    for name, v in record._asdict().items():
+        if hasattr(v, '_asdict'):
+            out.update(_arrays(v, prefix + name + '.'))
+        else:
+            out[prefix + name] = np.asarray(v).tobytes()
+    return out
+
+
 def test_compiled_step_equals_the_python_step():
-    """The compiled step (kinematics.simulator_step, MuJoCo called from it) does the Python step's
+    """The compiled step (step.simulator_step, MuJoCo called from it) does the reference step's
     operations in its order: the same state bit for bit, with slewing servos, a frequency step,
     gusty wind and per-strip outputs on some steps."""
     sc = {'name': 'cmp', 'duration': 0.2, 'ground': {'enabled': False}, 'start': {'position': [0.0, 0.0, 1.5]},
@@ -211,7 +222,7 @@ def test_compiled_step_equals_the_python_step():
     fast, ref = sims
     assert not fast.wind_model.steady
     assert fast._compiled is not None
-    ref._compiled = None                       # the Python step
+    ref._compiled = None                       # the reference step
     for k in range(150):
         for s in sims:
             s.want_strips(k % 7 == 0)
@@ -228,6 +239,7 @@ def test_compiled_step_equals_the_python_step():
         assert fast.wake_delay_s == ref.wake_delay_s or (math.isinf(fast.wake_delay_s) and math.isinf(ref.wake_delay_s))
         assert fast.stroke_angles() == ref.stroke_angles() and fast.crank_frequency_hz == ref.crank_frequency_hz
         assert all(fast.servo_value(s.name) == ref.servo_value(s.name) for s in fast.robot.servos)
+        assert _arrays(fast.drives) == _arrays(ref.drives) and _arrays(fast.wake) == _arrays(ref.wake)
     assert fast.servo_value('rudder') != 0.0 and fast.crank_frequency_hz != ref.robot.f_hover_hz
 
 
