@@ -18,7 +18,7 @@ from bridge_pty import PtyPort
 
 pytestmark = pytest.mark.ros
 
-CMD = {'wing_bias_left': 0.1, 'wing_bias_right': -0.2, 'rudder': 0.3, 'flap_frequency': 19.0}
+CMD = {'wing_bias_left': 0.1, 'wing_bias_right': -0.2, 'rudder': 0.3, 'flap_frequency': 15.0}
 
 
 def arm_until_ok(node, client, spin_until, timeout_s=10.0):
@@ -138,7 +138,7 @@ def test_bridge_node_end_to_end(tmp_path):
               f'p99 {1e3 * np.percentile(gaps, 99):.1f} ms; gaps > 30 ms (t, ms, frames in the next read): {big}')
         tx_gaps = [b for b in big if b[1] >= 70 and b[2] < 3]
         assert not tx_gaps, tx_gaps
-        assert kv['state'] == 'failsafe' and 'stale pose' in kv['reason']
+        assert kv['state'] == 'failsafe' and 'stale mocap pose' in kv['reason']
         assert abs(float(kv['tx_rate_hz']) - 50.0) < 5 and kv['tx_late_ticks'] == '0' and kv['connected'] == 'True'
         assert float(kv['tx_max_gap_s']) < 0.070
         assert kv['tx_realtime'].startswith(('SCHED_FIFO', 'not permitted'))   # config: realtime_priority 10
@@ -202,7 +202,7 @@ def test_bridge_node_qualisys_source(tmp_path):
         poses = []
         node.create_subscription(PoseStamped, POSE.name, lambda m: poses.append(m), topic_qos(POSE))
         cmd_pub = node.create_publisher(JointState, ACTUATOR_COMMAND.name, topic_qos(ACTUATOR_COMMAND))
-        node.create_timer(0.01, lambda: cmd_pub.publish(make_joint_state(0, CMD)))
+        node.create_timer(0.01, lambda: cmd_pub.publish(make_joint_state(time.time_ns(), CMD)))   # stamps advance
         arm = node.create_client(SetBool, BRIDGE_ARM.name)
 
         def spin_until(pred, timeout_s, what):

@@ -24,6 +24,9 @@ SUBCOMMANDS = {
     'bench': ('flap_tools.cli:bench', 'benchmarks: aero, sim, control, ros, sweep, bag'),
     'demo': ('flap_tools.demo:main', 'the main job of `make demo`'),
     'warmup': ('flap_tools.warmup:main', 'compile the numba kernels once (make does it when it sets up .venv)'),
+    'arm': ('flap_bridge.operator_cli:arm_main', 'arm the real-robot bridge (refused unless every input is fresh)'),
+    'disarm': ('flap_bridge.operator_cli:disarm_main', 'disarm the bridge: motor stop, servos neutral'),
+    'status': ('flap_bridge.operator_cli:status_main', "the bridge's status: state, reason, rates, link"),
     'bag': ('flap_msgs_py.bag:main', 'bag info PATH / bag recover PATH (a killed recording -> complete bag)'),
 }
 
