@@ -1,7 +1,7 @@
 # The real robot: bridge_node (mocap in, RC frames out over the serial TX module, failsafes) and the
 # same control nodes as closed_loop.yaml (+ the recorder with `flap launch ... --record`); no
 # simulator, wall time (use_sim_time false: the bridge never arms on sim time on a real port).
-# The bridge starts disarmed: arm with `flap arm` once `flap preflight` / `flap status` say go.
+# The bridge starts disarmed: arm with `flap arm` once `flap status` says `ready yes`.
 # Stopping the launcher (Ctrl-C) stops the bridge last, so its failsafe frames go out after the
 # controllers have stopped.
 #   flap launch flight port:=/dev/ttyUSB0 protocol:=multiprotocol --record runs/flight1

@@ -23,8 +23,8 @@ graph:
     # Paced (default): sim_node in lockstep on the RC receiver, which lets the simulated world step past
     # tick t once the controllers have commanded tick t - 10 ms (rc_receiver_node pace_*), so the
     # world waits for their compute on a loaded machine instead of racing it. The link (bridge TX at
-    # 50 Hz wall time, the receiver's 70 ms signal loss, the decoding) is unchanged. Unpaced, as
-    # before: pacing:=realtime pace_period_s:=0.0.
+    # 50 Hz wall time, the receiver's 70 ms signal loss, the decoding) is as on hardware. Unpaced:
+    # pacing:=realtime pace_period_s:=0.0.
     pacing: lockstep
     pace_period_s: 0.01         # s, 0 = the receiver publishes each frame as it comes (realtime pacing)
     task: hover                 # config/tasks.yaml
