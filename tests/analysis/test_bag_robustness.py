@@ -16,7 +16,7 @@ from flap_msgs_py.bag import BagError, open_bag
 
 
 def analyze_cli(path, *extra):
-    return subprocess.run([sys.executable, '-m', 'flap_msgs_py', 'analyze', str(path), '--no-plots', *extra],
+    return subprocess.run([sys.executable, '-m', 'flap_tools', 'analyze', str(path), '--no-plots', *extra],
                           capture_output=True, text=True, timeout=120)
 
 

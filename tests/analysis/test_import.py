@@ -82,7 +82,7 @@ def test_bad_mat_files_give_clear_errors(tmp_path, flight_logs):
     savemat(tmp_path / 'missing.mat', {k: v for k, v in m.items() if not k.startswith('__')})
     with pytest.raises(FlightLogError, match="missing field.*record_p"):
         load_flight_mat(tmp_path / 'missing.mat')
-    r = subprocess.run([sys.executable, '-m', 'flap_msgs_py', 'import', str(bad), '--out', str(tmp_path / 'o')],
+    r = subprocess.run([sys.executable, '-m', 'flap_tools', 'import', str(bad), '--out', str(tmp_path / 'o')],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and 'not a MATLAB .mat file' in r.stderr
 
@@ -91,7 +91,7 @@ def test_bad_mat_files_give_clear_errors(tmp_path, flight_logs):
 def test_all_three_flights_import_and_analyse(flight_logs, tmp_path):
     for log in flight_logs:
         out = tmp_path / log.stem
-        r = subprocess.run([sys.executable, '-m', 'flap_msgs_py', 'import', str(log), '--out', str(out)],
+        r = subprocess.run([sys.executable, '-m', 'flap_tools', 'import', str(log), '--out', str(out)],
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stderr
         assert 'airborne segments' in r.stdout

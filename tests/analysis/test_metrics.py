@@ -151,7 +151,7 @@ def test_synthetic_bag_automatic_window_starts_after_the_transient(synthetic_bag
 def test_analyze_cli_json_and_report(synthetic_bag, tmp_path):
     out = tmp_path / 'ana'
     js = tmp_path / 'm.json'
-    r = subprocess.run([sys.executable, '-m', 'flap_msgs_py', 'analyze', str(synthetic_bag), '--window', '3,9',
+    r = subprocess.run([sys.executable, '-m', 'flap_tools', 'analyze', str(synthetic_bag), '--window', '3,9',
                         '--json', str(js), '--out', str(out)], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert 'Psi MAX' in r.stdout and '[3.000, 9.000]' in r.stdout
@@ -173,7 +173,7 @@ def test_analyze_cli_json_and_report(synthetic_bag, tmp_path):
 
 
 def test_analyze_cli_rejects_a_bad_window(synthetic_bag):
-    r = subprocess.run([sys.executable, '-m', 'flap_msgs_py', 'analyze', str(synthetic_bag), '--window', '5,2',
+    r = subprocess.run([sys.executable, '-m', 'flap_tools', 'analyze', str(synthetic_bag), '--window', '5,2',
                         '--no-plots'], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert 'T1 must be after T0' in r.stderr

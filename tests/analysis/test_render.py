@@ -13,7 +13,7 @@ from PIL import Image
 
 def render(bag, out, *extra):
     env = dict(os.environ, MUJOCO_GL=os.environ.get('MUJOCO_GL', 'osmesa'))
-    return subprocess.run([sys.executable, '-m', 'flap_msgs_py', 'render', str(bag), '--out', str(out), *extra],
+    return subprocess.run([sys.executable, '-m', 'flap_tools', 'render', str(bag), '--out', str(out), *extra],
                           capture_output=True, text=True, timeout=240, env=env)
 
 

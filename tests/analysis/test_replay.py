@@ -36,7 +36,7 @@ def test_replaying_a_runner_log_reproduces_its_commands_exactly(runner_bag, tmp_
     res = run_replay(runner_bag, 'tau3', tmp_path / 'rep', mode='stack', task='a')
     assert res['identical'] is True
     # the CLI takes the task and controllers from the scenario the runner ran
-    r = subprocess.run([sys.executable, '-m', 'flap_msgs_py', 'replay', str(runner_bag), '--scenario', SCENARIO,
+    r = subprocess.run([sys.executable, '-m', 'flap_tools', 'replay', str(runner_bag), '--scenario', SCENARIO,
                         '--out', str(tmp_path / 'cli')], capture_output=True, text=True, timeout=180)
     assert r.returncode == 0, r.stderr
     assert 'identical overall: True' in r.stdout
@@ -66,7 +66,7 @@ def test_replay_with_another_controller_differs_and_is_reported(runner_bag, tmp_
 @pytest.mark.slow
 def test_real_flight_replays_through_tau3_and_tau1(imported_tau3, tmp_path):
     for ctl in ('tau3', 'tau1'):
-        r = subprocess.run([sys.executable, '-m', 'flap_msgs_py', 'replay', str(imported_tau3), '--controller', ctl,
+        r = subprocess.run([sys.executable, '-m', 'flap_tools', 'replay', str(imported_tau3), '--controller', ctl,
                             '--out', str(tmp_path / ctl)], capture_output=True, text=True, timeout=180)
         assert r.returncode == 0, r.stderr
         res = json.loads((tmp_path / ctl / 'replay.json').read_text())

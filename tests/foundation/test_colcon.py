@@ -26,7 +26,7 @@ def install(tmp_path_factory):
          '--build-base', str(base / 'build'), '--install-base', str(base / 'install')],
         cwd=base, capture_output=True, text=True, timeout=280)
     assert result.returncode == 0, result.stdout + result.stderr
-    assert 'Summary: 4 packages finished' in result.stdout, result.stdout
+    assert f'Summary: {len(PACKAGES)} packages finished' in result.stdout, result.stdout
     return base / 'install'
 
 

@@ -27,10 +27,10 @@ STARTED = re.compile(r'\[flap launch\] started (\S+) \(pid (\d+)\)')
 
 
 class Launch:
-    """`python -m flap_msgs_py launch ...` in its own session, its output collected line by line."""
+    """`python -m flap_tools launch ...` in its own session, its output collected line by line."""
 
     def __init__(self, args, cwd):
-        self.proc = subprocess.Popen([sys.executable, '-m', 'flap_msgs_py', 'launch', *map(str, args)],
+        self.proc = subprocess.Popen([sys.executable, '-m', 'flap_tools', 'launch', *map(str, args)],
                                      cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      start_new_session=True)
         self.lines: list[str] = []

@@ -25,7 +25,7 @@ def flap_executable() -> list[str]:
     exe = Path(sys.prefix) / 'bin' / 'flap'
     if exe.exists():
         return [str(exe)]
-    return [sys.executable, '-m', 'flap_msgs_py']
+    return [sys.executable, '-m', 'flap_tools']
 
 
 def launch_command(scenario: str, out_dir: str | os.PathLike, task: str, attitude_controller: str = 'tau3',
