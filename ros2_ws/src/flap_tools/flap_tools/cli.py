@@ -23,7 +23,7 @@ SUBCOMMANDS = {
     'sweep': ('flap_tools.sweep.cli:main', 'parameter sweeps and Monte Carlo (local pool, Dask)'),
     'bench': ('flap_tools.cli:bench', 'benchmarks: aero, sim, control, ros, sweep, bag'),
     'demo': ('flap_tools.demo:main', 'the main job of `make demo`'),
-    'bag': ('flap_msgs_py.bag:main', 'bag info PATH / bag recover PATH (a killed recording -> complete bag)'),
+    'bag': ('flap_msgs_py.bag.cli:main', 'bag info PATH / bag recover PATH (a killed recording -> complete bag)'),
 }
 
 BENCHES = {
