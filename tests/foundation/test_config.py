@@ -1,7 +1,7 @@
 """The config loader rejects bad input with a message naming the file, the key and the fix."""
 import pytest
 
-from flap_msgs_py.config import ConfigError, Field, load_config
+from flap_msgs_py.config import CONFIG_DIR_VAR, ConfigError, Field, config_path, load_config
 
 SCHEMA = {
     'mass_kg': Field(float, unit='kg', range=(0.0, 1.0)),
@@ -71,3 +71,28 @@ def test_bad_choice(tmp_path):
     p = write(tmp_path, 'mass_kg: 0.02\nstrips: 40\nwing: {span: 0.1, stroke_amplitude: 0.7}\ncoefficients: x\n')
     with pytest.raises(ConfigError, match=r"expected one of \['lee2016', 'dickinson1999'\]"):
         load_config(p, SCHEMA)
+
+
+def test_config_path_finds_by_path_name_and_folder(tmp_path, monkeypatch):
+    cfg = tmp_path / 'config'
+    (cfg / 'scenarios').mkdir(parents=True)
+    (cfg / 'sim.yaml').write_text('sim: {}\n')
+    (cfg / 'scenarios' / 'hover.yaml').write_text('scenario: {}\n')
+    monkeypatch.setenv(CONFIG_DIR_VAR, str(cfg))
+    monkeypatch.chdir(tmp_path)
+    assert config_path('sim.yaml') == cfg / 'sim.yaml'
+    assert config_path('hover', 'scenarios') == cfg / 'scenarios' / 'hover.yaml'
+    assert config_path('hover.yaml', 'scenarios') == cfg / 'scenarios' / 'hover.yaml'
+    assert config_path(cfg / 'sim.yaml') == cfg / 'sim.yaml'
+
+
+def test_config_path_of_a_missing_file_names_it_and_the_fix(tmp_path, monkeypatch):
+    cfg = tmp_path / 'config'
+    (cfg / 'scenarios').mkdir(parents=True)
+    (cfg / 'scenarios' / 'hover.yaml').write_text('scenario: {}\n')
+    monkeypatch.setenv(CONFIG_DIR_VAR, str(cfg))
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError, match=r"nosuch.yaml: config file not found \(looked at .*config/nosuch.yaml\)\. Fix"):
+        config_path('nosuch.yaml')
+    with pytest.raises(ConfigError, match=r"scenarios/hoverr.yaml\).*Fix.*one of \['hover'\]"):
+        config_path('hoverr', 'scenarios')

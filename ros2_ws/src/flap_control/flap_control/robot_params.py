@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from flap_msgs_py.config import ConfigError, Field, config_dir, config_path, load_config, read_yaml
+from flap_msgs_py.config import ConfigError, Field, load_config, robot_file
 
 _ANY = Field(object)
 ROBOT_PARAMS_SCHEMA = {
@@ -37,25 +37,6 @@ class RobotParams:
     f_max_hz: float
 
 
-def robot_config_path(robot: str | Path | None) -> Path:
-    """Same lookup as the simulator's: None/''/'default' -> config/robot.yaml; a YAML path;
-    config/robots/<name>.yaml; else config/robot.yaml when its robot.name is `robot`."""
-    if robot is None or str(robot) in ('', 'default'):
-        return config_path('robot.yaml')
-    p = Path(str(robot))
-    if p.suffix in ('.yaml', '.yml') or p.exists():
-        return config_path(str(p))
-    named = config_dir() / 'robots' / f'{robot}.yaml'
-    if named.is_file():
-        return named
-    default = config_path('robot.yaml')
-    data = read_yaml(default) or {}
-    if isinstance(data, dict) and (data.get('robot') or {}).get('name') == str(robot):
-        return default
-    raise ConfigError(f'robot {robot!r}: no such robot. Fix: give a YAML path, the default robot\'s name '
-                      f'or one of {sorted(f.stem for f in (config_dir() / "robots").glob("*.yaml"))}')
-
-
 def load_robot_params(robot: str | Path | RobotParams | None = None) -> RobotParams:
     """RobotParams of a robot config (name or path); a RobotParams passes through."""
     if isinstance(robot, RobotParams):
@@ -64,7 +45,7 @@ def load_robot_params(robot: str | Path | RobotParams | None = None) -> RobotPar
     if hasattr(robot, 'source') and hasattr(robot, 'total_mass_kg'):     # flap_sim RobotDescription
         mass_override = float(robot.total_mass_kg() if callable(robot.total_mass_kg) else robot.total_mass_kg)
         robot = robot.source
-    path = robot_config_path(robot)
+    path = robot_file(robot)
     schema = dict(ROBOT_PARAMS_SCHEMA)
     if mass_override is not None:
         schema['multibody'] = _ANY

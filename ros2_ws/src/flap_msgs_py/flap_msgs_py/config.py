@@ -10,7 +10,8 @@ what was expected and how to fix it.
     cfg = load_config('config/robot.yaml', ROBOT, section='robot')
 
 Config files live in the repository's `config/` folder (or $FLAP_CONFIG_DIR, or share/<pkg>/config of
-an installed package); `config_path('robot.yaml')` finds one.
+an installed package); `config_path('robot.yaml')` finds one (or says where it looked),
+`config_path('hover', 'scenarios')` a named one in a subfolder.
 """
 from __future__ import annotations
 
@@ -263,9 +264,52 @@ def config_dir() -> Path:
         return Path(sys.prefix) / 'share' / 'flap_msgs_py' / 'config'
 
 
-def config_path(name: str) -> Path:
-    """Path of a config file by name relative to config_dir() (an absolute or existing path is kept)."""
+YAML_SUFFIXES = ('.yaml', '.yml')
+
+
+def config_path(name: str | os.PathLike, folder: str | None = None) -> Path:
+    """The config file `name`, which must exist: the project's one config-file lookup.
+
+    An absolute path is taken as it is. A relative one is looked for as given (relative to the working
+    folder), then under config_dir(); with `folder` (a subfolder of config/: 'scenarios', 'graphs', ...)
+    also there, and a bare name without .yaml/.yml stands for config/<folder>/<name>.yaml alone.
+    Raises ConfigError naming every place looked at (and the names `folder` holds) and the fix.
+    """
     p = Path(name)
-    if p.is_absolute() or p.exists():
-        return p
-    return config_dir() / name
+    base = config_dir()
+    if p.is_absolute():
+        tried = [p]
+    elif folder is not None and p.suffix not in YAML_SUFFIXES:
+        tried = [base / folder / f'{p}.yaml']
+    else:
+        tried = [p, base / p] + ([base / folder / p] if folder is not None else [])
+    for cand in tried:
+        if cand.exists():
+            return cand
+    known = ''
+    if folder is not None and (base / folder).is_dir():
+        known = f' or one of {sorted(f.stem for f in (base / folder).glob("*.yaml"))}'
+    raise ConfigError(f'{name}: config file not found (looked at {", ".join(str(c) for c in tried)}). '
+                      f'Fix: give an existing path, a path relative to {base}{known}')
+
+
+def robot_file(name_or_path: str | os.PathLike | None = None) -> Path:
+    """A robot file: None/''/'default' -> config/robot.yaml; a .yaml path (config_path); else
+    config/robots/<name>.yaml, or config/robot.yaml when its robot.name equals name."""
+    if name_or_path is None or str(name_or_path) in ('', 'default'):
+        return config_path('robot.yaml')
+    p = Path(str(name_or_path))
+    if p.suffix in YAML_SUFFIXES:
+        return config_path(p)
+    named = config_dir() / 'robots' / f'{name_or_path}.yaml'
+    if named.is_file():
+        return named
+    default = config_dir() / 'robot.yaml'
+    if default.is_file():
+        data = read_yaml(default)
+        if isinstance(data, dict) and (data.get('robot') or {}).get('name') == str(name_or_path):
+            return default
+    robots = config_dir() / 'robots'
+    known = sorted(f.stem for f in robots.glob('*.yaml')) if robots.is_dir() else []
+    raise ConfigError(f'robot {name_or_path!r}: no such robot. Fix: give a YAML path, the default robot\'s '
+                      f'name, or one of config/robots/: {known}')

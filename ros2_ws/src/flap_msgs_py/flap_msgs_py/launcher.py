@@ -195,24 +195,21 @@ def parse_arg_overrides(items: list[str]) -> dict:
 
 def resolve_graph_path(graph: str | os.PathLike) -> Path:
     """A graph file by path, or by name in config/graphs/ ('record_test' or 'record_test.yaml')."""
-    p = Path(graph)
-    if p.is_file():
-        return p
-    name = p.name if p.suffix in ('.yaml', '.yml') else p.name + '.yaml'
-    candidate = config_path(str(Path('graphs') / name))
-    if candidate.is_file():
-        return candidate
-    raise GraphError(f'graph {str(graph)!r}: no such file (also looked for {candidate}). '
-                     f'Fix: give a path to a graph YAML or a name in config/graphs/')
+    try:
+        return config_path(graph, 'graphs')
+    except ConfigError as exc:
+        raise GraphError(f'graph {exc}') from None
 
 
 def _param_file(entry: str, graph_path: Path, source: str, key: str) -> Path:
     p = Path(entry)
-    for candidate in ([p] if p.is_absolute() else [graph_path.parent / p, config_path(entry), p]):
-        if candidate.is_file():
-            return candidate.resolve()
-    raise GraphError(f'{source}: key {key!r}: parameter file {entry!r} not found (looked beside the graph '
-                     f'and in config/). Fix: give a path relative to {graph_path.parent} or to config/')
+    if not p.is_absolute() and (graph_path.parent / p).is_file():
+        return (graph_path.parent / p).resolve()
+    try:
+        return config_path(entry).resolve()
+    except ConfigError:
+        raise GraphError(f'{source}: key {key!r}: parameter file {entry!r} not found (looked beside the graph '
+                         f'and in config/). Fix: give a path relative to {graph_path.parent} or to config/') from None
 
 
 def load_graph(graph: str | os.PathLike, args: dict | None = None) -> Graph:

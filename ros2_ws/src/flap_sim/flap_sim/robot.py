@@ -28,7 +28,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from flap_msgs_py.config import ConfigError, Field, config_dir, config_path, load_config
+from flap_msgs_py.config import ConfigError, Field, config_dir, config_path, load_config, robot_file
 
 MESH_DIR = Path(__file__).resolve().parent / 'meshes'
 INDUCED_ROLES = ('produce', 'receive', 'both', 'none')
@@ -237,32 +237,6 @@ class RobotDescription:
             if s.name == name:
                 return s
         raise KeyError(f'robot {self.name!r} has no surface {name!r}; surfaces: {[s.name for s in self.surfaces]}')
-
-
-def robot_file(name_or_path: str | os.PathLike | None = None) -> Path:
-    """Find a robot file: None/'default' -> config/robot.yaml; a path; config/robots/<name>.yaml;
-    or config/robot.yaml when its robot.name equals name."""
-    if name_or_path in (None, '', 'default'):
-        return config_path('robot.yaml')
-    p = Path(str(name_or_path))
-    if p.suffix in ('.yaml', '.yml') and (p.is_absolute() or p.exists()):
-        return p
-    if p.suffix in ('.yaml', '.yml'):
-        return config_path(str(p))
-    named = config_dir() / 'robots' / f'{name_or_path}.yaml'
-    if named.is_file():
-        return named
-    default = config_path('robot.yaml')
-    try:
-        import yaml
-        with open(default) as fh:
-            if (yaml.safe_load(fh) or {}).get('robot', {}).get('name') == str(name_or_path):
-                return default
-    except OSError:
-        pass
-    known = sorted(f.stem for f in (config_dir() / 'robots').glob('*.yaml')) if (config_dir() / 'robots').is_dir() else []
-    raise ConfigError(f'robot {name_or_path!r}: no such robot. Fix: give a YAML path, the default robot\'s '
-                      f'name, or one of config/robots/: {known}')
 
 
 def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescription:

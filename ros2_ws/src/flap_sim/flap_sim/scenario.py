@@ -14,7 +14,7 @@ import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from flap_msgs_py.config import ConfigError, Field, config_dir, config_path, load_config, validate
+from flap_msgs_py.config import ConfigError, Field, config_path, load_config, read_yaml, validate
 
 from .sensors import IMU_SCHEMA, MOCAP_SCHEMA
 from .wind import WIND_SCHEMA
@@ -123,18 +123,6 @@ def scenario_from_dict(data: dict, source: str = '<scenario>') -> Scenario:
     return Scenario(raw['name'], raw['duration'], raw['seed'], raw, Path(source) if source[0] != '<' else None)
 
 
-def scenario_file(name_or_path: str | os.PathLike) -> Path:
-    """config/scenarios/<name>.yaml, or a path."""
-    p = Path(str(name_or_path))
-    if p.suffix in ('.yaml', '.yml'):
-        return p if (p.is_absolute() or p.exists()) else config_path(str(p))
-    cand = config_dir() / 'scenarios' / f'{name_or_path}.yaml'
-    if not cand.is_file():
-        known = sorted(f.stem for f in (config_dir() / 'scenarios').glob('*.yaml'))
-        raise ConfigError(f'scenario {name_or_path!r}: not found. Fix: give a YAML path or one of {known}')
-    return cand
-
-
 def load_scenario(name_or_path, duration_s: float | None = None, seed: int | None = None) -> Scenario:
     """Read a scenario by name (config/scenarios/) or path; optional duration/seed overrides."""
     if isinstance(name_or_path, Scenario):
@@ -142,8 +130,7 @@ def load_scenario(name_or_path, duration_s: float | None = None, seed: int | Non
     elif isinstance(name_or_path, dict):
         sc = scenario_from_dict(name_or_path)
     else:
-        path = scenario_file(name_or_path)
-        from flap_msgs_py.config import read_yaml
+        path = config_path(name_or_path, 'scenarios')
         data = read_yaml(path)
         if not isinstance(data, dict) or 'scenario' not in data:
             raise ConfigError(f'{path}: key scenario: missing required section. Fix: add a top-level scenario: mapping')

@@ -469,15 +469,6 @@ def _check_values(vals: tuple, source: str, where: str) -> None:
         raise ConfigError(f'{source}: key {where!r}: non-finite value in {list(vals)}. Fix: use finite numbers')
 
 
-def scenario_file(name: str) -> Path:
-    """Path of a scenario: a path to a YAML file, or a name in config/scenarios/."""
-    p = Path(name)
-    if p.suffix in ('.yaml', '.yml') and p.exists():
-        return p
-    cand = config_path(os.path.join('scenarios', name if name.endswith(('.yaml', '.yml')) else name + '.yaml'))
-    return cand
-
-
 def load_spec(path: str | os.PathLike, overrides: Mapping[str, Any] | None = None) -> SweepSpec:
     """Read and check a sweep spec; raises ConfigError naming the key and the fix.
 
@@ -556,11 +547,10 @@ def spec_from_dict(raw: Mapping, source: str = '<spec>', default_name: str = 'sw
         base_scenario = base['inline']
         scenario_name = f'inline:{base_scenario.get("name", "?")}'
     if base_scenario is None:
-        f = scenario_file(scenario_name)
-        if not f.is_file():
-            avail = sorted(x.stem for x in f.parent.glob('*.yaml')) if f.parent.is_dir() else []
-            raise ConfigError(f'{source}: key \'sweep.base.scenario\': scenario {scenario_name!r} not found '
-                              f'({f}). Fix: use one of {avail} or a path to a scenario YAML')
+        try:
+            f = config_path(scenario_name, 'scenarios')
+        except ConfigError as exc:
+            raise ConfigError(f'{source}: key \'sweep.base.scenario\': scenario {exc}') from None
         base_scenario = read_yaml(f) or {}
         if isinstance(base_scenario, Mapping) and 'scenario' in base_scenario:
             base_scenario = base_scenario['scenario']  # scenario files keep it under scenario:
