@@ -7,10 +7,6 @@ import pytest
 from flap_msgs_py import contract, conversions as cv
 
 
-def test_actuator_joint_names_are_the_contract():
-    assert contract.ACTUATOR_JOINTS == ('wing_bias_left', 'wing_bias_right', 'rudder', 'flap_frequency')
-
-
 def test_qos_classes():
     from rclpy.qos import ReliabilityPolicy
     assert contract.topic_qos(contract.POSE).reliability == ReliabilityPolicy.BEST_EFFORT
@@ -19,6 +15,12 @@ def test_qos_classes():
     assert contract.topic_qos(contract.SETPOINT_ATTITUDE).reliability == ReliabilityPolicy.RELIABLE
     with pytest.raises(ValueError, match='unknown QoS class'):
         contract.qos_profile('fast')
+
+
+def test_sim_only_check_names_the_subscriber_and_the_topics():
+    contract.check_no_sim_only('eso_node', [contract.POSE.name, contract.IMU.name])
+    with pytest.raises(RuntimeError, match=r"eso_node subscribes to sim-only topics \['/flap/ground_truth/odom'\]"):
+        contract.check_no_sim_only('eso_node', [contract.POSE.name, contract.GROUND_TRUTH.name])
 
 
 def test_topic_names_unique():

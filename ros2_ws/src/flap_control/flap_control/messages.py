@@ -17,7 +17,6 @@ import math
 
 import numpy as np
 
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Quaternion, Transform, Twist, Vector3, Vector3Stamped
 from nav_msgs.msg import Odometry
@@ -25,16 +24,12 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from flap_msgs_py.contract import FRAME_BODY, FRAME_WORLD
-from flap_msgs_py.conversions import NS_PER_S, quat_to_rot, rot_to_quat
-
-
-def stamp(t_ns: int):
-    t_ns = int(t_ns)
-    return Time(sec=t_ns // NS_PER_S, nanosec=t_ns % NS_PER_S)
+from flap_msgs_py.conversions import NS_PER_S, ns_to_stamp, quat_to_rot, rot_to_quat, stamp_to_ns
 
 
 def stamp_ns(header) -> int:
-    return int(header.stamp.sec) * NS_PER_S + int(header.stamp.nanosec)
+    """A message header's stamp in integer nanoseconds."""
+    return stamp_to_ns(header.stamp)
 
 
 def finite(*values) -> bool:
@@ -54,7 +49,7 @@ def setpoint_msg(t_ns: int, p, R, v, w, a, wd, data_ns: int | None = None):
     """MultiDOFJointTrajectory setpoint (see module docstring). data_ns: stamp of the newest pose the
     tick acts on (carried as points[0].time_from_start = t_ns - data_ns; default t_ns)."""
     msg = MultiDOFJointTrajectory()
-    msg.header.stamp = stamp(t_ns)
+    msg.header.stamp = ns_to_stamp(t_ns)
     msg.header.frame_id = FRAME_WORLD
     msg.joint_names = [FRAME_BODY]
     q = rot_to_quat(R)
@@ -106,13 +101,12 @@ def parse_setpoint(msg):
         raise ValueError('setpoint holds a non-finite value')
     t = stamp_ns(msg.header)
     d = pt.time_from_start
-    return t, p, quat_to_rot(q), v, w, a, wd, t - (int(d.sec) * NS_PER_S + int(d.nanosec))
+    return t, p, quat_to_rot(q), v, w, a, wd, t - stamp_to_ns(d)
 
 
 def vector3_stamped(t_ns: int, frame_id: str, v):
     msg = Vector3Stamped()
-    st = msg.header.stamp
-    st.sec, st.nanosec = int(t_ns) // NS_PER_S, int(t_ns) % NS_PER_S
+    msg.header.stamp = ns_to_stamp(t_ns)
     msg.header.frame_id = frame_id
     vec = msg.vector
     vec.x, vec.y, vec.z = float(v[0]), float(v[1]), float(v[2])
@@ -122,8 +116,7 @@ def vector3_stamped(t_ns: int, frame_id: str, v):
 def odometry(t_ns: int, p, v, q_xyzw):
     """nav_msgs/Odometry with ESO position p (m) and velocity v (m/s), both world; orientation passed through."""
     msg = Odometry()
-    st = msg.header.stamp
-    st.sec, st.nanosec = int(t_ns) // NS_PER_S, int(t_ns) % NS_PER_S
+    msg.header.stamp = ns_to_stamp(t_ns)
     msg.header.frame_id = FRAME_WORLD
     msg.child_frame_id = FRAME_WORLD        # twist expressed in world
     pp = msg.pose.pose.position
@@ -152,7 +145,7 @@ class Command:
 
 def joint_command(t_ns: int, values: dict):
     msg = JointState()
-    msg.header.stamp = stamp(t_ns)
+    msg.header.stamp = ns_to_stamp(t_ns)
     msg.name = list(values)
     msg.position = [float(x) for x in values.values()]
     return msg
@@ -161,7 +154,7 @@ def joint_command(t_ns: int, values: dict):
 def status_msg(t_ns: int, node: str, level: int, message: str, values: dict | None = None):
     """diagnostic_msgs/DiagnosticArray with one status (level 0 OK, 1 WARN, 2 ERROR)."""
     msg = DiagnosticArray()
-    msg.header.stamp = stamp(t_ns)
+    msg.header.stamp = ns_to_stamp(t_ns)
     st = DiagnosticStatus(level=bytes([level]), name=f'flap_control/{node}', message=message, hardware_id='')
     st.values = [KeyValue(key=str(k), value=str(v)) for k, v in (values or {}).items()]
     msg.status = [st]

@@ -32,8 +32,7 @@ from . import messages as M
 from .params import load_all
 from .robot_params import RobotParams, load_robot_params
 from .tasks import make_task
-from .units import (AttitudeUnit, EsoUnit, FilterUnit, PeriodGate, ReferenceUnit, TrajectoryUnit,
-                    check_no_sim_only)
+from .units import AttitudeUnit, EsoUnit, FilterUnit, PeriodGate, ReferenceUnit, TrajectoryUnit
 
 
 class ControlStack:
@@ -54,7 +53,7 @@ class ControlStack:
             self.units.insert(3, self.trajectory)
         self._subs = defaultdict(list)
         for u in self.units:
-            check_no_sim_only(u)
+            C.check_no_sim_only(u.node_name, u.inputs())
             for topic, handler in u.inputs().items():
                 if topic == C.POSE.name and u is self.reference:
                     continue                      # the reference ticks on on_tick (its node: on pose)

@@ -82,6 +82,13 @@ SIM_ONLY_TOPICS = (GROUND_TRUTH.name, AERO_WRENCH.name, AERO_ELEMENTS.name, AERO
                    INDUCED_VELOCITY.name, SIM_STATUS.name, JOINT_STATES.name)
 
 
+def check_no_sim_only(who: str, topics) -> None:
+    """Raise RuntimeError naming `who` when its subscriptions `topics` hold a sim-only topic."""
+    bad = sorted(set(topics) & set(SIM_ONLY_TOPICS))
+    if bad:
+        raise RuntimeError(f'{who} subscribes to sim-only topics {bad}')
+
+
 def aero_wrench_topic(surface: str) -> str:
     """Per-surface wrench topic name, e.g. /flap/aero/wrench/wing_LU."""
     return f'{AERO_WRENCH.name}/{surface}'

@@ -92,7 +92,7 @@ def ns_to_seconds(t_ns: int) -> float:
 
 
 def stamp_to_ns(stamp) -> int:
-    """builtin_interfaces/Time -> integer nanoseconds."""
+    """builtin_interfaces/Time (or Duration: the same sec/nanosec fields) -> integer nanoseconds."""
     return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
 
 

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from flap_msgs_py import contract as C
+from flap_msgs_py.conversions import stamp_to_ns
 
 PREFIX = '/replay'
 
@@ -35,10 +36,6 @@ PREFIX = '/replay'
 def replay_topic(name: str, topic: str) -> str:
     """Topic of a replayed output: /replay/<controller>/<topic>."""
     return f'{PREFIX}/{name}{topic}'
-
-
-def _stamp_ns(msg) -> int:
-    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
 
 
 def run_replay(path, controller: str, out_dir=None, mode: str | None = None, task: str | None = None,
@@ -86,7 +83,7 @@ def run_replay(path, controller: str, out_dir=None, mode: str | None = None, tas
                 continue
             msg = reader.decode(topic, type_name, t_ns, data)
             if mode == 'attitude':
-                st = _stamp_ns(msg)
+                st = stamp_to_ns(msg.header.stamp)
                 if last_stamp.get(topic) == st:
                     skipped_dupes += 1
                     continue

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from flap_msgs_py import contract as C
-from flap_msgs_py.conversions import NS_PER_S, quaternion_msg_to_rot
+from flap_msgs_py.conversions import NS_PER_S, quaternion_msg_to_rot, stamp_to_ns
 
 def _sample_time_ns(msg, log_ns: int, stamped: dict, topic: str) -> int:
     """When a sample was taken: its header stamp, or its log time when it has no header. A zero stamp
@@ -39,8 +39,7 @@ def _sample_time_ns(msg, log_ns: int, stamped: dict, topic: str) -> int:
     header = getattr(msg, 'header', None)
     if header is None:
         return log_ns
-    st = header.stamp
-    stamp = int(st.sec) * NS_PER_S + int(st.nanosec)
+    stamp = stamp_to_ns(header.stamp)
     if stamp != 0:
         stamped[topic] = True
         return stamp
@@ -55,9 +54,7 @@ def _time_order(t_list) -> np.ndarray:
 def _before_task_start(msg) -> bool:
     """True for a setpoint published before the reference node saw a pose (flap_control.messages
     .setpoint_msg: its pose age is its stamp + 1 ns, i.e. it names no pose)."""
-    age = msg.points[0].time_from_start
-    stamp = msg.header.stamp
-    return age.sec * NS_PER_S + age.nanosec > stamp.sec * NS_PER_S + stamp.nanosec
+    return stamp_to_ns(msg.points[0].time_from_start) > stamp_to_ns(msg.header.stamp)
 
 
 #: Name of the side file `flap import` writes into a bag folder (source, segments, sample counts).
