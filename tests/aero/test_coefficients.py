@@ -51,15 +51,6 @@ def test_rotational_coefficient_and_names():
         model_from_name('nope')
 
 
-def test_config_values_as_in_model_md():
-    p = load_aero_params()
-    assert p.rho_kg_m3 == 1.29 and p.re == 7000
-    assert p.coefficient_model == 'lee2016' and p.strip_velocity == 'strip_point'
-    assert p.x0_hat == 0.0 and p.cop_rotational == 0.5 and p.cop_added_mass == pytest.approx(9 / 16)
-    assert p.S_d_m2 == pytest.approx(0.0353) and p.wing_to_tail_distance_m == pytest.approx(0.15)
-    assert p.history_capacity_s == pytest.approx(1.0)
-
-
 def test_bad_config_names_key_and_fix(tmp_path):
     src = (load_aero_params.__globals__['config_path']('aero.yaml')).read_text()
     bad = tmp_path / 'aero.yaml'

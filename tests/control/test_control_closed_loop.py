@@ -10,9 +10,7 @@ import pytest
 
 pytestmark = pytest.mark.slow
 
-pytest.importorskip('mujoco')
-
-from flap_msgs_py import contract as C  # noqa: E402
+from flap_msgs_py import contract as C
 
 
 def _mean_aero_moment(commands: dict, duration_s: float = 0.5, skip_s: float = 0.1) -> np.ndarray:

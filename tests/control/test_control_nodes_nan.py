@@ -15,14 +15,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
+
+from flap_msgs_py import contract as C
+from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp
+from flap_msgs_py.env import local_dds_env
 
 pytestmark = pytest.mark.ros
-
-rclpy = pytest.importorskip('rclpy')
-
-from flap_msgs_py import contract as C  # noqa: E402
-from flap_msgs_py.conversions import make_pose_stamped, ns_to_stamp  # noqa: E402
-from flap_msgs_py.env import local_dds_env  # noqa: E402
 
 
 def _exe(name: str) -> str:

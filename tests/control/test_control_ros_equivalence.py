@@ -14,9 +14,6 @@ import pytest
 
 pytestmark = [pytest.mark.slow, pytest.mark.ros]
 
-pytest.importorskip('mujoco')
-pytest.importorskip('rclpy')
-
 
 def _embedded(scenario: dict, out_dir, task, att, traj, prime: bool):
     """The embedded run. prime: like sim_node when the control nodes caught the initial state, the

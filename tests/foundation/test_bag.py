@@ -11,8 +11,6 @@ import yaml
 
 from flap_msgs_py.bag import BagError, BagWriter, message_definition, open_bag, recover_bag, type_hash
 
-pytest.importorskip('rclpy')
-
 SEP = '=' * 80
 
 

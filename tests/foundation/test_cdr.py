@@ -11,8 +11,6 @@ import pytest
 
 from flap_msgs_py.cdr.size import cdr_size, exact_cdr
 
-pytest.importorskip('rclpy')
-
 
 def _samples():
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue

@@ -144,7 +144,6 @@ def test_same_seed_gives_identical_bag_contents(tmp_path):
 
 
 def test_closed_loop_runner_is_deterministic_and_applies_commands(tmp_path):
-    pytest.importorskip('flap_control.stack', reason='needs the control engineer\'s ControlStack')
     sc = load_scenario('hover', duration_s=0.1)
     a = run_scenario(sc, tmp_path / 'a', seed=2)
     b = run_scenario(sc, tmp_path / 'b', seed=2)

@@ -9,14 +9,12 @@ import re
 import pytest
 import yaml
 
-pytest.importorskip('flap_tools.runner', reason='the embedded runner (flap_tools.runner) runs the sweep')
-
-from flap_tools.sweep.cli import main  # noqa: E402
-from flap_tools.sweep.driver import run_sweep  # noqa: E402
-from flap_tools.sweep.executors import DaskExecutor, LocalPoolExecutor  # noqa: E402
-from flap_tools.sweep.results import read_results  # noqa: E402
-from flap_tools.sweep.spec import load_spec  # noqa: E402
-from flap_msgs_py.bag import open_bag  # noqa: E402
+from flap_tools.sweep.cli import main
+from flap_tools.sweep.driver import run_sweep
+from flap_tools.sweep.executors import DaskExecutor, LocalPoolExecutor
+from flap_tools.sweep.results import read_results
+from flap_tools.sweep.spec import load_spec
+from flap_msgs_py.bag import open_bag
 
 SPEC = {'sweep': {
     'name': 'e2e', 'seed': 3,

@@ -5,8 +5,8 @@ import pytest
 
 from flap_msgs_py.config import ConfigError
 
-robot = pytest.importorskip('flap_sim.robot', reason='the simulator package loads robot files')
-from flap_tools.sweep.robot_model import write_changed_robot  # noqa: E402
+from flap_sim import robot
+from flap_tools.sweep.robot_model import write_changed_robot
 
 
 def test_mass_scale_scales_every_body_and_keeps_the_rest(tmp_path):

@@ -132,7 +132,6 @@ def test_spec_file_errors(tmp_path):
     with pytest.raises(ConfigError, match='out of range.*Fix'):
         s.run(s.n_runs)
     # Keys the scenario's or the controller's schema does not know fail when the spec is loaded.
-    pytest.importorskip('flap_sim.scenario', reason='flap_sim.scenario checks scenario keys')
     bad = copy.deepcopy(good)
     bad['parameters']['wind.speed_m_s'] = {'values': [0.5]}
     p.write_text(yaml.safe_dump({'sweep': bad}))
