@@ -10,7 +10,8 @@ import yaml
 
 from flap_msgs_py import launcher
 from flap_msgs_py.launch_graph import launch_node_kwargs
-from flap_msgs_py.launcher import GraphError, add_recorder, find_executable, load_graph, node_command
+from flap_msgs_py.graph import GraphError, add_recorder, load_graph, parse_arg_overrides
+from flap_msgs_py.launcher import find_executable, node_command
 
 REPO = Path(__file__).resolve().parents[2]
 SRC = REPO / 'ros2_ws' / 'src'
@@ -40,7 +41,7 @@ def test_record_test_graph_parses_with_args():
     assert [n.name for n in g.nodes] == ['chatter', 'pose_talker']
     assert [n.end_of_run for n in g.nodes] == [False, True]
     assert g.nodes[0].parameters[0]['count'] == 40 and g.nodes[0].parameters[0]['rate_hz'] == 50.0
-    g2 = load_graph('record_test', launcher.parse_arg_overrides(['count:=7', 'rate_hz:=5']))
+    g2 = load_graph('record_test', parse_arg_overrides(['count:=7', 'rate_hz:=5']))
     assert g2.nodes[1].parameters[0]['count'] == 7
     assert isinstance(g2.nodes[1].parameters[0]['rate_hz'], float)          # typed like its default (50.0)
     with pytest.raises(GraphError, match="'count': expected a number"):

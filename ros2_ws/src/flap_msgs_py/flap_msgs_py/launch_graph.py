@@ -22,7 +22,8 @@ from pathlib import Path
 
 import yaml
 
-from .launcher import Graph, add_recorder, launcher_settings, load_graph
+from .graph import Graph, add_recorder, load_graph
+from .launcher import launcher_settings
 
 
 def launch_node_kwargs(graph: Graph) -> list[dict]:
