@@ -156,7 +156,7 @@ SHIPPED = sorted((Path(__file__).resolve().parents[2] / 'config' / 'sweeps').glo
 
 @pytest.mark.parametrize('path', SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_shipped_specs_parse(path):
-    from flap_tools.sweep.spec import get_path
+    from flap_tools.sweep.paths import get_path
 
     s = load_spec(path)
     assert s.n_runs >= 2

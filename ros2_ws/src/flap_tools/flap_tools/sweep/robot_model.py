@@ -20,7 +20,7 @@ import yaml
 
 from flap_msgs_py.config import ConfigError, Field, read_yaml, validate
 
-from flap_tools.sweep.spec import set_path
+from flap_tools.sweep.paths import set_path
 
 MASS_SCALE = 'mass_scale'
 # The units flap_sim.robot's body schema declares for these keys (SI numbers in the written file).

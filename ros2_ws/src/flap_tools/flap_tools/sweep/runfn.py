@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from flap_tools.sweep.results import STATUS_DIVERGED, STATUS_FAILED, STATUS_OK
-from flap_tools.sweep.spec import RunSpec, get_path
+from flap_tools.sweep.paths import get_path
+from flap_tools.sweep.spec import RunSpec
 
 _ABSENT = object()
 

@@ -40,7 +40,6 @@ before (`flap sweep SPEC --only i` reproduces run i by itself).
 """
 from __future__ import annotations
 
-import ast
 import copy
 import hashlib
 import json
@@ -54,6 +53,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from flap_msgs_py.config import ConfigError, Field, config_path, read_yaml, validate
+from flap_tools.sweep.paths import apply_overrides, eval_expression, set_path
 
 DESIGNS = ('grid', 'zip')
 # Dotted paths starting with these go to the run's controller and robot model, not to the scenario.
@@ -261,131 +261,6 @@ class SweepSpec:
 def _plain(v: Any) -> Any:
     """numpy scalars -> Python scalars (picklable, YAML/Parquet friendly)."""
     return v.item() if isinstance(v, np.generic) else v
-
-
-def split_path(path: str, source: str = '<spec>', where: str = 'sweep.parameters') -> list:
-    """'a.b[2].c' -> ['a', 'b', 2, 'c'] (mapping keys as str, list positions as int)."""
-    out: list = []
-    for part in path.split('.'):
-        m = re.fullmatch(r'([^\[\]]*)((?:\[\d+\])*)', part)
-        if not m or (not m.group(1) and not m.group(2)):
-            raise ConfigError(f'{source}: key {where + "." + path!r}: bad dotted path. Fix: write it as '
-                              f'section.key, with [i] for list items (e.g. wind.constant[0])')
-        if m.group(1):
-            out.append(m.group(1))
-        out += [int(i) for i in re.findall(r'\[(\d+)\]', m.group(2))]
-    return out
-
-
-def set_path(tree: dict, path: str, value: Any, source: str = '<spec>', where: str = 'sweep.parameters') -> None:
-    """Set tree[a][b][c] = value for path 'a.b.c' (in place); 'a.b[1]' sets item 1 of list a.b.
-
-    Intermediate mappings are created when missing (a scenario may leave a section to its defaults);
-    walking into a value that is not a mapping (or, for [i], not a list long enough) is an error
-    naming the path.
-    """
-    keys = split_path(path, source, where)
-    node: Any = tree
-    for depth, k in enumerate(keys):
-        last = depth == len(keys) - 1
-        done = path if last else _render(keys[:depth + 1])
-        if isinstance(k, int):
-            if not isinstance(node, list) or k >= len(node):
-                raise ConfigError(f'{source}: key {where + "." + path!r}: {_render(keys[:depth])!r} is '
-                                  f'{"a list of " + str(len(node)) if isinstance(node, list) else "not a list"} '
-                                  f'in the scenario, so [{k}] does not exist. Fix: give the whole list, '
-                                  f'or an index that exists')
-        elif not isinstance(node, dict):
-            raise ConfigError(f'{source}: key {where + "." + path!r}: {_render(keys[:depth])!r} is a '
-                              f'{type(node).__name__} ({node!r}) in the scenario, not a section. Fix: address '
-                              f'a key inside a mapping, or vary {_render(keys[:depth])!r} itself')
-        if last:
-            node[k] = copy.deepcopy(value)
-            return
-        nxt = node[k] if isinstance(k, int) else node.get(k)
-        if nxt is None:
-            nxt = node[k] = {}
-        node = nxt
-        del done
-
-
-def _render(keys: list) -> str:
-    out = ''
-    for k in keys:
-        out += f'[{k}]' if isinstance(k, int) else (('.' if out else '') + k)
-    return out
-
-
-# Safe arithmetic for `derived:` expressions: numbers, parameter names, + - * / ** %, unary -,
-# lists and the functions below. Nothing else (no attributes, no imports, no subscripts).
-_FUNCS = {'sin': math.sin, 'cos': math.cos, 'tan': math.tan, 'sqrt': math.sqrt, 'exp': math.exp,
-          'log': math.log, 'abs': abs, 'min': min, 'max': max, 'radians': math.radians,
-          'degrees': math.degrees, 'atan2': math.atan2}
-_CONSTS = {'pi': math.pi}
-_BINOPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
-           ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a ** b, ast.Mod: lambda a, b: a % b}
-
-
-def eval_expression(expr: str, names: Mapping[str, Any], source: str = '<spec>', where: str = '') -> Any:
-    """Value of a derived expression, e.g. '[s * cos(d), s * sin(d), 0.0]' with names {'s':.., 'd':..}."""
-    def fail(msg, fix):
-        return ConfigError(f'{source}: key {where!r}: {msg} in {expr!r}. Fix: {fix}')
-
-    try:
-        tree = ast.parse(expr, mode='eval')
-    except SyntaxError:
-        raise fail('not a valid expression', 'write arithmetic such as "[s * cos(d), s * sin(d), 0.0]"') from None
-
-    def ev(node):
-        if isinstance(node, ast.Expression):
-            return ev(node.body)
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
-            return node.value
-        if isinstance(node, ast.Name):
-            if node.id in names:
-                return names[node.id]
-            if node.id in _CONSTS:
-                return _CONSTS[node.id]
-            raise fail(f'unknown name {node.id!r}', f'use a parameter name ({sorted(names)}) or pi')
-        if isinstance(node, (ast.List, ast.Tuple)):
-            return [ev(e) for e in node.elts]
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-            v = ev(node.operand)
-            return -v if isinstance(node.op, ast.USub) else +v
-        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
-            return _BINOPS[type(node.op)](ev(node.left), ev(node.right))
-        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCS \
-                and not node.keywords:
-            return _FUNCS[node.func.id](*[ev(a) for a in node.args])
-        raise fail(f'{type(node).__name__} is not allowed',
-                   f'use numbers, parameter names, + - * / ** %, lists and {sorted(_FUNCS)}')
-
-    try:
-        out = ev(tree)
-    except (ArithmeticError, ValueError, TypeError) as exc:
-        raise fail(f'cannot evaluate ({exc})', 'check the expression and the parameter ranges') from None
-    return [float(v) for v in out] if isinstance(out, list) else float(out)
-
-
-def get_path(tree: Mapping, path: str, default: Any = None) -> Any:
-    """tree[a][b][c] for 'a.b.c' ('a[1]' for list items), or default when a step is missing."""
-    node: Any = tree
-    for k in split_path(path):
-        if isinstance(k, int):
-            if not isinstance(node, list) or k >= len(node):
-                return default
-        elif not isinstance(node, Mapping) or k not in node:
-            return default
-        node = node[k]
-    return node
-
-
-def apply_overrides(scenario: Mapping, overrides: Mapping | None, source: str, where: str) -> dict:
-    """A deep copy of scenario with each dotted path of overrides set."""
-    out = copy.deepcopy(dict(scenario))
-    for path, value in (overrides or {}).items():
-        set_path(out, str(path), value, source, where)
-    return out
 
 
 def _unknown_keys(data: Any, schema: Mapping, source: str, where: str) -> None:
