@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 from pathlib import Path
+
+from flap_tools.bench.report import Stopwatch
 
 
 def _samples():
@@ -42,10 +43,9 @@ def bag_main(argv: list[str] | None = None) -> int:
     print(f'flap bench bag: {n} messages per row')
     with tempfile.TemporaryDirectory() as tmp:
         for topic, msg in _samples().items():
-            t0 = time.perf_counter()
-            for _ in range(n):
-                serialize_message(msg)
-            t_ser = time.perf_counter() - t0
+            with Stopwatch() as t_ser:
+                for _ in range(n):
+                    serialize_message(msg)
 
             data = serialize_message(msg)
             with open(Path(tmp) / f'raw{len(topic)}.mcap', 'wb') as f:
@@ -53,30 +53,24 @@ def bag_main(argv: list[str] | None = None) -> int:
                 raw.start(profile='ros2')
                 sid = raw.register_schema(type_name_of(msg), 'ros2msg', message_definition(type_name_of(msg)).encode())
                 cid = raw.register_channel(topic, 'cdr', sid)
-                t0 = time.perf_counter()
-                for i in range(n):
-                    raw.add_message(cid, log_time=i, data=data, publish_time=i)
-                t_raw = time.perf_counter() - t0
+                with Stopwatch() as t_raw:
+                    for i in range(n):
+                        raw.add_message(cid, log_time=i, data=data, publish_time=i)
                 raw.finish()
 
             folder = Path(tmp) / topic.strip('/').replace('/', '_')
-            t0 = time.perf_counter()
-            with BagWriter(folder) as w:
+            with Stopwatch() as t_bag, BagWriter(folder) as w:
                 for i in range(n):
                     w.write(topic, msg, i * 1000)
-            t_bag = time.perf_counter() - t0
-            print(f'{type_name_of(msg):32s} BagWriter.write        {_rate(n, t_bag)}')
-            print(f'{"":32s}   baseline: serialize   {_rate(n, t_ser)}')
-            print(f'{"":32s}   baseline: raw mcap    {_rate(n, t_raw)}')
+            print(f'{type_name_of(msg):32s} BagWriter.write        {_rate(n, t_bag.s)}')
+            print(f'{"":32s}   baseline: serialize   {_rate(n, t_ser.s)}')
+            print(f'{"":32s}   baseline: raw mcap    {_rate(n, t_raw.s)}')
 
-            t0 = time.perf_counter()
-            got = sum(1 for _ in open_bag(folder).messages())
-            t_read = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            with open(w.path, 'rb') as f:
+            with Stopwatch() as t_read:
+                got = sum(1 for _ in open_bag(folder).messages())
+            with Stopwatch() as t_read2, open(w.path, 'rb') as f:
                 got2 = sum(1 for _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
-            t_read2 = time.perf_counter() - t0
             assert got == got2 == n, (got, got2, n)
-            print(f'{"":32s} open_bag().messages    {_rate(n, t_read)}')
-            print(f'{"":32s}   baseline: mcap_ros2   {_rate(n, t_read2)}')
+            print(f'{"":32s} open_bag().messages    {_rate(n, t_read.s)}')
+            print(f'{"":32s}   baseline: mcap_ros2   {_rate(n, t_read2.s)}')
     return 0

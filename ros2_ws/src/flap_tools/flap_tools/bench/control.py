@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from flap_msgs_py import contract as C
+from flap_tools.bench.report import fmt
 
 ATTITUDE_CONTROLLERS = ('tau1', 'tau2', 'tau3')
 TRAJECTORY_CONTROLLERS = ('u_t1', 'u_t2', 'u_t3')
@@ -225,15 +226,11 @@ def plot_run(o: RunOutcome, path: Path) -> None:
         axes[1].legend(fontsize=8)
     for ax in axes[1:]:
         ax.axvspan(o.window_s[0], o.window_s[1], color='0.9', zorder=0)
-    fig.suptitle(f'{o.spec.label}: max {_fmt(o.max)} rms {_fmt(o.rms)} (window {o.window_s[0]:.2f}-'
+    fig.suptitle(f'{o.spec.label}: max {fmt(o.max)} rms {fmt(o.rms)} (window {o.window_s[0]:.2f}-'
                  f'{o.window_s[1]:.2f} s){lost}', fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
-
-
-def _fmt(v) -> str:
-    return 'n/a' if v is None or not math.isfinite(v) else f'{v:.4g}'
 
 
 def bench_specs(duration_scale: float = 1.0) -> list[RunSpec]:
@@ -280,7 +277,7 @@ def _print_table(title: str, unit: str, rows) -> None:
             note = f'ERROR (run failed, not scored): {o.error[:120]}'
         else:
             note = '' if o.finished else f'LOST: {o.end_reason} {o.end_detail.splitlines()[0] if o.end_detail else ""}'
-        print(f'{task:<11}{ctl:<11}{_fmt(o.max):>10}{_fmt(o.rms):>10}  {str(o.finished).lower():<9}'
+        print(f'{task:<11}{ctl:<11}{fmt(o.max):>10}{fmt(o.rms):>10}  {str(o.finished).lower():<9}'
               f'{o.window_s[0]:5.2f}-{o.window_s[1]:<7.2f} {note}'.rstrip())
 
 
@@ -338,10 +335,10 @@ def control_main(argv: list[str] | None = None) -> int:
     off = next((o for o in outcomes if o.spec.group == 'filter'), None)
     if on is not None and off is not None:
         print('\nTask (a), tau3, rate filter on (the table run) vs off (raw /flap/imu rates):')
-        print(f'  Psi RMS: filter on {_fmt(on.rms)}, off {_fmt(off.rms)} (change off - on: '
-              f'{_fmt(None if on.rms is None or off.rms is None else off.rms - on.rms)})')
-        print(f'  command oscillation upsilon (torque |.| over axes): on {_fmt(on.upsilon_torque)}, '
-              f'off {_fmt(off.upsilon_torque)}; bias/rudder commands: on {_fmt(on.upsilon_bias)}, off {_fmt(off.upsilon_bias)}')
+        print(f'  Psi RMS: filter on {fmt(on.rms)}, off {fmt(off.rms)} (change off - on: '
+              f'{fmt(None if on.rms is None or off.rms is None else off.rms - on.rms)})')
+        print(f'  command oscillation upsilon (torque |.| over axes): on {fmt(on.upsilon_torque)}, '
+              f'off {fmt(off.upsilon_torque)}; bias/rudder commands: on {fmt(on.upsilon_bias)}, off {fmt(off.upsilon_bias)}')
         with (out_dir / 'filter_comparison.csv').open('w', newline='') as fh:
             w = csv.writer(fh)
             w.writerow(['rate_filter', 'psi_max', 'psi_rms', 'upsilon_torque', 'upsilon_commands', 'finished'])

@@ -25,6 +25,8 @@ import time
 
 import numpy as np
 
+from flap_tools.bench.report import key_values
+
 
 def _rot(axis: int, angle: float) -> np.ndarray:
     c, s = math.cos(angle), math.sin(angle)
@@ -148,9 +150,10 @@ def aero_main(argv: list[str] | None = None) -> int:
     print(f'batched x{B} vs single, per robot: totals {res["single_totals"] / res["batched_totals"]:.2f}x less, '
           f'with per-strip outputs {res["single"] / res["batched"]:.2f}x less')
     print(f'machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} (1 min) during the run')
-    print(f'with per-strip outputs: aero_us_per_robot_step={res["single"]:.3f} '
-          f'batched{B}_us_per_robot_step={res["batched"]:.3f}')
-    print(f'aero_us_per_robot_step={res["single_totals"]:.3f} batched{B}_us_per_robot_step={res["batched_totals"]:.3f}')
+    print('with per-strip outputs: ' + key_values(('aero_us_per_robot_step', res['single'], '.3f'),
+                                                  (f'batched{B}_us_per_robot_step', res['batched'], '.3f')))
+    print(key_values(('aero_us_per_robot_step', res['single_totals'], '.3f'),
+                     (f'batched{B}_us_per_robot_step', res['batched_totals'], '.3f')))
     return 0
 
 

@@ -23,6 +23,7 @@ import sys
 import time
 from dataclasses import replace
 
+from flap_tools.bench.report import Stopwatch, key_values, per_minute
 from flap_tools.sweep.executors import DaskExecutor, LocalPoolExecutor, SerialExecutor, cpu_count
 from flap_tools.sweep.spec import RunSpec, load_spec
 from flap_msgs_py.config import config_path
@@ -63,16 +64,12 @@ def _calibrate_cpu(target_ms: float) -> int:
 
 
 def _timed(executor, fn, items) -> tuple[float, int]:
-    t0 = time.perf_counter()
     bad = 0
-    for _, out in executor.map_unordered(fn, items):
-        if not out.ok or (isinstance(out.value, dict) and out.value.get('status') != 'ok'):
-            bad += 1
-    return time.perf_counter() - t0, bad
-
-
-def _rpm(n: int, wall_s: float) -> float:
-    return 60.0 * n / wall_s if wall_s > 0 else float('nan')
+    with Stopwatch() as sw:
+        for _, out in executor.map_unordered(fn, items):
+            if not out.ok or (isinstance(out.value, dict) and out.value.get('status') != 'ok'):
+                bad += 1
+    return sw.s, bad
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -127,10 +124,10 @@ def main(argv: list[str] | None = None) -> int:
     s_min, p_min = min(serial), min(warm_pool)
     ratio, ratio_med = s_min / p_min, statistics.median(serial) / statistics.median(warm_pool)
     print(f'serial:      runs={n} failed={bad_s} wall_s={s_min:.3f} (median {statistics.median(serial):.3f} '
-          f'of {reps}) runs_per_min={_rpm(n, s_min):.1f}')
+          f'of {reps}) runs_per_min={per_minute(n, s_min):.1f}')
     print(f'local pool:  runs={n} failed={bad_p} wall_s={p_min:.3f} (median {statistics.median(warm_pool):.3f} '
-          f'of {reps}) runs_per_min={_rpm(n, p_min):.1f} (warm)')
-    print(f'local pool:  first sweep on a fresh pool wall_s={t_cold:.3f} runs_per_min={_rpm(n, t_cold):.1f} '
+          f'of {reps}) runs_per_min={per_minute(n, p_min):.1f} (warm)')
+    print(f'local pool:  first sweep on a fresh pool wall_s={t_cold:.3f} runs_per_min={per_minute(n, t_cold):.1f} '
           f'(cold: worker start-up, imports and JIT included)')
     print(f'speedup_local_vs_serial={ratio:.2f} (median {ratio_med:.2f}; cold {s_min / t_cold:.2f}) '
           f'cores={cores} workers={workers} ideal={min(workers, cores)}')
@@ -166,8 +163,10 @@ def main(argv: list[str] | None = None) -> int:
           f'-> dask_overhead_per_run_ms={1000 * over:.1f} (median {1000 * over_med:.1f})')
     print(f'empty task round trip ({k} tasks): dask {1000 * t_noop_dask / k:.2f} ms/task, '
           f'local pool {1000 * t_noop_pool / k:.2f} ms/task')
-    print(f'bench_sweep: speedup_local_vs_serial={ratio:.2f} dask_overhead_per_run_ms={1000 * over:.1f} '
-          f'serial_runs_per_min={_rpm(n, s_min):.1f} local_runs_per_min={_rpm(n, p_min):.1f}')
+    print('bench_sweep: ' + key_values(('speedup_local_vs_serial', ratio, '.2f'),
+                                       ('dask_overhead_per_run_ms', 1000 * over, '.1f'),
+                                       ('serial_runs_per_min', per_minute(n, s_min), '.1f'),
+                                       ('local_runs_per_min', per_minute(n, p_min), '.1f')))
     return 0
 
 
