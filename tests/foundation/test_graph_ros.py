@@ -258,7 +258,7 @@ def test_kill9_of_the_launcher_takes_the_nodes_with_it(tmp_path):
 
 def test_recorder_include_exclude_and_own_recorder_entry(tmp_path):
     g = graph(tmp_path, """\
-  - {name: rec, package: flap_bridge, executable: recorder_node,
+  - {name: rec, package: flap_msgs_py, executable: recorder_node,
      parameters: [{exclude_regex: '^/(skip|rosout|parameter_events)$'}]}
   - {name: keep, package: flap_msgs_py, executable: talker, end_of_run: true,
      parameters: [{topic: /keep, count: 20, rate_hz: 50.0, wait_for_subscribers: 1}]}
@@ -278,7 +278,7 @@ def test_recorder_include_exclude_and_own_recorder_entry(tmp_path):
 
 def test_bad_recorder_parameter_is_named(tmp_path):
     g = graph(tmp_path, """\
-  - {name: rec, package: flap_bridge, executable: recorder_node, parameters: [{queue_depth: 0}]}
+  - {name: rec, package: flap_msgs_py, executable: recorder_node, parameters: [{queue_depth: 0}]}
   - {name: t, package: flap_msgs_py, executable: talker, parameters: [{count: 0}]}
 """)
     run = Launch([g, '--record', tmp_path / 'bag'], cwd=tmp_path)
