@@ -17,7 +17,6 @@ nodes (nodes/_base.py) and the embedded ControlStack use.
 """
 from __future__ import annotations
 
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Quaternion, Transform, Twist, Vector3, Vector3Stamped
 from nav_msgs.msg import Odometry
@@ -26,26 +25,22 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectory
 
 from flap_msgs_py import contract as C
 from flap_msgs_py.contract import FRAME_BODY, FRAME_WORLD
-from flap_msgs_py.conversions import NS_PER_S
+from flap_msgs_py.conversions import NS_PER_S, ns_to_stamp, stamp_to_ns
 
 from .records import (ActuatorCommand, HealthStatus, ImuSample, OdometrySample, PoseSample, Setpoint,
                       StampedVector)
 
 
-def stamp(t_ns: int):
-    t_ns = int(t_ns)
-    return Time(sec=t_ns // NS_PER_S, nanosec=t_ns % NS_PER_S)
-
-
 def stamp_ns(header) -> int:
-    return int(header.stamp.sec) * NS_PER_S + int(header.stamp.nanosec)
+    """A message header's stamp in integer nanoseconds."""
+    return stamp_to_ns(header.stamp)
 
 
 def setpoint_to_msg(sp: Setpoint):
     """MultiDOFJointTrajectory of a Setpoint (see module docstring)."""
     t_ns = sp.t_ns
     msg = MultiDOFJointTrajectory()
-    msg.header.stamp = stamp(t_ns)
+    msg.header.stamp = ns_to_stamp(t_ns)
     msg.header.frame_id = FRAME_WORLD
     msg.joint_names = [FRAME_BODY]
     p, q, v, w, a, wd = sp.p_d, sp.q_d, sp.v_d, sp.Omega_d, sp.a_d, sp.Omega_d_dot
@@ -103,7 +98,7 @@ def imu_from_msg(msg) -> ImuSample:
 
 def imu_to_msg(s: ImuSample):
     msg = Imu()
-    msg.header.stamp = stamp(s.t_ns)
+    msg.header.stamp = ns_to_stamp(s.t_ns)
     msg.header.frame_id = s.frame_id
     o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
     o.x, o.y, o.z, o.w = s.orientation
@@ -179,7 +174,7 @@ def odometry(t_ns: int, p, v, q_xyzw):
 
 def joint_command(t_ns: int, values: dict):
     msg = JointState()
-    msg.header.stamp = stamp(t_ns)
+    msg.header.stamp = ns_to_stamp(t_ns)
     msg.name = list(values)
     msg.position = [float(x) for x in values.values()]
     return msg
@@ -188,7 +183,7 @@ def joint_command(t_ns: int, values: dict):
 def status_msg(t_ns: int, node: str, level: int, message: str, values: dict | None = None):
     """diagnostic_msgs/DiagnosticArray with one status (level 0 OK, 1 WARN, 2 ERROR)."""
     msg = DiagnosticArray()
-    msg.header.stamp = stamp(t_ns)
+    msg.header.stamp = ns_to_stamp(t_ns)
     st = DiagnosticStatus(level=bytes([level]), name=f'flap_control/{node}', message=message, hardware_id='')
     st.values = [KeyValue(key=str(k), value=str(v)) for k, v in (values or {}).items()]
     msg.status = [st]

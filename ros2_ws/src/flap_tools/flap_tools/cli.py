@@ -27,7 +27,7 @@ SUBCOMMANDS = {
     'arm': ('flap_bridge.operator_cli:arm_main', 'arm the real-robot bridge (refused unless every input is fresh)'),
     'disarm': ('flap_bridge.operator_cli:disarm_main', 'disarm the bridge: motor stop, servos neutral'),
     'status': ('flap_bridge.operator_cli:status_main', "the bridge's status: state, reason, rates, link"),
-    'bag': ('flap_msgs_py.bag:main', 'bag info PATH / bag recover PATH (a killed recording -> complete bag)'),
+    'bag': ('flap_msgs_py.bag.cli:main', 'bag info PATH / bag recover PATH (a killed recording -> complete bag)'),
 }
 
 BENCHES = {
