@@ -76,9 +76,7 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
         except (ConfigError, ValueError) as exc:       # e.g. an attitude plugin that cannot be loaded
             node.get_logger().fatal(str(exc))
             return 2
-        bad = sorted(set(unit.inputs()) & set(C.SIM_ONLY_TOPICS))
-        if bad:
-            raise RuntimeError(f'{node_name} would subscribe to sim-only topics {bad}')
+        C.check_no_sim_only(node_name, unit.inputs())
         pubs = {}
         for topic in unit.outputs():
             t = C.TOPICS_BY_NAME[topic]

@@ -25,11 +25,11 @@ Nothing here subscribes to a sim-only topic (contract.SIM_ONLY_TOPICS).
 from __future__ import annotations
 
 from .attitude import AttitudeUnit, BuiltinLaw
-from .base import ERROR, OK, WARN, Health, PeriodGate, TickUnit, Unit, check_no_sim_only
+from .base import ERROR, OK, WARN, Health, PeriodGate, TickUnit, Unit
 from .eso import EsoUnit
 from .filter import FilterUnit
 from .reference import ReferenceTrigger, ReferenceUnit
 from .trajectory import TrajectoryUnit
 
 __all__ = ['AttitudeUnit', 'BuiltinLaw', 'ERROR', 'EsoUnit', 'FilterUnit', 'Health', 'OK', 'PeriodGate',
-           'ReferenceTrigger', 'ReferenceUnit', 'TickUnit', 'TrajectoryUnit', 'Unit', 'WARN', 'check_no_sim_only']
+           'ReferenceTrigger', 'ReferenceUnit', 'TickUnit', 'TrajectoryUnit', 'Unit', 'WARN']

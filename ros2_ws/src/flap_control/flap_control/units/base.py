@@ -123,10 +123,3 @@ class TickUnit(Unit):
 
     def _safe(self, t_ns: int, why: str) -> list:
         raise NotImplementedError
-
-
-def check_no_sim_only(unit: Unit) -> None:
-    """Raise if a unit subscribes to a sim-only topic (contract.SIM_ONLY_TOPICS)."""
-    bad = sorted(set(unit.inputs()) & set(C.SIM_ONLY_TOPICS))
-    if bad:
-        raise RuntimeError(f'{unit.node_name} subscribes to sim-only topics {bad}')
