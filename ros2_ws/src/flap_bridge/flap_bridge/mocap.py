@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flap_msgs_py.so3 import orthonormalize
 from flap_control.rate_filter import RateFilter
 
 
@@ -40,13 +41,6 @@ def so3_log(R: np.ndarray) -> np.ndarray:
             a = -a
         return a * angle
     return w * (angle / (2.0 * math.sin(angle)))
-
-
-def orthonormalize(R: np.ndarray) -> np.ndarray:
-    """Nearest rotation matrix (SVD), for mocap matrices that are slightly off."""
-    U, _, Vt = np.linalg.svd(np.asarray(R, dtype=float))
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
-    return U @ D @ Vt
 
 
 @dataclass

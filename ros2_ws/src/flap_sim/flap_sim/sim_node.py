@@ -36,7 +36,7 @@ PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed'
           'lockstep_required': [''], 'lockstep_timeout_s': 5.0, 'lockstep_on_timeout': 'abort',
           'wait_for_subscribers': 0, 'wait_for': [''], 'wait_for_recorder': False, 'wait_timeout_s': 10.0,
           'start_settle_s': 0.5}
-RECORDER_NODE = 'recorder'       # flap_msgs_py.launcher.RECORDER_NAME
+RECORDER_NODE = 'recorder'       # flap_msgs_py.graph.RECORDER_NAME
 WAIT_SPIN_S = 0.05               # executor round while waiting for subscribers (s)
 END_LINGER_S = 0.3               # after the last message: reliable subscribers take it (s)
 
