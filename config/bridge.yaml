@@ -103,3 +103,29 @@ bridge:
       reconnect_period_s: 1.0
 
   status_rate_hz: 2.0             # /flap/bridge/status
+
+  # flap preflight: go/no-go checks over DDS before arming (flap_bridge/preflight.py). The mocap
+  # gap limit is safety.pose_timeout_s, the geofence safety.geofence_*_m.
+  preflight:
+    discovery_s: 1.0              # wait this long for DDS discovery before measuring
+    window_s: 2.0                 # then measure the mocap, bridge status and control status topics this long
+    mocap_rate_min_hz: 90.0       # the mocap pose topic's rate (a 100 Hz system)
+    pose_max_age_s: 0.05          # newest pose: |receipt time - its own stamp| (clocks in sync, stream live)
+    quaternion_norm_tol: 0.01     # | |q| - 1 | of every pose
+    tx_rate_min_hz: 45.0          # the bridge's measured TX frame rate (serial.tx_rate_hz 50)
+    command_rate_min_hz: 50.0     # the control nodes' commands as the bridge receives them
+    control_nodes: [filter_node, eso_node, reference_node, trajectory_node, attitude_node]
+
+  # flap calibrate CHANNEL: pulse steps and the fit's limits (flap_bridge/calibrate.py).
+  calibrate:
+    servo_steps_us: [1200.0, 1350.0, 1500.0, 1650.0, 1800.0]
+    # inverted motor: lower pulse = more throttle; every step between the stop and motor_limit_us
+    motor_steps_us: [1700.0, 1600.0, 1500.0, 1400.0, 1300.0]
+    motor_limit_us: 1300.0        # the motor is never stepped further from its stop than this pulse
+    settle_s: 1.0                 # each step is held this long before the response is asked for
+    min_points: 3                 # distinct pulses needed for a fit
+    max_relative_residual: 0.05   # RMS residual / measured span above this: refused (not a line)
+    servo_us_per_unit_range: [100.0, 5000.0]   # us/rad; outside: refused (e.g. degrees given as rad)
+    motor_us_per_unit_range: [5.0, 500.0]      # us/Hz
+    servo_abs_max_rad: 3.1416     # a measured servo angle beyond this is absurd (pi)
+    bridge_wait_s: 1.5            # listen this long for a bridge status (a bridge holds the port)

@@ -210,4 +210,6 @@ class BridgeCore:
             'last_error': self.tx.last_error,
             'rejected_joints': '; '.join(f'{k}: {v}' for k, v in self.rejected.items()),
             'pulses_us': ' '.join(f'{u:.0f}' for u in self.last_us[:self.channel_map.count]),
+            'geofence_min_m': ' '.join(f'{v:.9g}' for v in self.safety.config.geofence_min_m),
+            'geofence_max_m': ' '.join(f'{v:.9g}' for v in self.safety.config.geofence_max_m),
         }

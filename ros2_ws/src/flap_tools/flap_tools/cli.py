@@ -27,6 +27,8 @@ SUBCOMMANDS = {
     'arm': ('flap_bridge.operator_cli:arm_main', 'arm the real-robot bridge (refused unless every input is fresh)'),
     'disarm': ('flap_bridge.operator_cli:disarm_main', 'disarm the bridge: motor stop, servos neutral'),
     'status': ('flap_bridge.operator_cli:status_main', "the bridge's status: state, reason, rates, link"),
+    'preflight': ('flap_bridge.preflight:main', 'go/no-go checks of mocap, bridge, channel map and controllers'),
+    'calibrate': ('flap_bridge.calibrate:main', 'fit a channel\'s us_per_unit and center from measured steps'),
     'bag': ('flap_msgs_py.bag:main', 'bag info PATH / bag recover PATH (a killed recording -> complete bag)'),
 }
 
