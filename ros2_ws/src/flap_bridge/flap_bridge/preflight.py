@@ -2,10 +2,10 @@
 
     flap preflight [--config bridge.yaml] [--mocap-topic /mocap/flapper/pose]
 
-Listens (preflight_collect, rclpy) for `preflight.window_s` after `preflight.discovery_s` of DDS
-discovery to the mocap pose topic (`mocap.topic`; the bridge's /flap/pose when mocap.source is
-qualisys), /flap/bridge/status and /flap/control/status, and asks the graph which nodes publish
-the control status. `evaluate` (no ROS) turns what was seen into one row per check:
+Listens (preflight_collect, rclpy) for `preflight.window_s` to the mocap pose topic (`mocap.topic`;
+the bridge's /flap/pose when mocap.source is qualisys), from its first pose or after
+`preflight.discovery_s` of DDS discovery without one, and to /flap/bridge/status and
+/flap/control/status, and asks the graph which nodes publish the control status. `evaluate` (no ROS) turns what was seen into one row per check:
 
   mocap rate, mocap max gap     the pose topic at >= preflight.mocap_rate_min_hz, no gap (window
                                 ends included) over safety.pose_timeout_s

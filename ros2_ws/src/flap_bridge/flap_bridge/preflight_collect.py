@@ -1,9 +1,11 @@
 """The rclpy side of `flap preflight`: listen to the topics for one window and return Observations.
 
 The pose topic (sensor-data QoS, like the bridge's own subscription), /flap/bridge/status and
-/flap/control/status are subscribed to; after `preflight.discovery_s` (DDS discovery) the
-collection runs for `preflight.window_s` on the wall clock (time.time, the clock mocap stamps use),
-then the graph is asked which nodes publish /flap/control/status.
+/flap/control/status are subscribed to. The pose window (`preflight.window_s`, wall clock:
+time.time, the clock mocap stamps use) starts with the first pose, or after `preflight.discovery_s`
+(DDS discovery) when none came; the statuses are kept from the start (the newest bridge status,
+each control node's newest health). Then the graph is asked which nodes publish
+/flap/control/status.
 """
 from __future__ import annotations
 
@@ -35,18 +37,16 @@ def collect(cfg: Mapping, mocap_topic: str) -> Observations:
 
     def on_pose(msg: PoseStamped) -> None:
         if not measuring[0]:
-            return
+            measuring[0] = True                              # the window starts with the first pose
+            obs.start_s = time.time()
         p, q = msg.pose.position, msg.pose.orientation
         obs.poses.append(PoseSample(time.time(), stamp_to_ns(msg.header.stamp) * 1e-9, (p.x, p.y, p.z),
                                     (q.x, q.y, q.z, q.w)))
 
     def on_bridge(msg: DiagnosticArray) -> None:
-        if measuring[0]:
-            obs.bridge_status = {kv.key: kv.value for st in msg.status for kv in st.values}
+        obs.bridge_status = {kv.key: kv.value for st in msg.status for kv in st.values}
 
     def on_control(msg: DiagnosticArray) -> None:
-        if not measuring[0]:
-            return
         for st in msg.status:
             name = st.name.split('/', 1)[-1]                 # 'flap_control/<node>'
             obs.control_status[name] = (st.level[0] if isinstance(st.level, bytes) else int(st.level), st.message)
@@ -55,12 +55,12 @@ def collect(cfg: Mapping, mocap_topic: str) -> Observations:
         node.create_subscription(PoseStamped, mocap_topic, on_pose, qos_profile('sensor'))
         node.create_subscription(DiagnosticArray, BRIDGE_STATUS.name, on_bridge, topic_qos(BRIDGE_STATUS))
         node.create_subscription(DiagnosticArray, CONTROL_STATUS.name, on_control, topic_qos(CONTROL_STATUS))
-        _spin(rclpy, node, pf['discovery_s'])
-        measuring[0] = True
-        obs.start_s = time.time()
-        _spin(rclpy, node, pf['window_s'])
+        _spin(rclpy, node, pf['discovery_s'], until=lambda: measuring[0])
+        if not measuring[0]:
+            measuring[0] = True
+            obs.start_s = time.time()
+        _spin(rclpy, node, pf['window_s'] - (time.time() - obs.start_s))
         obs.end_s = time.time()
-        measuring[0] = False
         obs.control_publishers = {i.node_name for i in node.get_publishers_info_by_topic(CONTROL_STATUS.name)}
     finally:
         node.destroy_node()
@@ -68,7 +68,7 @@ def collect(cfg: Mapping, mocap_topic: str) -> Observations:
     return obs
 
 
-def _spin(rclpy, node, duration_s: float) -> None:
+def _spin(rclpy, node, duration_s: float, until=lambda: False) -> None:
     end = time.monotonic() + duration_s
-    while time.monotonic() < end:
+    while time.monotonic() < end and not until():
         rclpy.spin_once(node, timeout_sec=min(0.01, max(0.0, end - time.monotonic())))
