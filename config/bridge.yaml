@@ -128,4 +128,4 @@ bridge:
     servo_us_per_unit_range: [100.0, 5000.0]   # us/rad; outside: refused (e.g. degrees given as rad)
     motor_us_per_unit_range: [5.0, 500.0]      # us/Hz
     servo_abs_max_rad: 3.1416     # a measured servo angle beyond this is absurd (pi)
-    bridge_wait_s: 1.5            # listen this long for a bridge status (a bridge holds the port)
+    bridge_wait_s: 3.0            # listen this long for a bridge status (a bridge holds the port)

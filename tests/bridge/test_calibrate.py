@@ -105,6 +105,7 @@ def test_motor_steps_and_bridge_guards(bridge_cfg, cmap):
     with pytest.raises(CalibrationError, match='motor_limit_us'):
         check_steps(m, cal['motor_steps_us'], cal)
     assert bridge_problem(None, '/dev/ttyUSB0') is None
+    assert 'stop bridge_node' in bridge_problem({'state': 'unknown'}, '/dev/ttyUSB0')
     assert 'armed' in bridge_problem({'state': 'armed', 'port': '/dev/ttyX'}, '/dev/ttyUSB0')
     assert 'holds' in bridge_problem({'state': 'disarmed', 'port': '/dev/ttyUSB0'}, '/dev/ttyUSB0')
     assert bridge_problem({'state': 'disarmed', 'port': '/dev/ttyX'}, '/dev/ttyUSB0') is None

@@ -93,7 +93,7 @@ def test_go_then_no_go_over_dds(tmp_path):
         measured.write_text('1200 -0.4\n1500 0.0\n1800 0.4\n')
         rc, out = _background(r, 'calibrate', 'rudder', '--measured', str(measured), '--config', str(cfg),
                               '--out', str(tmp_path / 'cal.yaml'))
-        assert rc == 2 and 'armed' in out and not (tmp_path / 'cal.yaml').exists(), out
+        assert rc == 2 and 'the bridge is armed' in out and not (tmp_path / 'cal.yaml').exists(), out
     finally:
         rc, out = r.close()
         os.killpg(filt.pid, signal.SIGINT)

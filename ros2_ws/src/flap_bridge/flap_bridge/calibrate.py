@@ -166,10 +166,38 @@ def read_measured(path: str, scale: float) -> tuple[list[float], list[float]]:
     return pulses, values
 
 
+def bridge_status(timeout_s: float) -> dict[str, str] | None:
+    """The next /flap/bridge/status within timeout_s; {'state': 'unknown'} when a node publishes
+    that topic but sent nothing in time (a bridge still starting, or a slow discovery); None when
+    no bridge is there."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from flap_msgs_py.contract import BRIDGE_STATUS, topic_qos
+    rclpy.init()
+    node = rclpy.create_node('flap_calibrate')
+    got = []
+    try:
+        node.create_subscription(DiagnosticArray, BRIDGE_STATUS.name, got.append, topic_qos(BRIDGE_STATUS))
+        deadline = time.monotonic() + timeout_s
+        while not got and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        publishers = node.count_publishers(BRIDGE_STATUS.name)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+    if got:
+        return {kv.key: kv.value for st in got[0].status for kv in st.values}
+    return {'state': 'unknown'} if publishers else None
+
+
 def bridge_problem(status: Mapping[str, str] | None, port: str) -> str | None:
     """Why a running bridge (its status; None: none seen) forbids calibrating on port."""
     if status is None:
         return None
+    if status.get('state') == 'unknown':
+        return ('a bridge publishes /flap/bridge/status but sent none in calibrate.bridge_wait_s: it may be '
+                'armed. Fix: stop bridge_node before calibrating')
     if status.get('state') == 'armed':
         return 'the bridge is armed. Fix: flap disarm, and stop bridge_node before calibrating'
     if os.path.realpath(status.get('port', '')) == os.path.realpath(port):
@@ -277,8 +305,7 @@ def main(argv=None) -> int:
         scale = math.pi / 180.0 if a.deg else 1.0
         port = a.port or cfg['serial']['port']
         ensure_local_dds()
-        from .operator_cli import read_status
-        problem = bridge_problem(read_status(cal['bridge_wait_s']), port)
+        problem = bridge_problem(bridge_status(cal['bridge_wait_s']), port)
         if problem:
             raise CalibrationError(problem)
         if a.measured:
