@@ -140,6 +140,7 @@ def write_config(source: Path, out: Path, joint: str, fit: Fit) -> None:
     text = set_joint_values(source.read_text(), joint, {
         'neutral_us': f'{fit.neutral_us:.1f}', 'us_per_unit': f'{fit.us_per_unit:.4f}',
         'inverted': 'true' if fit.inverted else 'false'})
+    out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f'.{out.name}.tmp')
     tmp.write_text(text)
     try:
