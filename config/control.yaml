@@ -2,6 +2,19 @@
 # `node: {ros__parameters: ...}` shape. Read by flap_control.params (schemas with units and ranges)
 # for the nodes and for the embedded ControlStack alike. Robot properties (mass, f_hover, frequency
 # band) are NOT here: they come from the robot's config (trim study).
+# Inputs every control node accepts (flap_control.limits, checked where messages become records):
+# a message with a non-finite value, or a magnitude beyond these bounds, is not a measurement. It is
+# dropped like a NaN (the last good value stays), counted and reported on /flap/control/status.
+# The bounds are far outside flight (the simulated X-wing: |p| < 4 m, |omega| < 13 rad/s, IMU specific
+# force < 600 m/s^2 from the flapping) and well inside what the algorithms compute without overflow.
+input_limits:
+  position_m: 1000.0                # m, each component of a position (pose, odometry, setpoint)
+  velocity_m_s: 100.0               # m/s, each component of a velocity (odometry, setpoint)
+  acceleration_m_s2: 10000.0        # m/s^2, IMU specific force, thrust u_t, setpoint acceleration
+  angular_velocity_rad_s: 1000.0    # rad/s, IMU rates, setpoint Omega_d
+  angular_acceleration_rad_s2: 100000.0   # rad/s^2, setpoint Omega_d_dot
+  force_n: 100.0                    # N, ESO disturbance
+  quaternion_norm_tolerance: 0.01   # 1, | |q| - 1 | of an orientation (an IMU's all-zero one: none given)
 filter_node:
   ros__parameters:
     w_n: 50.26548245743669          # rad/s, 2 pi 8 (MODEL.md 4.1)

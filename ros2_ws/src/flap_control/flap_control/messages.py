@@ -12,8 +12,10 @@
 Message classes are imported once at module level (message packages, no rclpy node needed).
 
 This module is the edge between the units (flap_control.records) and ROS 2: X_from_msg / X_to_msg per
-record, and from_msg(topic, msg) / to_msg(record) through the DECODERS / ENCODERS tables that the
-nodes (nodes/_base.py) and the embedded ControlStack use.
+record, and from_msg(topic, msg, limits) / to_msg(record) through the DECODERS / ENCODERS tables that
+the nodes (nodes/_base.py) and the embedded ControlStack use. from_msg is where inputs are checked:
+a message with a non-finite value or one beyond config/control.yaml's input_limits
+(flap_control.limits) is rejected, so no unit ever computes with it.
 """
 from __future__ import annotations
 
@@ -69,7 +71,7 @@ def setpoint_msg(t_ns: int, p, R, v, w, a, wd, data_ns: int | None = None):
 
 
 def setpoint_from_msg(msg) -> Setpoint:
-    """MultiDOFJointTrajectory -> Setpoint (non-finite values are kept: the unit rejects them);
+    """MultiDOFJointTrajectory -> Setpoint (non-finite values are kept: from_msg rejects them);
     ValueError when it has no point/transform or a zero quaternion."""
     if not msg.points or not msg.points[0].transforms:
         raise ValueError('setpoint has no point/transform')
@@ -148,7 +150,7 @@ def command_to_msg(c: ActuatorCommand):
 
 
 def status_to_msg(s: HealthStatus):
-    return status_msg(s.t_ns, s.node, s.level, s.message)
+    return status_msg(s.t_ns, s.node, s.level, s.message, dict(s.values))
 
 
 def vector3_stamped(t_ns: int, frame_id: str, v):
@@ -215,6 +217,11 @@ def to_msg(record):
     return ENCODERS[type(record)](record)
 
 
-def from_msg(topic: str, msg):
-    """The record of a message on topic (DECODERS); ValueError when it cannot be one."""
-    return DECODERS[topic](msg)
+def from_msg(topic: str, msg, limits):
+    """The record of a message on topic (DECODERS); ValueError, with the reason, when it cannot be
+    one or is no measurement (limits: flap_control.limits.InputLimits, limits.check)."""
+    rec = DECODERS[topic](msg)
+    why = limits.check(topic, rec)
+    if why is not None:
+        raise ValueError(why)
+    return rec

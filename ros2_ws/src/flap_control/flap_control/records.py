@@ -48,9 +48,6 @@ class PoseSample(NamedTuple):
     position: Vec3
     orientation: Quat
 
-    def is_finite(self) -> bool:
-        return finite(*self.position, *self.orientation)
-
 
 class OdometrySample(NamedTuple):
     """/flap/odom: ESO position (m) and velocity (m/s), both world ENU; orientation passed through."""
@@ -75,11 +72,13 @@ class ActuatorCommand(NamedTuple):
 
 
 class HealthStatus(NamedTuple):
-    """/flap/control/status: a change of a unit's health (level 0 OK, 1 WARN, 2 ERROR)."""
+    """/flap/control/status: a change of a unit's health (level 0 OK, 1 WARN, 2 ERROR); values: the
+    status's key/value pairs (e.g. ('dropped', '3'): inputs dropped so far), empty when there are none."""
     t_ns: int
     node: str
     level: int
     message: str
+    values: tuple = ()
 
 
 class Setpoint(NamedTuple):
@@ -117,14 +116,9 @@ class Setpoint(NamedTuple):
         q = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
         return cls(int(t_ns), _vec(p), q, _rot(q), _vec(v), _vec(w), _vec(a), _vec(wd), int(data_ns))
 
-    def is_finite(self) -> bool:
-        return bool(finite(*self.q_d) and np.all(np.isfinite(self.p_d)) and np.all(np.isfinite(self.v_d))
-                    and np.all(np.isfinite(self.Omega_d)) and np.all(np.isfinite(self.a_d))
-                    and np.all(np.isfinite(self.Omega_d_dot)))
-
 
 def _rot(q: Quat) -> np.ndarray:
-    """R of a finite quaternion; NaN for a non-finite one (the setpoint is then rejected by is_finite)."""
+    """R of a finite quaternion; NaN for a non-finite one (messages.from_msg then rejects the setpoint)."""
     return quat_to_rot(q) if finite(*q) else np.full((3, 3), math.nan)
 
 

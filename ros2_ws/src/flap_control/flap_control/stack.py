@@ -4,7 +4,10 @@ It composes exactly the unit objects the ROS nodes wrap (flap_control.units: Fil
 ReferenceUnit, TrajectoryUnit, AttitudeUnit) and wires them with an in-process bus that delivers
 each published record, depth-first, to every unit subscribed to its topic, like DDS would, but
 synchronously and in a fixed order. The stack is the edge: messages in (each decoded once into its
-record, flap_control.messages.from_msg), messages out (to_msg). The runner calls, at each 1 ms physics step and every control
+record, flap_control.messages.from_msg, which rejects a message that is no measurement: non-finite
+or beyond config/control.yaml's input_limits; the units subscribed to it then drop it, count it and
+report it), messages out (to_msg; a record holding a non-finite value is neither delivered nor
+published, like the nodes' last guard). The runner calls, at each 1 ms physics step and every control
 tick (10 ms):
 
     stack.on_imu(t_ns, imu_msg)    -> [(topic, msg)]   (filtered rates)
@@ -34,6 +37,7 @@ from collections import defaultdict
 from flap_msgs_py import contract as C
 
 from . import messages as M
+from .limits import InputLimits, first_non_finite, load_input_limits
 from .params import build_params, load_all
 from .records import ActuatorCommand
 from .robot_params import RobotParams, load_robot_params
@@ -45,8 +49,10 @@ from .units import (AttitudeUnit, EsoUnit, FilterUnit, PeriodGate, ReferenceUnit
 class ControlStack:
     """The control graph of config/graphs/closed_loop.yaml without DDS (see module docstring)."""
 
-    def __init__(self, params: dict, task, robot: RobotParams):
+    def __init__(self, params: dict, task, robot: RobotParams, limits: InputLimits | None = None):
         self.params = params
+        self.limits = limits if limits is not None else load_input_limits()
+        self.dropped_outputs = 0         # records a unit produced with a non-finite value (not published)
         self.robot = robot
         self.task = task
         typed = {node: build_params(node, p) for node, p in params.items()}
@@ -93,11 +99,15 @@ class ControlStack:
             ov.setdefault('attitude_node', {})['use_rate_filter'] = bool(use_rate_filter)
         ov.setdefault('reference_node', {})['task'] = task
         params = load_all(control_config, ov)
-        return cls(params, make_task(task, path=tasks_config), load_robot_params(robot))
+        return cls(params, make_task(task, path=tasks_config), load_robot_params(robot),
+                   load_input_limits(control_config))
 
     # ---------------------------------------------------------------- bus (records)
     def _publish(self, items, out: list) -> None:
         for topic, rec in items:
+            if first_non_finite(rec) is not None:
+                self.dropped_outputs += 1
+                continue
             out.append((topic, rec))
             for _unit, handler in self._subs.get(topic, ()):
                 self._publish(handler(rec), out)
@@ -129,12 +139,15 @@ class ControlStack:
     def on_imu(self, t_ns: int, msg) -> list:
         """IMU sample (sensor_msgs/Imu, body rates rad/s) -> [(topic, msg)]."""
         out = self._released(self.reference.observe_time(int(t_ns)))
-        return out + self._deliver(C.IMU.name, M.imu_from_msg(msg))
+        return out + self.deliver(C.IMU.name, msg)
 
     def on_pose(self, t_ns: int, msg) -> list:
         """Pose sample (geometry_msgs/PoseStamped, world) -> [(topic, msg)]."""
-        rec = M.pose_from_msg(msg)
         out = self._released(self.reference.observe_time(int(t_ns)))
+        try:
+            rec = M.from_msg(C.POSE.name, msg, self.limits)
+        except ValueError as exc:
+            return out + self._rejected(C.POSE.name, msg, str(exc), (self.reference,))
         out += self._released(self.reference.observe_pose(rec))
         return out + self._deliver(C.POSE.name, rec)
 
@@ -142,14 +155,18 @@ class ControlStack:
         """Any other input message (e.g. a logged /flap/setpoint/attitude in replay) -> [(topic, msg)]:
         decoded and handed to the units subscribed to topic."""
         try:
-            rec = M.from_msg(topic, msg)
+            rec = M.from_msg(topic, msg, self.limits)
         except ValueError as exc:
-            out: list = []
-            t = M.stamp_ns(msg.header)
-            for unit, _handler in self._subs.get(topic, ()):
-                self._publish(unit.on_bad_input(topic, t, str(exc)), out)
-            return self._finish(out)
+            return self._rejected(topic, msg, str(exc))
         return self._deliver(topic, rec)
+
+    def _rejected(self, topic: str, msg, why: str, also=()) -> list:
+        """A message from_msg rejected: every unit subscribed to topic (and those in also) drops it."""
+        out: list = []
+        t = M.stamp_ns(msg.header)
+        for unit in (*also, *(u for u, _h in self._subs.get(topic, ()))):
+            self._publish(unit.on_bad_input(topic, t, why), out)
+        return self._finish(out)
 
     def _released(self, items: list) -> list:
         """A held tick the reference released (see ReferenceUnit): publish it through the graph."""

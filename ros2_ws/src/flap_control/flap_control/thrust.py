@@ -21,7 +21,10 @@ class ThrustToFrequency:
                                                                  float(f_max_hz), float(g_m_s2))
 
     def __call__(self, u_t) -> float:
-        """Frequency (Hz) for the virtual input u_t (3,) m/s^2."""
-        n = math.sqrt(float(u_t[0]) ** 2 + float(u_t[1]) ** 2 + float(u_t[2]) ** 2)
+        """Frequency (Hz) for the virtual input u_t (3,) m/s^2 (a |u_t| too large for a float: f_max)."""
+        try:
+            n = math.sqrt(float(u_t[0]) ** 2 + float(u_t[1]) ** 2 + float(u_t[2]) ** 2)
+        except OverflowError:
+            n = math.inf
         f = self.f_hover_hz / self.g * n
         return min(self.f_max_hz, max(self.f_min_hz, f))

@@ -1,7 +1,8 @@
 """What every control node shares: parameters from config/control.yaml declared as ROS parameters,
 subscriptions/publications from the unit's declared topics with the contract's QoS, the conversion
-of messages to the unit's records and back (flap_control.messages), a last NaN guard on everything
-published, health changes logged, clean shutdown on SIGINT/SIGTERM.
+of messages to the unit's records and back (flap_control.messages; a message that is no measurement,
+non-finite or beyond config/control.yaml's input_limits, goes to the unit's on_bad_input), a last
+guard that publishes nothing non-finite, health changes logged, clean shutdown on SIGINT/SIGTERM.
 
 Parameters: each key of the node's `ros__parameters` block in config/control.yaml is declared with
 that value as default (nested keys as dotted names, e.g. `u_t1.K_p`), so a graph's parameter file or
@@ -10,7 +11,6 @@ and a bad value stops the node with a message naming the parameter and the fix.
 """
 from __future__ import annotations
 
-import math
 import sys
 from typing import Callable
 
@@ -18,19 +18,10 @@ from flap_msgs_py import contract as C
 from flap_msgs_py.env import ensure_local_dds
 
 from .. import messages as M
+from ..limits import first_non_finite, load_input_limits
 from ..params import build_params, flatten, load_node_params, unflatten, validate_node_params
 
 EXTRA = {'robot': 'xwing', 'task': 'hover'}   # node-level parameters outside control.yaml's schemas
-
-
-def _has_nan(msg) -> bool:
-    pos = getattr(msg, 'position', None)
-    if pos is not None and not all(math.isfinite(v) for v in pos):
-        return True
-    vec = getattr(msg, 'vector', None)
-    if vec is not None and not (math.isfinite(vec.x) and math.isfinite(vec.y) and math.isfinite(vec.z)):
-        return True
-    return False
 
 
 def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
@@ -72,6 +63,7 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
             return 2
         extras = {n: node.get_parameter(n).value for n in extra}
         try:
+            limits = load_input_limits()
             unit = build(build_params(node_name, params), extras)
         except (ConfigError, ValueError) as exc:       # e.g. an attitude plugin that cannot be loaded
             node.get_logger().fatal(str(exc))
@@ -87,10 +79,11 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
 
         def publish(items):
             for topic, rec in items:
-                msg = M.to_msg(rec)
-                if _has_nan(msg):
-                    log.error(f'dropped a non-finite message on {topic} (bug: units must guard)')
+                bad = first_non_finite(rec)
+                if bad is not None:
+                    log.error(f'dropped a message on {topic} with a non-finite {bad} (bug: units must guard)')
                     continue
+                msg = M.to_msg(rec)
                 if topic == C.CONTROL_STATUS.name:
                     st = msg.status[0]
                     if st.level != b'\x00':
@@ -100,11 +93,9 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
                 pubs[topic].publish(msg)
 
         def receiver(topic, handler):
-            decode = M.DECODERS[topic]
-
             def cb(msg):
                 try:
-                    rec = decode(msg)
+                    rec = M.from_msg(topic, msg, limits)
                 except ValueError as exc:
                     publish(unit.on_bad_input(topic, M.stamp_ns(msg.header), str(exc)))
                     return

@@ -12,7 +12,7 @@ from ..allocation import Allocation
 from ..attitude import make_attitude_controller
 from ..params import AttitudeParams
 from ..plugin import Controller, load_controller
-from ..records import ActuatorCommand, ImuSample, PoseSample, Setpoint, StampedVector, finite
+from ..records import ActuatorCommand, ImuSample, PoseSample, Setpoint, StampedVector
 from .base import WARN, TickUnit
 
 _NEUTRAL = {C.JOINT_WING_BIAS_LEFT: 0.0, C.JOINT_WING_BIAS_RIGHT: 0.0, C.JOINT_RUDDER: 0.0}
@@ -86,15 +86,13 @@ class AttitudeUnit(TickUnit):
         return [C.TORQUE_COMMAND.name, C.ACTUATOR_COMMAND.name, C.CONTROL_STATUS.name]
 
     def on_pose(self, s: PoseSample) -> list:
-        if finite(*s.orientation):           # a non-finite sample is dropped: the last good one stays
-            self.pose_ns = s.t_ns
-            self.controller.on_pose(s)
+        self.pose_ns = s.t_ns
+        self.controller.on_pose(s)
         return self._try_fire() if self.pending is not None else []
 
     def on_rates(self, s: ImuSample) -> list:
-        if finite(*s.angular_velocity):
-            self.rates_ns = s.t_ns
-            self.controller.on_imu(s)
+        self.rates_ns = s.t_ns
+        self.controller.on_imu(s)
         return self._try_fire() if self.pending is not None else []
 
     def _ready(self, sp: Setpoint) -> bool:

@@ -33,13 +33,18 @@ class PeriodGate:
 
 
 class Health:
-    """Remembers the last reported state; returns a HealthStatus record only when it changes."""
+    """Remembers the last reported state; returns a HealthStatus record only when it changes.
+
+    dropped counts the inputs the unit dropped (drop()); once there are any, every status carries
+    the count as its 'dropped' value, so the one that reports a reason, and the OK after it, say how
+    many inputs it cost so far."""
 
     def __init__(self, node: str):
         self.node = node
         self.state = (OK, 'ok')
         self.events = 0
         self.last_message = ''
+        self.dropped = 0
 
     def report(self, t_ns: int, level: int, message: str) -> list:
         if (level, message) == self.state:
@@ -47,7 +52,13 @@ class Health:
         self.state = (level, message)
         self.events += 1
         self.last_message = message
-        return [(C.CONTROL_STATUS.name, HealthStatus(int(t_ns), self.node, level, message))]
+        values = (('dropped', str(self.dropped)),) if self.dropped else ()
+        return [(C.CONTROL_STATUS.name, HealthStatus(int(t_ns), self.node, level, message, values))]
+
+    def drop(self, t_ns: int, what: str, why: str) -> list:
+        """An input dropped (counted): a WARN '<what> dropped: <why>' when that is news."""
+        self.dropped += 1
+        return self.report(t_ns, WARN, f'{what} dropped: {why}')
 
     def ok(self, t_ns: int) -> list:
         """Back to OK (a status only if it was not)."""
@@ -57,8 +68,9 @@ class Health:
 class Unit:
     """A node's logic: inputs() = {topic: handler(record) -> [(topic, record)]}, outputs() = its topics.
 
-    An input the edge cannot turn into a record (flap_control.messages.from_msg raised ValueError)
-    goes to on_bad_input instead."""
+    An input the edge cannot turn into a record, or one that is no measurement (non-finite or
+    beyond config/control.yaml's input_limits: flap_control.messages.from_msg raised ValueError),
+    goes to on_bad_input instead: it is dropped, counted and reported (Health.drop)."""
 
     node_name = ''
 
@@ -72,7 +84,7 @@ class Unit:
         return [C.CONTROL_STATUS.name]
 
     def on_bad_input(self, topic: str, t_ns: int, why: str) -> list:
-        return self.health.report(t_ns, WARN, f'{topic} dropped: {why}')
+        return self.health.drop(t_ns, topic, why)
 
 
 class TickUnit(Unit):
@@ -92,17 +104,16 @@ class TickUnit(Unit):
 
     def on_setpoint(self, sp: Setpoint) -> list:
         out = self._fire() if self.pending is not None else []
-        if not sp.is_finite():
-            self.pending = None
-            return out + self._safe(sp.t_ns, 'setpoint dropped: setpoint holds a non-finite value')
         self.pending = sp
         return out + self._try_fire()
 
     def on_bad_input(self, topic: str, t_ns: int, why: str) -> list:
+        """A dropped setpoint still answers its tick, with the safe outputs."""
         if topic != self.setpoint_topic:
             return super().on_bad_input(topic, t_ns, why)
         out = self._fire() if self.pending is not None else []
         self.pending = None
+        self.health.dropped += 1
         return out + self._safe(t_ns, f'setpoint dropped: {why}')
 
     def _try_fire(self) -> list:

@@ -17,6 +17,9 @@ class EsoUnit(Unit):
     (s_prev, s] is integrated with the newest command stamped at or before s_prev, whatever order
     the messages arrived in (over DDS a pose callback may run before a thrust command already
     queued: the result would depend on the executor). Commands are kept by stamp (the last few).
+    Inputs are finite and bounded (the edge, flap_control.limits); should the observer's state still
+    go non-finite, it is reset (the next pose starts it again), nothing is published and the reset
+    is reported.
     """
 
     node_name = 'eso_node'
@@ -30,6 +33,7 @@ class EsoUnit(Unit):
         self.timeout_ns = int(p.input_timeout_s * 1e9)
         self.hover = (0.0, 0.0, robot.g_m_s2)
         self.commands: list = []           # (stamp_ns, (ux, uy, uz)), sorted by stamp
+        self.resets = 0                    # times the observer's state went non-finite and was reset
 
     def inputs(self):
         return {C.POSE.name: self.on_pose, C.THRUST_COMMAND.name: self.on_thrust}
@@ -38,12 +42,11 @@ class EsoUnit(Unit):
         return [C.ODOM.name, C.ESO_DISTURBANCE.name, C.CONTROL_STATUS.name]
 
     def on_thrust(self, u: StampedVector) -> list:
-        if finite(*u.vector):
-            t = u.t_ns
-            self.commands.append((t, u.vector))
-            if len(self.commands) > 1 and self.commands[-2][0] > t:
-                self.commands.sort(key=lambda c: c[0])
-            del self.commands[:-self.KEPT_COMMANDS]
+        t = u.t_ns
+        self.commands.append((t, u.vector))
+        if len(self.commands) > 1 and self.commands[-2][0] > t:
+            self.commands.sort(key=lambda c: c[0])
+        del self.commands[:-self.KEPT_COMMANDS]
         return []
 
     def _input_at(self, t_ns: int):
@@ -55,9 +58,6 @@ class EsoUnit(Unit):
 
     def on_pose(self, s: PoseSample) -> list:
         t = s.t_ns
-        if not s.is_finite():
-            return self.health.report(t, WARN, 'non-finite pose dropped')
-        out = self.health.ok(t)
         start = self.eso.time_ns if self.eso.initialised else t
         cmd = self._input_at(start)
         if cmd is None or start - cmd[0] > self.timeout_ns:
@@ -66,6 +66,11 @@ class EsoUnit(Unit):
             self.eso.set_input(cmd[1])
         x, y, z = s.position
         po, vo, dist = self.eso.update(t, x, y, z)
+        if not finite(*po, *vo, *dist):
+            self.eso.reset()
+            self.resets += 1
+            return self.health.report(t, WARN, 'observer state non-finite: observer reset')
+        out = self.health.ok(t)
         if self.gate.due(t):
             out.append((C.ODOM.name, OdometrySample(t, tuple(po), tuple(vo), s.orientation)))
             out.append((C.ESO_DISTURBANCE.name, StampedVector(t, C.FRAME_WORLD, tuple(dist))))

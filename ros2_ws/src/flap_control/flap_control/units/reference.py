@@ -80,8 +80,6 @@ class ReferenceUnit(Unit):
 
     def observe_pose(self, s: PoseSample) -> list:
         self.inputs_seen += 1
-        if not s.is_finite():
-            return []
         stamp = s.t_ns
         if self.pose_ns is not None and stamp > self.pose_ns:
             self._intervals.append(stamp - self.pose_ns)
@@ -200,7 +198,13 @@ class ReferenceTrigger:
         return self.unit.outputs()
 
     def on_bad_input(self, topic: str, t_ns: int, why: str) -> list:
-        return self.unit.on_bad_input(topic, t_ns, why)
+        """A dropped sensor message still tells the time, as in the embedded stack, which ticks on
+        the step's time whatever the samples hold; an IMU sample is only a clock to the reference
+        (its drop is the filter's to report)."""
+        if topic == C.IMU.name:
+            return self.on_time(t_ns)
+        out = self.unit.on_bad_input(topic, t_ns, why)
+        return out + self.on_time(t_ns) if topic == C.POSE.name else out
 
     def wall_period_s(self) -> float:
         """The timer period on_wall wants: a quarter of the wait bound (at least 1 ms)."""

@@ -9,7 +9,7 @@ from flap_msgs_py.conversions import quat_to_rot
 
 from ..desired_attitude import DesiredAttitude
 from ..params import TrajectoryParams
-from ..records import ActuatorCommand, OdometrySample, Setpoint, StampedVector, finite
+from ..records import ActuatorCommand, OdometrySample, Setpoint, StampedVector
 from ..robot_params import RobotParams
 from ..thrust import ThrustToFrequency
 from ..tracker import DifferentialTracker
@@ -55,15 +55,13 @@ class TrajectoryUnit(TickUnit):
         return [C.THRUST_COMMAND.name, C.SETPOINT_ATTITUDE.name, C.ACTUATOR_COMMAND.name, C.CONTROL_STATUS.name]
 
     def on_odom(self, o: OdometrySample) -> list:
-        if finite(*o.position, *o.velocity, *o.orientation):
-            self.odom = o
-            self.odom_ns = o.t_ns
+        self.odom = o
+        self.odom_ns = o.t_ns
         return self._try_fire()
 
     def on_disturbance(self, z: StampedVector) -> list:
-        if finite(*z.vector):
-            self.dist = np.array(z.vector)
-            self.dist_ns = z.t_ns
+        self.dist = np.array(z.vector)
+        self.dist_ns = z.t_ns
         return self._try_fire()
 
     def _ready(self, sp: Setpoint) -> bool:
@@ -91,6 +89,9 @@ class TrajectoryUnit(TickUnit):
         else:
             n = max(1, int(round(dt_s * 1e9 / self.tracker_dt_ns)))
             Rf, wf, wfd = self.tracker.step(R_raw, n)
+        if not (np.all(np.isfinite(Rf)) and np.all(np.isfinite(wf)) and np.all(np.isfinite(wfd))):
+            self.tracker_started = False           # restarts at the next tick's R_raw
+            return out + self._safe(t, 'tracker state non-finite: tracker reset, holding')
         f = self.thrust(u)
         self.last_good = (Rf, f)
         out.append((C.THRUST_COMMAND.name, StampedVector(t, C.FRAME_WORLD, (float(u[0]), float(u[1]), float(u[2])))))
