@@ -106,3 +106,62 @@ def test_bad_controller_name_names_the_choices():
         ControlStack.from_config(task='a', attitude_controller='tau7')
     with pytest.raises(ValueError, match='v_circle'):
         ControlStack.from_config(task='circle_of_doom')
+
+
+def test_stack_drops_huge_finite_inputs_counts_them_and_publishes_finite():
+    """Huge finite values (1e308 rates, a 1e300 m pose, a 1e308 quaternion) are no measurements:
+    rejected at the edge like NaN, counted per unit; every output stays finite."""
+    stack = ControlStack.from_config(task='v_circle')
+    outs = []
+    for k in range(1, 301):
+        t = k * 1_000_000
+        w = (1e308, 0.0, 0.0) if k % 50 == 0 else (0.01, -0.02, 0.0)
+        got = stack.on_imu(t, _imu(t, w))
+        if k % 10 == 5:
+            pose = make_pose_stamped(t - 5_000_000, C.FRAME_WORLD, (0.0, 0.0, 1.5), np.eye(3))
+            if k % 100 == 25:
+                pose.pose.position.z = 1e300
+            if k % 100 == 55:
+                pose.pose.orientation.x = 1e308
+            got += stack.on_pose(t, pose)
+        got += stack.on_tick(t)
+        outs += got
+    for topic, m in outs:
+        if topic == C.ACTUATOR_COMMAND.name:
+            assert all(math.isfinite(v) for v in m.position)
+        if hasattr(m, 'vector'):
+            assert all(math.isfinite(v) for v in (m.vector.x, m.vector.y, m.vector.z))
+        if hasattr(m, 'angular_velocity'):
+            assert all(math.isfinite(v) for v in (m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z))
+        if hasattr(m, 'pose') and hasattr(m.pose, 'pose'):
+            p = m.pose.pose.position
+            assert all(math.isfinite(v) for v in (p.x, p.y, p.z)) and abs(p.z) < 10.0
+    assert stack.filter.health.dropped == 6                  # k = 50, 100, ..., 300
+    assert stack.eso.health.dropped == 6                     # 3 poses of 1e300 m, 3 of a 1e308 quaternion
+    assert stack.attitude.health.dropped == 6                # it reads the same poses
+    reasons = [m.status[0].message for topic, m in outs if topic == C.CONTROL_STATUS.name]
+    assert any('position.z beyond 1000 m' in r for r in reasons), reasons
+    assert any('orientation quaternion norm' in r for r in reasons), reasons
+    assert stack.dropped_outputs == 0                        # the units never produced a non-finite value
+
+
+def test_a_unit_whose_state_goes_non_finite_resets_and_reports():
+    """Behind the edge (a record handed to the unit directly), a filter or observer driven to inf
+    resets, publishes nothing non-finite and says so."""
+    from flap_control.records import ImuSample, PoseSample
+    stack = ControlStack.from_config(task='hover')
+    f = stack.filter
+    sample = ImuSample(0, 'imu', (0.0, 0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 0.0, 9.81))
+    f.on_imu(sample)
+    out = f.on_imu(sample._replace(t_ns=1_000_000, angular_velocity=(1e308, 0.0, 0.0)))
+    out += f.on_imu(sample._replace(t_ns=2_000_000, angular_velocity=(1e308, 0.0, 0.0)))
+    assert f.resets >= 1 and 'filter reset' in f.health.last_message
+    assert all(topic == C.CONTROL_STATUS.name for topic, _ in out)
+    out = f.on_imu(sample._replace(t_ns=20_000_000))        # starts again at the input
+    assert [r.angular_velocity for topic, r in out if topic == C.IMU_FILTERED.name] == [(1.0, 0.0, 0.0)]
+    e = stack.eso
+    pose = PoseSample(0, 'world', (0.0, 0.0, 1.5), (0.0, 0.0, 0.0, 1.0))
+    e.on_pose(pose)
+    out = e.on_pose(pose._replace(t_ns=10_000_000, position=(0.0, 0.0, math.inf)))
+    assert e.resets == 1 and 'observer reset' in e.health.last_message
+    assert all(topic == C.CONTROL_STATUS.name for topic, _ in out)
