@@ -23,6 +23,13 @@ sim:
     max_speed: 50 m/s
     max_rate: 1000 rad/s
     max_distance: 1000 m
+  # A scenario whose start state is beyond these is refused (flap_sim.scenario.check_start_state):
+  # MuJoCo resets a state it cannot integrate (|qacc| > 1e10: e.g. 1e5 rad/s or 1e6 m/s), and a
+  # start beyond the `end` bounds would end the run at its first step.
+  start_limits:
+    max_position: 1000 m        # |start.position|
+    max_speed: 50 m/s           # |start.velocity|
+    max_rate: 1000 rad/s        # |start.angular_velocity|
   # Fixed-body mode: the root is moved kinematically along the scenario's start pose and velocity;
   # this armature (kg on the translations, kg m^2 on the rotations) makes the flapping parts see a
   # base that does not yield to their reactions within a step.

@@ -31,6 +31,11 @@ SIM_SCHEMA = {
         'max_rate': Field(float, unit='rad/s', range=(0.0, None)),
         'max_distance': Field(float, unit='m', range=(0.0, None)),
     },
+    'start_limits': {
+        'max_position': Field(float, unit='m', range=(0.0, None), doc='|scenario.start.position|'),
+        'max_speed': Field(float, unit='m/s', range=(0.0, None), doc='|scenario.start.velocity|'),
+        'max_rate': Field(float, unit='rad/s', range=(0.0, None), doc='|scenario.start.angular_velocity|'),
+    },
     'fixed_body_armature': Field(float, range=(0.0, None)),
     'marker_scale': Field(float, range=(0.0, None), doc='m of arrow per N'),
     'marker_per_strip': Field(bool, default=False, doc='one segment per strip instead of one arrow per surface'),
@@ -155,6 +160,27 @@ def load_scenario(name_or_path, duration_s: float | None = None, seed: int | Non
     if duration_s is not None or seed is not None:
         sc = sc.with_(duration_s=duration_s, seed=seed)
     return sc
+
+
+_START_LIMITS = (('position', 'max_position', 'm'), ('velocity', 'max_speed', 'm/s'),
+                 ('angular_velocity', 'max_rate', 'rad/s'))
+
+
+def check_start_state(sc: Scenario, limits: dict, settings_file: str | None = None) -> None:
+    """ConfigError (one line: file, key, value, fix) when the scenario's start state is beyond the
+    settings' start_limits (config/sim.yaml `start_limits`): MuJoCo would reset such a state at the
+    first step or the run end at once."""
+    import math
+    settings_file = settings_file or str(config_path('sim.yaml'))
+    start = sc.raw['start']
+    for key, limit, unit in _START_LIMITS:
+        v = [float(x) for x in start[key]]
+        mag = math.sqrt(sum(x * x for x in v))
+        if not mag <= limits[limit]:
+            src = sc.source or '<scenario>'
+            raise ConfigError(f"{src}: key 'scenario.start.{key}': {v} has magnitude {mag:g} {unit}, beyond "
+                              f"sim.start_limits.{limit} = {limits[limit]:g} {unit} ({settings_file}). Fix: start "
+                              f"within {limits[limit]:g} {unit} (or raise start_limits.{limit} in {settings_file})")
 
 
 def load_sim_settings(path: str | os.PathLike | None = None, scenario: Scenario | None = None) -> dict:

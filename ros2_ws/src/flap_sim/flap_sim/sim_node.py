@@ -159,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
     import rclpy
     from rclpy.node import Node
 
+    from flap_msgs_py.config import ConfigError
+
     from .pacing import parse_waits
     from .scenario import PACING_MODES, load_scenario
 
@@ -179,7 +181,11 @@ def main(argv: list[str] | None = None) -> int:
         node.get_logger().error(str(exc))
         return 2
     try:
-        shell = _SimShell(node, p, sc, mode, waits)
+        try:
+            shell = _SimShell(node, p, sc, mode, waits)
+        except ConfigError as exc:           # e.g. a start state beyond config/sim.yaml start_limits
+            node.get_logger().fatal(str(exc))
+            return 2
         shell.wait_for_start()
         node.get_logger().info(f'scenario {sc.name}: robot {shell.sim.robot.name}, {sc.duration_s:g} s, '
                                f'seed {shell.sim.seed}, pacing {mode}')

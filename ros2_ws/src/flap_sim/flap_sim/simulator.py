@@ -50,7 +50,7 @@ from .build import (build_aero, build_drives, build_surfaces, build_wake, comman
                     root_indices, set_initial_state)
 from .kinematics import state_check
 from .robot import RobotDescription, build_model, load_robot
-from .scenario import Scenario, load_scenario, load_sim_settings, scenario_from_dict
+from .scenario import Scenario, check_start_state, load_scenario, load_sim_settings, scenario_from_dict
 from .sensors import ImuSensor, MocapSensor
 from .step import CompiledStep, reference_step
 from .wind import WindModel
@@ -62,6 +62,7 @@ class EndReason(StrEnum):
     GROUND = 'ground_contact'
     NAN = 'nan_state'
     RUNAWAY = 'runaway'
+    PHYSICS_RESET = 'physics_reset'  # MuJoCo met a bad qpos/qvel/qacc and reset its data
     ABORTED = 'aborted'
 
 
@@ -83,6 +84,9 @@ class TrueState:
 
 _LOG = logging.getLogger('flap_sim.mujoco')
 MUJOCO_WARNINGS: list = []          # the last MuJoCo warnings of this process (text), newest last
+# The warnings after which MuJoCo has reset mjData (mj_resetData: the robot back at the model's
+# origin, time 0): a run that goes on after one is no longer the robot's.
+RESET_WARNINGS = tuple(int(getattr(mujoco.mjtWarning, n)) for n in ('mjWARN_BADQPOS', 'mjWARN_BADQVEL', 'mjWARN_BADQACC'))
 
 
 def _mujoco_warning(text: str) -> None:
@@ -169,8 +173,9 @@ class Simulator:
         self._R0 = rot_from_euler_zyx(*st['rpy'])
         self._v0 = np.asarray(st['velocity'], dtype=float)
         self._w0_body = np.asarray(st['angular_velocity'], dtype=float)
+        check_start_state(sc, self.settings['start_limits'])
         set_initial_state(self)
-        self._time0 = float(d.time)
+        self._warnings = d.warning.number            # MuJoCo's warning counters (a view)
         self._R = np.zeros(9)
         qa, va = self.root.qadr, self.root.vadr      # views into MjData (fixed for the model's life)
         self._root_views = (d.qpos[qa:qa + 3], d.qpos[qa + 3:qa + 7], d.qvel[va + 3:va + 6], d.qacc[va:va + 3],
@@ -339,11 +344,13 @@ class Simulator:
 
     def _check_end(self) -> None:
         d, qa, va = self.data, self.root.qadr, self.root.vadr
+        w = self._warnings
+        if w[RESET_WARNINGS[0]] or w[RESET_WARNINGS[1]] or w[RESET_WARNINGS[2]]:
+            self.end_reason, self.end_detail = EndReason.PHYSICS_RESET, self._reset_detail()
+            return
         code = state_check(d.qpos, d.qvel, qa, va, self._p0, self._max_speed, self._max_rate, self._max_dist,
                            self.fixed_body)
-        # MuJoCo resets the data (time back to 0) when it meets a bad qpos/qvel/qacc: a clock that
-        # does not match the step count means that happened (cheaper than reading the warnings)
-        if code == 1 or abs(d.time - self._time0 - self.step_count * self.dt_s) > 0.5 * self.sub_dt_s:
+        if code == 1:
             last = f' (MuJoCo: {MUJOCO_WARNINGS[-1]})' if MUJOCO_WARNINGS else ''
             self.end_reason, self.end_detail = EndReason.NAN, f'non-finite state at t = {self.time_s:.3f} s{last}'
             return
@@ -363,6 +370,20 @@ class Simulator:
             return
         if self.step_count >= self.n_steps:
             self.end_reason, self.end_detail = EndReason.DURATION, f'duration {self.scenario.duration_s:g} s reached'
+
+    def _reset_detail(self) -> str:
+        """Which MuJoCo warning reset the data, at which degree of freedom (its joint)."""
+        m, d = self.model, self.data
+        parts = []
+        for k in RESET_WARNINGS:
+            n = int(d.warning[k].number)
+            if n:
+                i = int(d.warning[k].lastinfo)
+                joint = m.joint(int(m.dof_jntid[i])).name if 0 <= i < m.nv else '?'
+                parts.append(f'{mujoco.mjtWarning(k).name} x{n} (last at dof {i}, joint {joint!r})')
+        return (f'MuJoCo reset the simulation in the step to t = {self.time_s:.3f} s: {", ".join(parts)}: '
+                f'a non-finite or huge (beyond MuJoCo\'s mjMAXVAL) position, velocity or acceleration; '
+                f'the state after it is not the robot\'s')
 
     # ------------------------------------------------------------ state
     def true_state(self) -> TrueState:

@@ -170,6 +170,9 @@ def main(argv: list[str] | None = None) -> int:
     except BagError as exc:
         print(f'flap run: {exc} (flap run: add --overwrite to replace it)', file=sys.stderr)
         return 2
+    except ConfigError as exc:           # e.g. a start state beyond config/sim.yaml start_limits
+        print(f'flap run: {exc}', file=sys.stderr)
+        return 2
     print(f'flap run: {sc.name}: {res.end_reason} ({res.end_detail}); sim {res.sim_time_s:.3f} s in '
           f'{res.wall_time_s:.2f} s wall (x{res.rtf:.1f}); {res.messages} messages -> {res.bag_path}')
     return 0 if res.success else 1
