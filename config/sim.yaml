@@ -24,12 +24,13 @@ sim:
     max_rate: 1000 rad/s
     max_distance: 1000 m
   # A scenario whose start state is beyond these is refused (flap_sim.scenario.check_start_state):
-  # MuJoCo resets a state it cannot integrate (|qacc| > 1e10: e.g. 1e5 rad/s or 1e6 m/s), and a
-  # start beyond the `end` bounds would end the run at its first step.
+  # MuJoCo resets a state it cannot integrate (a huge qacc; measured on the X-wing: a start at 500 m/s
+  # or 5000 rad/s is reset in the first step, 200 m/s or 2000 rad/s is not). Between the `end` bounds
+  # and these a run starts and ends as a runaway at its first step.
   start_limits:
     max_position: 1000 m        # |start.position|
-    max_speed: 50 m/s           # |start.velocity|
-    max_rate: 1000 rad/s        # |start.angular_velocity|
+    max_speed: 100 m/s          # |start.velocity|
+    max_rate: 2000 rad/s        # |start.angular_velocity|
   # Fixed-body mode: the root is moved kinematically along the scenario's start pose and velocity;
   # this armature (kg on the translations, kg m^2 on the rotations) makes the flapping parts see a
   # base that does not yield to their reactions within a step.

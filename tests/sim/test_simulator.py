@@ -109,7 +109,8 @@ def test_ground_contact_and_nan_end_the_run_with_a_reason():
     sim.run(3)
     sim.data.qvel[sim.root.vadr + 2] = float('nan')
     sim.step()
-    assert sim.end_reason == EndReason.NAN and not sim.success
+    # MuJoCo meets the NaN velocity in the step and resets its data: the run ends naming that
+    assert sim.end_reason == EndReason.PHYSICS_RESET and not sim.success and 'mjWARN_BADQVEL' in sim.end_detail
     fast = dict(HOLD, fixed_body=False, start={'position': [0.0, 0.0, 1.5], 'velocity': [0.0, 60.0, 0.0]})
     sim = Simulator(scenario=fast)
     sim.step()
