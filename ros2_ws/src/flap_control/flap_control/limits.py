@@ -16,6 +16,7 @@ first_non_finite(record) is the last guard on everything a node or the embedded 
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -42,6 +43,7 @@ _QUANTITIES = {
     'angular_acceleration': ('rad/s^2', 'angular_acceleration_rad_s2'), 'force': ('N', 'force_n'),
 }
 _AXES = 'xyzw'
+_FLOAT_MAX = sys.float_info.max          # "finite" as a bound
 # record type -> ((field, label, quantity), ...); quantity 'quaternion', 'orientation' (a quaternion
 # that may be all zeros: an IMU that gives none, sensor_msgs/Imu's convention) or None (finite only)
 _FIELDS = {
@@ -90,7 +92,12 @@ class InputLimits:
 
     def _vector(self, label: str, v, quantity: str | None) -> str | None:
         unit, key = _QUANTITIES[quantity] if quantity is not None else ('', '')
-        bound = getattr(self, key) if key else math.inf
+        bound = getattr(self, key) if key else _FLOAT_MAX
+        for x in v:                          # the common case: every value in range (NaN fails it too)
+            if not -bound <= x <= bound:
+                break
+        else:
+            return None
         for i, x in enumerate(v):
             x = float(x)
             if not math.isfinite(x):
