@@ -282,7 +282,7 @@ def test_hinge_moment_pitches_a_spring_mounted_wing_against_the_stroke(params, p
 
 
 def test_strip_velocity_switch_scales_lift_like_sum_c_r2(params):
-    """MODEL.md section 1: the authors' convention displaces every strip by (com - hinge); for the
+    """docs/model.md section 1: the authors' convention displaces every strip by (com - hinge); for the
     authors' wing (root 0.016 m from the stroke axis, com 0.0589 m out along the span, from
     SimpleFlapper0.proto) sum(c r^2) grows about 3x, and so does the translational lift."""
     wing = load_authors_surface('wing')
@@ -379,7 +379,7 @@ def test_angle_of_attack_over_the_whole_range(plain_params, backend):
 
 @pytest.mark.parametrize('freq_hz,expected_n', [(11.0, 0.12), (15.0, 0.23), (17.0, 0.29)])
 def test_model_md_upper_bound_on_translational_lift(params, freq_hz, expected_n):
-    """MODEL.md section 1, estimate (1): every strip of the authors' wing at the ideal alpha = 45 deg
+    """docs/model.md section 1, estimate (1): every strip of the authors' wing at the ideal alpha = 45 deg
     (Lee C_L = 1.878), root 0.016 m from the stroke axis, pi/4 peak-to-peak: four wings lift 0.12 N at
     11 Hz, 0.23 N at 15 Hz, 0.29 N at 17 Hz."""
     system = AeroSystem([load_authors_surface('wing')], params)

@@ -1,4 +1,4 @@
-"""Coefficient models (MODEL.md section 2, Coefficients) and aerodynamic parameters from config."""
+"""Coefficient models (docs/model.md section 2, Coefficients) and aerodynamic parameters from config."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Actuator-disk induced velocity and the wake-delay history (MODEL.md section 3)."""
+"""Actuator-disk induced velocity and the wake-delay history (docs/model.md section 3)."""
 import math
 
 import numpy as np

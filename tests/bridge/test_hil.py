@@ -76,7 +76,7 @@ def test_hil_graph_closes_the_loop_through_the_serial_link(tmp_path, repo_root):
     assert 'RC signal lost' not in log, [ln for ln in log.splitlines() if 'RC signal lost' in ln or 'TX gap' in ln]
     if last['tx_realtime'].startswith('SCHED_FIFO'):
         assert last['tx_late_ticks'] == first_armed['tx_late_ticks'], [ln for ln in log.splitlines() if 'TX gap' in ln]
-    # The controllers may still lose the robot after arming (issue 5; README flap_bridge, HIL): then the
+    # The controllers may still lose the robot after arming (docs/hil_and_flight.md): then the
     # bridge latches failsafe (geofence, or stale commands when the controllers stall) and this fails here.
     assert len(armed) >= 10, (f'only {len(armed)} armed frames reached the simulator; bridge failsafes: '
                               f'{[ln for ln in log.splitlines() if "bridge failsafe" in ln]}')

@@ -1,4 +1,4 @@
-"""Unit tests of the flap_control algorithms (MODEL.md section 4), numpy only, no ROS."""
+"""Unit tests of the flap_control algorithms (docs/model.md section 4), numpy only, no ROS."""
 from __future__ import annotations
 
 import math
@@ -164,7 +164,7 @@ def _hat(w):
 
 def test_tau2_jbar_update_is_the_model_law_term_by_term():
     """One step inside the projection bounds is J + dt k_J/2 (-a e^T - e a^T + W W^T hat(e) - hat(e) W W^T
-    - 2 sigma J) (MODEL.md 4.3), written here independently of attitude.py; tau uses the Jbar before it."""
+    - 2 sigma J) (docs/model.md 4.3), written here independently of attitude.py; tau uses the Jbar before it."""
     base = attitude_gains(load_all()['attitude_node'])
     g = AttitudeGains(G=base.G, c=base.c, k_R=base.k_R, k_Omega=base.k_Omega, delta_b=base.delta_b, eps=base.eps,
                       k_J=base.k_J, sigma=base.sigma, J0=1.0, J_min=1e-9, J_max=1e3, k_v=base.k_v, rho_v=base.rho_v)

@@ -55,7 +55,7 @@ def _rotvec(R: np.ndarray) -> np.ndarray:
 
 def test_allocation_signs_in_simulation():
     """The shipped allocation (config/control.yaml, default gain set 'xwing_sim': difference -> Z yaw,
-    rudder -> X roll) turns the free robot the right way about each body axis (MODEL.md 4.7: 'a
+    rudder -> X roll) turns the free robot the right way about each body axis (docs/model.md 4.7: 'a
     positive pitch torque command must pitch the robot positively about body Y'): a torque command +tau
     vs -tau about axis i, held from the start, leaves the body rotated more positively about i after two
     flapping cycles. Pitch and yaw also dominate the other axes. The rudder's roll is right-signed but
@@ -100,7 +100,7 @@ def test_embedded_closed_loop_runs_every_controller_and_reports_loss():
 @pytest.mark.slow
 @pytest.mark.parametrize('attitude, trajectory, rms_bound', [('tau3', 'u_t1', 0.05), ('tau1', 'u_t2', 0.3)])
 def test_embedded_closed_loop_hovers_at_start_point(attitude, trajectory, rms_bound):
-    """MODEL.md / issue 5: the embedded closed loop hovers at 1.5 m for 10 s with position error below
+    """docs/model.md section 4: the embedded closed loop hovers at 1.5 m for 10 s with position error below
     0.3 m after settling (t > 4 s), with the default gains (set 'xwing_sim'). Measured, seeds 1-3: the
     proposed tau3 + u_t1 |e_p| RMS 0.0087-0.0096 m, max 0.019-0.021 m; tau1 + u_t2 (no disturbance
     feed-forward, so it sags under the thrust-to-frequency model error) RMS 0.248 m, max 0.26 m."""

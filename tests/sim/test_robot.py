@@ -29,7 +29,7 @@ def test_masses_and_inertias_match_config(robot):
         ixx, iyy, izz, ixy, ixz, iyz = b['inertia']
         want = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         assert np.allclose(I, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
-    assert m.body_subtreemass[m.body(robot.root).id] == pytest.approx(0.026985, rel=1e-9)   # MODEL.md total
+    assert m.body_subtreemass[m.body(robot.root).id] == pytest.approx(0.026985, rel=1e-9)   # docs/model.md total
     assert m.opt.timestep * robot.raw['physics']['substeps'] == pytest.approx(0.001)
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
 
@@ -52,7 +52,7 @@ def test_joint_axes_follow_the_proto_and_springs(robot):
 
 
 def test_positive_bias_moves_trailing_edges_dorsally(robot):
-    """MODEL.md 4.7: positive bias = dorsal (towards body -X) for every wing."""
+    """docs/model.md 4.7: positive bias = dorsal (towards body -X) for every wing."""
     m = build_model(robot, ground=False)
     d = mujoco.MjData(m)
     for h in robot.passive_hinges:

@@ -1,5 +1,5 @@
-"""The simulator's compiled wake (kinematics.wake_step / induced_velocity) equals the aero
-engineer's reference classes WakeDelay / InducedFlow sample by sample."""
+"""The simulator's compiled wake (kinematics.wake_step / induced_velocity) equals the
+reference classes WakeDelay / InducedFlow sample by sample."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Physics behaviour of the simulator seen through the studies (issue 4 item 9), on reduced runs:
+"""Physics behaviour of the simulator seen through the studies, on reduced runs:
 body fixed, few cycles. The full studies (`flap study NAME`) are not tests; these run a handful of
 their cases. Each test prints what it measured (pytest -s shows it)."""
 from __future__ import annotations

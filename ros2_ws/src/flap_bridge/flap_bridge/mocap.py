@@ -7,8 +7,8 @@ the pose, the body angular velocity omega (rad/s, body frame) from successive ro
     omega_body = log(R_prev^T R) / dt,   dt from the source stamps (not arrival times),
 
 low-pass filtered with flap_control.rate_filter.RateFilter (the exact-discretised second-order filter
-of MODEL.md 4.1, here with the bridge's own, wider w_n and zeta from config/bridge.yaml: it only
-tames finite-difference noise; the controllers' filter_node applies MODEL.md's 8 Hz filter after),
+of docs/model.md 4.1, here with the bridge's own, wider w_n and zeta from config/bridge.yaml: it only
+tames finite-difference noise; the controllers' filter_node applies docs/model.md's 8 Hz filter after),
 and dropout detection: an untracked frame, or a stamp gap over dropout_s, is a dropout; the rate is
 not differenced across it (the filter restarts at the next valid pair). No acceleration is estimated
 (the IMU message marks linear acceleration as not measured).

@@ -1,4 +1,4 @@
-"""Actuation allocation of MODEL.md section 4.7: torque command -> wing biases and rudder.
+"""Actuation allocation of docs/model.md section 4.7: torque command -> wing biases and rudder.
 
     pitch_cmd = clip(k_pitch tau_y, +-pitch_limit)      (authors: k_pitch = -1, limit 0.7)
     yaw_cmd   = clip(k_yaw tau[differential_axis], +-yaw_limit)          (authors: axis Z, k_yaw = 0.3, limit 0.3)
@@ -11,7 +11,7 @@ pitch_trim (rad, added to the pitch command before the bias limits) and rudder_t
 actuator trims at zero torque, like an RC transmitter's trims (0 = the paper's allocation).
 
 tau (N m) is body-frame (FLU). The gains k_* carry the signs; they and every limit come from
-config/control.yaml (allocation section). rudder_sign maps MODEL.md's "r > 0 turns the rudder to the
+config/control.yaml (allocation section). rudder_sign maps docs/model.md's "r > 0 turns the rudder to the
 right" onto the simulator's rudder joint direction.
 
 differential_axis / rudder_axis (0 = body X, 1 = Y, 2 = Z) name the body axis whose torque the

@@ -1,4 +1,4 @@
-"""Attitude controllers of MODEL.md section 4.3, chosen by name: 'tau1', 'tau2', 'tau3'.
+"""Attitude controllers of docs/model.md section 4.3, chosen by name: 'tau1', 'tau2', 'tau3'.
 
 All vectors are body-frame (FLU). Inputs: R (body->world), Omega (rad/s, filtered body rate),
 desired R_d, Omega_d (rad/s, body of R_d) and Omega_d_dot (rad/s^2). Output: torque tau (N m, body).
@@ -11,10 +11,10 @@ desired R_d, Omega_d (rad/s, body of R_d) and Omega_d_dot (rad/s^2). Output: tor
                                Jbar projected onto J_min I <= Jbar <= J_max I after every step
     tau3 (robust sliding mode): tau1 + v2, v2 = -k_v sgn(e_A)|e_A|^rho_v - delta_b^2 e_A / (delta_b |e_A| + eps)
 
-e_R, e_Omega, alpha_d, e_A come from flap_msgs_py.so3 (MODEL.md 4.2). tau2's Jbar is integrated
+e_R, e_Omega, alpha_d, e_A come from flap_msgs_py.so3 (docs/model.md 4.2). tau2's Jbar is integrated
 with the real controller step dt_s (explicit Euler, kept symmetric).
 
-tau2's projection (not in MODEL.md; config/control.yaml attitude_node J_min, J_max, kg m^2): after each
+tau2's projection (not in docs/model.md; config/control.yaml attitude_node J_min, J_max, kg m^2): after each
 Euler step Jbar's eigenvalues are clipped to [J_min, J_max] (the nearest matrix, in the Frobenius norm,
 of the convex set J_min I <= J <= J_max I). The law alone keeps Jbar neither positive definite nor
 small on this plant: its forcing is the product of e_A (= e_Omega + c e_R, several rad/s with the
@@ -41,7 +41,7 @@ from flap_msgs_py import so3
 
 @dataclass(frozen=True)
 class AttitudeGains:
-    """MODEL.md 4.3 gains. G (3,) diagonal of the error weight; c: e_A = e_Omega + c e_R."""
+    """docs/model.md 4.3 gains. G (3,) diagonal of the error weight; c: e_A = e_Omega + c e_R."""
 
     G: tuple = (1.0, 1.0, 1.0)
     c: float = 11.0
@@ -63,7 +63,7 @@ class AttitudeGains:
 
 
 class AttitudeErrors:
-    """The errors of MODEL.md 4.2 at one instant (body frame)."""
+    """The errors of docs/model.md 4.2 at one instant (body frame)."""
 
     __slots__ = ('e_R', 'e_Omega', 'alpha_d', 'e_A', 'psi')
 

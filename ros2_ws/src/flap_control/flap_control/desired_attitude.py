@@ -1,4 +1,4 @@
-"""Desired attitude from the virtual input u_t, MODEL.md section 4.6 (first two items).
+"""Desired attitude from the virtual input u_t, docs/model.md section 4.6 (first two items).
 
     R_d\\Z = I + hat(k) + (1 - c)/(s^2 + eps_k) hat(k)^2,  k = e3 x u_hat, c = e3 . u_hat, s = |k|
     R_d   = R_d\\Z R_Z,   R_Z = rotation about body Z aligning d_T with the desired horizontal velocity
@@ -24,7 +24,7 @@ E3 = np.array([0.0, 0.0, 1.0])
 
 
 def tilt_rotation(u_hat: np.ndarray, eps_k: float, fallback_axis=(1.0, 0.0, 0.0)) -> np.ndarray:
-    """R_d\\Z: the rotation taking e3 to the unit vector u_hat (formula of MODEL.md 4.6)."""
+    """R_d\\Z: the rotation taking e3 to the unit vector u_hat (formula of docs/model.md 4.6)."""
     k = np.cross(E3, u_hat)
     c = float(u_hat[2])
     s2 = float(k @ k)

@@ -1,4 +1,4 @@
-"""Finite-time extended state observer of MODEL.md section 4.4 (position; only p is measured).
+"""Finite-time extended state observer of docs/model.md section 4.4 (position; only p is measured).
 
 World frame (ENU, z up), per axis i (x, y, z), with the estimation error e = p_o - p (m):
 
@@ -7,11 +7,11 @@ World frame (ENU, z up), per axis i (x, y, z), with the estimation error e = p_o
     z'   = -G_z sig^(rho_e)(e),          sig^a(x) = sgn(x) |x|^a
 
 p_o (m), v_o (m/s): estimated position and velocity; z (N): lumped disturbance m f_a + dF.
-u_t (m/s^2) is the trajectory controller's virtual input (an acceleration, MODEL.md 4.5), so the
-commanded force is m u_t: MODEL.md writes the force term as "u_t"; we multiply by the mass m (kg)
+u_t (m/s^2) is the trajectory controller's virtual input (an acceleration, docs/model.md 4.5), so the
+commanded force is m u_t: docs/model.md writes the force term as "u_t"; we multiply by the mass m (kg)
 because u_t is an acceleration everywhere else. The observer is stepped on each position sample
 (the mocap rate: 100 Hz in simulation and on the robot) with dt_s from the stamps, integrated by
-explicit Euler in substeps of at most step_s (1 ms: the observer runs at 1 kHz, MODEL.md 4.4) with
+explicit Euler in substeps of at most step_s (1 ms: the observer runs at 1 kHz, docs/model.md 4.4) with
 the measurement held over the interval.
 """
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Schemas of config/control.yaml (one per node, `node: {ros__parameters: ...}`) and the typed
 parameter objects built from them (FilterParams ... AttitudeParams, see build_params). The nodes and
 the embedded ControlStack both go through these functions, so the two compute with the same numbers.
-Names follow MODEL.md section 4.
+Names follow docs/model.md section 4.
 """
 from __future__ import annotations
 
@@ -63,7 +63,7 @@ TRAJECTORY = {
                               doc="controller's upper flapping-frequency limit; 0 = the robot's band top"),
 }
 # Named gain sets (config/control.yaml): `gain_set: NAME` selects one; `gain_sets: {NAME: {key: value}}`
-# holds each set as changes on top of the node's base values, which are the paper's (MODEL.md 4), so
+# holds each set as changes on top of the node's base values, which are the paper's (docs/model.md 4), so
 # the set 'paper' is the base itself and needs no entry.
 GAIN_SET_KEYS = {'gain_set': Field(str, default='paper', doc="'paper' (the base values) or a key of gain_sets"),
                  'gain_sets': Field(dict, default={}, doc='named changes on top of the base values')}
@@ -205,7 +205,7 @@ def allocation_gains(p: dict) -> AllocationGains:
 # ---------------------------------------------------------------- typed parameters
 @dataclass(frozen=True)
 class FilterParams:
-    """filter_node (MODEL.md 4.1)."""
+    """filter_node (docs/model.md 4.1)."""
     w_n: float                 # rad/s
     zeta: float
     max_gap_s: float
@@ -215,7 +215,7 @@ class FilterParams:
 
 @dataclass(frozen=True)
 class EsoParams:
-    """eso_node (MODEL.md 4.4): diagonal gains G_p, G_v, G_z (3,), exponent rho_e."""
+    """eso_node (docs/model.md 4.4): diagonal gains G_p, G_v, G_z (3,), exponent rho_e."""
     G_p: Sequence[float]
     G_v: Sequence[float]
     G_z: Sequence[float]
@@ -257,7 +257,7 @@ class TrackerParams:
 
 @dataclass(frozen=True)
 class TrajectoryParams:
-    """trajectory_node (MODEL.md 4.5-4.6); gains: the chosen controller's section (u_t1/u_t2/u_t3)."""
+    """trajectory_node (docs/model.md 4.5-4.6); gains: the chosen controller's section (u_t1/u_t2/u_t3)."""
     controller: str
     control_period_s: float
     input_timeout_s: float
@@ -269,7 +269,7 @@ class TrajectoryParams:
 
 @dataclass(frozen=True)
 class AttitudeParams:
-    """attitude_node (MODEL.md 4.3, 4.7); plugin: dotted name of a user Controller ('' = `controller`)."""
+    """attitude_node (docs/model.md 4.3, 4.7); plugin: dotted name of a user Controller ('' = `controller`)."""
     controller: str
     control_period_s: float
     input_timeout_s: float

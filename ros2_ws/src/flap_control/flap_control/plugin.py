@@ -4,7 +4,7 @@ A user controller replaces the attitude law (tau1/tau2/tau3) inside the attitude
 unchanged in the embedded ControlStack (flap run, replay, benchmarks) and in attitude_node over
 DDS. The unit keeps everything around the law: it waits for the tick's inputs, publishes neutral
 actuators when they are stale or missing, drops non-finite samples, maps the torque to the
-actuators (allocation, MODEL.md 4.7) and resets the controller when it returns a non-finite torque.
+actuators (allocation, docs/model.md 4.7) and resets the controller when it returns a non-finite torque.
 
 Select one by dotted name ('package.module:factory' or 'package.module.factory') in
 config/control.yaml `attitude_node.plugin` (its keyword arguments in `plugin_params`), with

@@ -1,4 +1,4 @@
-"""Angular-velocity filter of MODEL.md section 4.1.
+"""Angular-velocity filter of docs/model.md section 4.1.
 
 Second-order low-pass per axis, H(s) = w_n^2 / (s^2 + 2 zeta w_n s + w_n^2) (w_n rad/s, zeta 1),
 discretised EXACTLY for a zero-order-held input over each step: with state x = (y, y'),

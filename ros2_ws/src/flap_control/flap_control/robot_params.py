@@ -1,10 +1,10 @@
-"""The few robot properties the controllers need, read from the robot's config (sim engineer's
+"""The few robot properties the controllers need, read from the robot's config (the
 config/robot.yaml layout) through a small schema of our own:
 
 - mass_kg: total mass (sum of robot.multibody.bodies[*].mass), kg
 - g_m_s2: |robot.physics.gravity|, m/s^2
 - f_hover_hz, f_min_hz, f_max_hz: robot.flight.f_hover and robot.flight.frequency_band (Hz), found
-  by the simulator's trim study (MODEL.md section 1: about 19 Hz here, not the paper's 11 Hz).
+  by the simulator's trim study (docs/model.md section 1: about 19 Hz here, not the paper's 11 Hz).
 """
 from __future__ import annotations
 

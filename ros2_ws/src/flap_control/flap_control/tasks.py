@@ -1,4 +1,4 @@
-"""Reference tasks of MODEL.md section 5, defined in config/tasks.yaml and chosen by name.
+"""Reference tasks of docs/model.md section 5, defined in config/tasks.yaml and chosen by name.
 
 Attitude tasks (kind 'attitude'): R_d(t) (body->world), Omega_d(t) (rad/s, body of R_d) and
 Omega_d_dot(t) (rad/s^2), starting at R0 (identity in the benchmarks). Profiles:

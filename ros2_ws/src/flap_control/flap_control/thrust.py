@@ -1,4 +1,4 @@
-"""Thrust to flapping frequency, MODEL.md section 4.6 (last item).
+"""Thrust to flapping frequency, docs/model.md section 4.6 (last item).
 
     f = f_hover / g * |u_t|,  clamped to the robot's band [f_min, f_max]
 

@@ -1,10 +1,10 @@
-"""Differential tracker of MODEL.md section 4.6: smooths R_d to give Omega_d and its derivative.
+"""Differential tracker of docs/model.md section 4.6: smooths R_d to give Omega_d and its derivative.
 
     R_f' = R_f hat(Omega_f)
     Omega_f' = -K_wf Omega_f - k_Rf e_Rf,   e_Rf = 1/2 (G_f R_d^T R_f - R_f^T R_d G_f)^vee
 
 R_f, R_d: body->world rotations; Omega_f (rad/s) and Omega_f' (rad/s^2) in the body frame of R_f.
-Stepped at dt_s = 1 ms (MODEL.md: 1 kHz): semi-implicit Euler for Omega_f, the exponential map
+Stepped at dt_s = 1 ms (docs/model.md: 1 kHz): semi-implicit Euler for Omega_f, the exponential map
 (Rodrigues) for R_f, and Gram-Schmidt re-orthonormalisation of R_f every step so it stays on SO(3).
 The outputs (R_f, Omega_f, Omega_f') are the attitude setpoint (R_d, Omega_d, Omega_d_dot) of the
 attitude loop. The inner loop is compiled with numba (cache=True) because it runs 1000 times per

@@ -1,9 +1,9 @@
-"""Trajectory controllers of MODEL.md section 4.5, chosen by name: 'u_t1', 'u_t2', 'u_t3'.
+"""Trajectory controllers of docs/model.md section 4.5, chosen by name: 'u_t1', 'u_t2', 'u_t3'.
 
 World frame (ENU, z up). Inputs: estimated p_o (m), v_o (m/s) and disturbance z (N) from the ESO,
 desired p_d (m), v_d (m/s), v_d_dot (m/s^2), the current attitude R (body->world) and the step
 dt_s (s). Output: the virtual input u_t (m/s^2, world), an acceleration whose direction the body
-Z axis follows and whose norm sets the flapping frequency (MODEL.md 4.6). Gains are diagonals (3,).
+Z axis follows and whose norm sets the flapping frequency (docs/model.md 4.6). Gains are diagonals (3,).
 
     e_p = p_d - p_o, e_v = v_d - v_o
     u_t1 = K_s sig^rho_s(s) + K_ep tanh(K_p e_p) + K_ev e_v + K_eI R e_I + v_d_dot - z/m + g e3,
@@ -11,7 +11,7 @@ Z axis follows and whose norm sets the flapping frequency (MODEL.md 4.6). Gains 
     u_t2 = K_ep2 tanh(K_p2 e_p) + K_ev2 e_v  [+ v_d_dot + g e3 when feedforward: true]
     u_t3 = K_s3 sgn(s3) + K_ep3 e_p + K_ev3 e_v + v_d_dot + g e3,  s3 = e_p + K_v3 e_v
 
-u_t2 as printed in MODEL.md has no gravity term, so it cannot hover on its own (its steady state sits
+u_t2 as printed in docs/model.md has no gravity term, so it cannot hover on its own (its steady state sits
 where K_ep2 tanh(K_p2 e_p) = g, metres below the target); config `u_t2.feedforward` (default true)
 adds v_d_dot + g e3, the same feed-forward the other two laws carry. The projection keeps |e_I| <= e_Ib
 (the outward component of e_I' is removed on the boundary; the integral is then clipped to the ball).

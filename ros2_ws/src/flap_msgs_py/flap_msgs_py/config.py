@@ -1,7 +1,7 @@
 """Config files: finding them and checking them against declared fields (type, unit, range).
 
 A schema is a dict mapping keys to `Field`s or nested schemas. Each Field states its type, its SI
-unit (as MODEL.md names it), an optional range and choices. A YAML value may be a plain number (in the
+unit (as docs/model.md names it), an optional range and choices. A YAML value may be a plain number (in the
 declared unit) or a string "<number> <unit>" in a compatible unit ("15 deg", "90 mm"), which is
 converted to the declared unit. Anything else fails with a `ConfigError` naming the file, the key,
 what was expected and how to fix it.

@@ -71,7 +71,7 @@ ALL_TOPICS = (CLOCK, POSE, IMU, IMU_FILTERED, JOINT_STATES, ODOM, ESO_DISTURBANC
               SETPOINT_ATTITUDE, TORQUE_COMMAND, THRUST_COMMAND, ACTUATOR_COMMAND, AERO_WRENCH,
               AERO_ELEMENTS, AERO_MARKERS, INDUCED_VELOCITY, SIM_STATUS, GROUND_TRUTH, BRIDGE_STATUS,
               BRIDGE_ARM)
-# appended by the control engineer (issue 5): health of the control nodes (NaN / stale inputs)
+# health of the control nodes (NaN / stale inputs)
 CONTROL_STATUS = Topic('/flap/control/status', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable',
                        'control nodes: held outputs on NaN or stale inputs')
 ALL_TOPICS = ALL_TOPICS + (CONTROL_STATUS,)
@@ -121,7 +121,7 @@ def topic_qos(topic: Topic):
     return qos_profile(topic.qos)
 
 
-# ---------------------------------------------------------------- appended by the studies (issue 4)
+# ---------------------------------------------------------------- studies
 # Only in the MCAPs `flap study` writes (not on the live graph, so not in ALL_TOPICS): one
 # DiagnosticStatus per study case, its key/values the case's CSV row (flap_sim.studies.output).
 STUDY_CASES = Topic('/flap/study/cases', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable',

@@ -9,7 +9,7 @@ import numpy as np
 def upsilon(f: np.ndarray, step_s: float | None = None, t_s: np.ndarray | None = None) -> float:
     """Oscillation statistic upsilon = sqrt( sup_{tau1<tau2} | sum_{s=tau1}^{tau2} (f(s) - f_bar) l | ).
 
-    MODEL.md section 5. f: samples of a force (N) or torque (N m) over [t0, t1] with step l = step_s
+    docs/model.md section 5. f: samples of a force (N) or torque (N m) over [t0, t1] with step l = step_s
     (s); or give t_s to use each sample's own step (l_s = gap to the next sample, the last one repeats
     the previous gap) and a time-weighted mean f_bar. The sup over all sub-intervals is max minus min
     of the prefix sums S_k = sum_{s<k} (f(s) - f_bar) l_s, S_0 = 0: O(n). Units: sqrt(unit of f x s).

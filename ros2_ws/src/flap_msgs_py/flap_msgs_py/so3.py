@@ -1,8 +1,8 @@
-"""SO(3) attitude errors of MODEL.md section 4.2: the project's ONE implementation of Psi.
+"""SO(3) attitude errors of docs/model.md section 4.2: the project's ONE implementation of Psi.
 
 Conventions: R maps body vectors to world (v_world = R v_body), body frame FLU (X ventral, Y left,
 Z cephalad), world ENU. Angular velocities Omega, Omega_d are body-frame rad/s; Omega_d_dot rad/s^2.
-G is the diagonal weight matrix of the error function (MODEL.md: G = diag(1, 1, 1)), passed as
+G is the diagonal weight matrix of the error function (docs/model.md: G = diag(1, 1, 1)), passed as
 its diagonal (3,).
 
     Psi(R, R_d)  = 1/2 tr[G (I - R_d^T R)]                                  (dimensionless, in [0, 2] for G = I)
@@ -34,7 +34,7 @@ def vee(S) -> np.ndarray:
 
 
 def psi(R, R_d, G=None) -> float:
-    """Attitude error function Psi(R, R_d) = 1/2 tr[G (I - R_d^T R)] (MODEL.md 4.2).
+    """Attitude error function Psi(R, R_d) = 1/2 tr[G (I - R_d^T R)] (docs/model.md 4.2).
 
     R, R_d: 3x3 body->world rotations. G: diagonal (3,) of the weight (default ones).
     For G = I, Psi = 1 - cos(angle of R_d^T R) in [0, 2].
@@ -53,7 +53,7 @@ def psi_series(R, R_d, G=None) -> np.ndarray:
 
 
 def e_R(R, R_d, G=None) -> np.ndarray:
-    """Attitude error vector e_R = 1/2 (G R_d^T R - R^T R_d G)^vee (body frame, MODEL.md 4.2)."""
+    """Attitude error vector e_R = 1/2 (G R_d^T R - R^T R_d G)^vee (body frame, docs/model.md 4.2)."""
     g = _ONES if G is None else np.asarray(G, dtype=float)
     M = R_d.T @ R                      # R_d^T R
     GM = g[:, None] * M                # G M
@@ -68,7 +68,7 @@ def e_Omega(R, R_d, Omega, Omega_d) -> np.ndarray:
 
 
 def alpha_d(R, R_d, Omega, Omega_d, Omega_d_dot) -> np.ndarray:
-    """Desired angular acceleration in the body frame (rad/s^2, MODEL.md 4.2):
+    """Desired angular acceleration in the body frame (rad/s^2, docs/model.md 4.2):
     alpha_d = -hat(Omega) R^T R_d Omega_d + R^T R_d Omega_d_dot."""
     Q = R.T @ R_d
     w = Q @ np.asarray(Omega_d, dtype=float)
@@ -76,7 +76,7 @@ def alpha_d(R, R_d, Omega, Omega_d, Omega_d_dot) -> np.ndarray:
 
 
 def e_A(e_Omega_vec, e_R_vec, c: float) -> np.ndarray:
-    """Sliding variable e_A = e_Omega + c e_R (body, rad/s); c is MODEL.md's c (11 in the authors' code)."""
+    """Sliding variable e_A = e_Omega + c e_R (body, rad/s); c is docs/model.md's c (11 in the authors' code)."""
     return np.asarray(e_Omega_vec, dtype=float) + c * np.asarray(e_R_vec, dtype=float)
 
 

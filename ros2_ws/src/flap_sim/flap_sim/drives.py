@@ -1,4 +1,4 @@
-"""Drives: crank kinematics and slew-limited servos (MODEL.md section 1), as named arrays and the
+"""Drives: crank kinematics and slew-limited servos (docs/model.md section 1), as named arrays and the
 compiled functions that advance them. No MuJoCo here: the MuJoCo indices come in as arrays.
 
 Crank: the phase integrates the flapping frequency, theta' = 2 pi f, and the frequency follows the

@@ -2,12 +2,12 @@
 
 config/graphs/closed_loop.yaml through `flap launch`: sim_node (lockstep: the simulator waits for
 each control tick's commands, so the run is deterministic), filter, ESO, reference, trajectory and
-attitude nodes, each its own process, and the recorder. Default: task v_circle (MODEL.md 5: p_d =
+attitude nodes, each its own process, and the recorder. Default: task v_circle (docs/model.md 5: p_d =
 (2 - 2 cos 0.2 pi t, 2 sin 0.2 pi t, 0) from the start point, d_T = [1 0 0]) with the paper's
 proposed u_t1 + tau3 for 30 s simulated, with control.yaml's default gain set ('xwing_sim', README
 flap_control); other controllers are a flag away. The exit code is 0 when the
 run and its analysis completed, whether or not the robot stayed up; a lost robot is printed as the
-run's result (end reason and time), not hidden. Afterwards the bag is analysed with the analysis engineer's `analyze_run`
+run's result (end reason and time), not hidden. Afterwards the bag is analysed with `analyze_run`
 (flap_tools.analysis: metrics over the steady-state window + plots + report) and the tracking
 metrics and the paths of the log and plots are printed.
 

@@ -1,4 +1,4 @@
-"""`flap import FILE.mat --out DIR`: the authors' flight-log format (MODEL.md section 6) -> our bag layout.
+"""`flap import FILE.mat --out DIR`: the authors' flight-log format (docs/model.md section 6) -> our bag layout.
 
 Each .mat row is one sample of the authors' ground-station loop (~50 Hz, rows are sometimes logged
 twice with the same stamp; every row is kept, with its own stamp). Log time and header stamps are
@@ -54,11 +54,11 @@ def load_flight_mat(path) -> dict:
         raw = loadmat(str(path))
     except Exception as exc:  # noqa: BLE001 - scipy raises several types for a bad file
         raise FlightLogError(f'{path}: not a MATLAB .mat file scipy can read ({exc}); '
-                           f'give one of the authors\' flight logs (MODEL.md section 6)') from None
+                           f'give one of the authors\' flight logs (docs/model.md section 6)') from None
     missing = [f for f in REQUIRED_FIELDS if f not in raw]
     if missing:
         raise FlightLogError(f'{path}: missing field(s) {missing}; a flight log has {list(REQUIRED_FIELDS)} '
-                           f'(MODEL.md section 6)')
+                           f'(docs/model.md section 6)')
     t = np.asarray(raw['record_time_stamp'], dtype=float).ravel()
     n = t.size
 
@@ -263,7 +263,7 @@ def command_limits(cmap) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='flap import', description="authors' .mat flight log -> bag folder")
-    ap.add_argument('mat', help='flight log (.mat, MODEL.md section 6)')
+    ap.add_argument('mat', help='flight log (.mat, docs/model.md section 6)')
     ap.add_argument('--out', required=True, help='bag folder to write (DIR/DIR.mcap + metadata.yaml)')
     ap.add_argument('--name', default=None, help='bag file name (default: the folder name)')
     args = ap.parse_args(argv)

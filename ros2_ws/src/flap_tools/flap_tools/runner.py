@@ -56,7 +56,7 @@ def _write(writer, topic, msg, t_ns) -> None:
 
 
 def make_controller(scenario: Scenario, robot_source):
-    """The control engineer's ControlStack for the scenario's task and controllers."""
+    """The ControlStack for the scenario's task and controllers."""
     from flap_control.stack import ControlStack
     raw = scenario.raw
     return ControlStack.from_config(task=raw['task'] or 'hover', attitude_controller=raw['attitude_controller'] or None,

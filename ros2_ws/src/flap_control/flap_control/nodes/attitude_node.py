@@ -1,5 +1,5 @@
 """attitude_node: /flap/pose + /flap/imu/filtered (or /flap/imu) + /flap/setpoint/attitude ->
-/flap/control/torque and wing_bias_left/right + rudder on /flap/actuators/command (MODEL.md 4.3, 4.7).
+/flap/control/torque and wing_bias_left/right + rudder on /flap/actuators/command (docs/model.md 4.3, 4.7).
 Parameters: control.yaml attitude_node (controller by name, gains, allocation; `plugin`: a user
 controller by dotted name, flap_control.plugin, e.g. `-p plugin:=flap_control.examples.pd_attitude:PdAttitude`)."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""eso_node: /flap/pose (+ /flap/control/thrust) -> /flap/odom, /flap/eso/disturbance (MODEL.md 4.4).
+"""eso_node: /flap/pose (+ /flap/control/thrust) -> /flap/odom, /flap/eso/disturbance (docs/model.md 4.4).
 Parameters: control.yaml eso_node, plus `robot` (robot config name/path: mass, gravity)."""
 from __future__ import annotations
 

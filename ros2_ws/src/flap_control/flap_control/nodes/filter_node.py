@@ -1,4 +1,4 @@
-"""filter_node: /flap/imu -> /flap/imu/filtered (MODEL.md 4.1), parameters: control.yaml filter_node."""
+"""filter_node: /flap/imu -> /flap/imu/filtered (docs/model.md 4.1), parameters: control.yaml filter_node."""
 from __future__ import annotations
 
 import sys

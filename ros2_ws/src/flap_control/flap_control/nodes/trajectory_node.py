@@ -1,5 +1,5 @@
 """trajectory_node: /flap/odom + /flap/eso/disturbance + /flap/setpoint/position -> /flap/control/thrust,
-/flap/setpoint/attitude (tracker) and flap_frequency on /flap/actuators/command (MODEL.md 4.5-4.6).
+/flap/setpoint/attitude (tracker) and flap_frequency on /flap/actuators/command (docs/model.md 4.5-4.6).
 Parameters: control.yaml trajectory_node, `robot`, `task` (its d_T flight-mode direction)."""
 from __future__ import annotations
 

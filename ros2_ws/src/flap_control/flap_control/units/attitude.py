@@ -1,4 +1,4 @@
-"""AttitudeUnit: pose + (filtered) rates + attitude setpoint -> torque and the actuators (MODEL.md 4.3, 4.7)."""
+"""AttitudeUnit: pose + (filtered) rates + attitude setpoint -> torque and the actuators (docs/model.md 4.3, 4.7)."""
 from __future__ import annotations
 
 import math

@@ -1,4 +1,4 @@
-"""EsoUnit: /flap/pose (+ /flap/control/thrust) -> /flap/odom, /flap/eso/disturbance (MODEL.md 4.4)."""
+"""EsoUnit: /flap/pose (+ /flap/control/thrust) -> /flap/odom, /flap/eso/disturbance (docs/model.md 4.4)."""
 from __future__ import annotations
 
 from flap_msgs_py import contract as C

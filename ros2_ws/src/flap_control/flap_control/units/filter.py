@@ -1,4 +1,4 @@
-"""FilterUnit: /flap/imu -> /flap/imu/filtered (MODEL.md 4.1)."""
+"""FilterUnit: /flap/imu -> /flap/imu/filtered (docs/model.md 4.1)."""
 from __future__ import annotations
 
 from flap_msgs_py import contract as C

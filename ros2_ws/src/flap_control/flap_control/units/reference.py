@@ -22,7 +22,7 @@ class ReferenceUnit(Unit):
     """Task (config/tasks.yaml) -> setpoints once per control tick, relative to the first pose.
 
     Attitude tasks: /flap/setpoint/attitude and the constant hover frequency on /flap/actuators/command
-    (MODEL.md 5: attitude tasks fly at f_hover with position uncontrolled). Position tasks:
+    (docs/model.md 5: attitude tasks fly at f_hover with position uncontrolled). Position tasks:
     /flap/setpoint/position. tick(t_ns) computes at the tick time t_ns (the task clock starts at the
     first valid pose's stamp); each setpoint carries the stamp of the newest pose seen (data_ns).
     The node calls tick on the first sensor message (IMU, /clock or pose) stamped at or after each

@@ -1,5 +1,5 @@
 """TrajectoryUnit: odom + disturbance + position setpoint -> thrust, attitude setpoint, flap frequency
-(MODEL.md 4.5-4.6)."""
+(docs/model.md 4.5-4.6)."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Quasi-steady blade-element aerodynamics (MODEL.md sections 2 and 3), free of ROS and MuJoCo.
+"""Quasi-steady blade-element aerodynamics (docs/model.md sections 2 and 3), free of ROS and MuJoCo.
 
     from flap_sim.aero import AeroSystem, SurfaceKinematics, load_authors_surface
     wing = load_authors_surface('wing')                 # 40 strips, surface frame: span x, chord -y

@@ -1,4 +1,4 @@
-"""Quasi-steady blade-element model, reference implementation in plain numpy (MODEL.md section 2).
+"""Quasi-steady blade-element model, reference implementation in plain numpy (docs/model.md section 2).
 
 This module states the equations literally, in 3-D vectors, for all strips of all surfaces of a
 batch at once. It is the reference the compiled kernel (kernel.py) is tested against; AeroSystem

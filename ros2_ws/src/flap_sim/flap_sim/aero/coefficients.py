@@ -1,4 +1,4 @@
-"""Force coefficients of a flapping plate (MODEL.md section 2, "Coefficients").
+"""Force coefficients of a flapping plate (docs/model.md section 2, "Coefficients").
 
 Every model maps the angle of attack alpha in [0, pi] (rad) to (C_L, C_D). Past pi/2 the flow meets
 the trailing edge first; a model defined on [0, pi/2] is mirrored: C_L(alpha) = -C_L(pi - alpha),

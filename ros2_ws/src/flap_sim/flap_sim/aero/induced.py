@@ -1,4 +1,4 @@
-"""Wing-tail interaction: actuator-disk induced velocity and the wake delay (MODEL.md section 3).
+"""Wing-tail interaction: actuator-disk induced velocity and the wake delay (docs/model.md section 3).
 
 InducedFlow: u_i = -L_hat sqrt(|L| / (2 rho S_d)) from the resultant translational lift L of all
 wings (world, N -> m/s). This is actuator-disk momentum theory, |u_i| = sqrt(|L| / (2 rho S_d)), as

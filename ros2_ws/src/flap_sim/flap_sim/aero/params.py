@@ -1,4 +1,4 @@
-"""Aerodynamic parameters (config/aero.yaml, MODEL.md sections 2-3), read through a declared schema."""
+"""Aerodynamic parameters (config/aero.yaml, docs/model.md sections 2-3), read through a declared schema."""
 from __future__ import annotations
 
 import os

@@ -5,7 +5,7 @@ the surface x axis (span axis), the chord runs from the leading edge towards y <
 so the wing normal span x chord is -z. The frame's origin is the point the simulator gives the
 kinematics of (on the pitch hinge / leading edge).
 
-Strip width (MODEL.md section 2): the N strips tile the span exactly, width span/N each, with the
+Strip width (docs/model.md section 2): the N strips tile the span exactly, width span/N each, with the
 chord taken at each strip's centre. A shipped table lists N points that include both ends of the
 span; `load_strip_table` resamples it linearly at the N strip centres (the authors gave each of the
 N points a full width span/(N-1), overcounting the area by about 2 %).

@@ -125,7 +125,7 @@ def run_study(ctx: StudyContext, write_config: bool = True, bag: bool = True) ->
                  'rudder_wrench': ['roll_cmd_rad'],
                  'free_flow': ['flow_x_mps', 'flow_y_mps', 'flow_z_mps']}[name]
         cols, rows = wrench.reduce_wrench(ctx, results, extra)
-        title = {'averaged_wrench': 'cycle-averaged wrench, wing-bias cases a..i (MODEL.md 4.7)',
+        title = {'averaged_wrench': 'cycle-averaged wrench, wing-bias cases a..i (docs/model.md 4.7)',
                  'rudder_wrench': 'cycle-averaged wrench, rudder (roll command) cases',
                  'free_flow': f'cycle-averaged wrench in free flow {ctx.params["free_flow"]["speed"]:g} m/s '
                               f'along body axes'}[name]

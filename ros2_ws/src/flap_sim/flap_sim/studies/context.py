@@ -58,7 +58,7 @@ class StudyContext:
 
 
 def bias_from_commands(pitch_cmd_rad: float, yaw_cmd_rad: float, limit_rad: float = math.pi / 4) -> tuple[float, float]:
-    """MODEL.md 4.7: left bias = pitch - yaw, right bias = pitch + yaw, each limited to +-limit_rad.
+    """docs/model.md 4.7: left bias = pitch - yaw, right bias = pitch + yaw, each limited to +-limit_rad.
 
     The one implementation of the table: flap_msgs_py.mixing.wing_biases.
     """

@@ -1,9 +1,9 @@
 """induced_delay: the wing-tail wake delay and its phase against the flapping frequency (1 Hz steps).
 
 Per frequency (zero bias, body fixed): the cycle-mean induced speed |u_i| at the wings' actuator disk
-(m/s), the delay T_d = distance / mean |u_i| with which the tails see it (s, MODEL.md section 3), and
+(m/s), the delay T_d = distance / mean |u_i| with which the tails see it (s, docs/model.md section 3), and
 that delay as a phase of the flapping cycle, 360 f T_d (deg). Also the tails' force fundamental:
-which harmonic of the stroke frequency dominates the tail force (MODEL.md expects 2).
+which harmonic of the stroke frequency dominates the tail force (docs/model.md expects 2).
 """
 from __future__ import annotations
 

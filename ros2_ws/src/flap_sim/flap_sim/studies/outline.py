@@ -5,7 +5,7 @@ Outline (surface frame: leading edge straight along +x from the hinge, chord tow
     chord(x) = chord_max * (1 - (x / length)^tip_exponent)^(1/2),  0 <= x <= length
 a flat-fronted wing whose chord stays near chord_max over most of the span and rounds off at the
 tip (tip_exponent 4: mean chord ~0.87 chord_max). Strip i of N sits at the centre of the i-th of N
-equal span intervals (MODEL.md section 2: strips tile the span exactly).
+equal span intervals (docs/model.md section 2: strips tile the span exactly).
 
     python -m flap_sim.studies.outline config/robots/hummingbird/wing_outline.yaml config/robots/hummingbird/wing.csv
 """

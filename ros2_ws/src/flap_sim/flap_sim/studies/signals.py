@@ -14,7 +14,7 @@ from flap_msgs_py.signals import upsilon as _upsilon
 
 
 def upsilon(f, dt_s: float) -> float:
-    """Oscillation statistic upsilon of MODEL.md section 5 for a signal sampled every dt_s seconds:
+    """Oscillation statistic upsilon of docs/model.md section 5 for a signal sampled every dt_s seconds:
     the one implementation, flap_msgs_py.signals.upsilon. Units: sqrt(unit(f) * s)."""
     return float(_upsilon(np.asarray(f, dtype=float), step_s=dt_s))
 

@@ -1,6 +1,6 @@
 """trim: mean thrust and torques against frequency at zero bias; the hover frequency where the mean
 thrust (body-Z aerodynamic force) equals the weight, and the controller band around it
-(f_hover - band_below .. f_hover + band_above, MODEL.md section 1), written back as a config snippet.
+(f_hover - band_below .. f_hover + band_above, docs/model.md section 1), written back as a config snippet.
 
 The snippet is written to DIR/trim.yaml and (unless --no-write-config) stored in the robot
 config's `flight:` block (f_hover, frequency_band), which the controllers read. Only the default
@@ -19,7 +19,7 @@ from .context import StudyContext
 from .params import frequency_grid
 from .wrench import WRENCH_COLUMNS, wrench_row
 
-# the split of the mean thrust by blade-element term (MODEL.md section 2): translational lift + drag,
+# the split of the mean thrust by blade-element term (docs/model.md section 2): translational lift + drag,
 # rotational, added mass
 COMPONENT_NAMES = ('translational', 'rotational', 'added_mass')
 
@@ -131,9 +131,9 @@ def write_flight_block(robot_config: Path, snippet: dict) -> Path:
     t = snippet['trim']
     pad = ' ' * (indent + 2)
     block = [
-        f"{pad}# Found by the trim study ({t['found_by']}, {t['date_utc']}): mean thrust = weight\n",
+        f"{pad}# Found by the trim study ({t['found_by']}): mean thrust = weight\n",
         f"{pad}# ({t['weight']:.6g} N) at zero bias, body fixed, strip velocity {t['strip_velocity']}.\n",
-        f"{pad}# Band = f_hover - {t['band_below']:g} .. f_hover + {t['band_above']:g} Hz (MODEL.md section 1).\n",
+        f"{pad}# Band = f_hover - {t['band_below']:g} .. f_hover + {t['band_above']:g} Hz (docs/model.md section 1).\n",
         f"{pad}f_hover: {t['f_hover']:.3f} Hz\n",
         f"{pad}frequency_band: [{t['frequency_band'][0]:.3f}, {t['frequency_band'][1]:.3f}]     # Hz\n",
     ]

@@ -3,7 +3,7 @@ cases), free_flow (+-X, +-Y of the body) and the shared reduction and plot.
 
 For each case and frequency the robot flaps with its body held fixed; after settling, the total
 aerodynamic force and torque on the body (body frame FLU, about the robot's centre of mass) are averaged over
-whole cycles, and each component's oscillation statistic upsilon (MODEL.md section 5) is computed
+whole cycles, and each component's oscillation statistic upsilon (docs/model.md section 5) is computed
 over the same window. Plots show the mean curves with a band mean +- upsilon (as the paper draws
 them; upsilon has units sqrt(N s) resp. sqrt(N m s), so the band shows the oscillation's size, not
 a confidence interval).

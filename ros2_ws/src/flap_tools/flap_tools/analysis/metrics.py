@@ -1,9 +1,9 @@
-"""Metrics of a flight (MODEL.md section 5), on numpy arrays and on whole bags.
+"""Metrics of a flight (docs/model.md section 5), on numpy arrays and on whole bags.
 
 numpy only at import time (no matplotlib, no rclpy), so sweeps and studies can reuse `upsilon` and
 `analyze_bag`. Units: time in s, angles in rad, positions in m, forces in N, torques in N m.
 
-- `psi`: attitude error Psi(R, R_d) = 1/2 tr[G (I - R_d^T R)] (MODEL.md 4.2), one value per sample,
+- `psi`: attitude error Psi(R, R_d) = 1/2 tr[G (I - R_d^T R)] (docs/model.md 4.2), one value per sample,
   computed by flap_msgs_py.so3 (the one implementation).
 - `attitude_metrics` / `position_metrics`: MAX and RMS of Psi or of |e_p| = |p_d - p| over a window.
 - `steady_state_window`: the automatic window after settling (rule in config/analysis.yaml).
@@ -26,7 +26,7 @@ from flap_msgs_py.signals import upsilon  # noqa: F401  (re-used by the metrics 
 
 # ---------------------------------------------------------------- attitude and position errors
 def psi(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
-    """Psi(R, R_d) per sample (MODEL.md 4.2, G = I), dimensionless in [0, 2].
+    """Psi(R, R_d) per sample (docs/model.md 4.2, G = I), dimensionless in [0, 2].
 
     R, R_d: (3, 3) or (n, 3, 3) rotation matrices (body -> world). Returns a float or an (n,) array.
     Delegates to flap_msgs_py.so3.psi, the project's one implementation.

@@ -161,7 +161,7 @@ if __name__ == '__main__':
     sys.exit(aero_main())
 
 
-# ---------------------------------------------------------------- flap bench sim (simulator engineer)
+# ---------------------------------------------------------------- flap bench sim
 class _TimedController:
     """A controller wrapper that adds the wall time of its calls to `seconds` (the control stack's
     own share of a runner step)."""

@@ -19,7 +19,7 @@ import numpy as np
 from flap_tools.sweep.results import STATUS_OK
 from flap_tools.sweep.spec import Parameter, SweepSpec
 
-# Units of analyze_bag's metrics (MODEL.md section 5: Psi is dimensionless, |e_p| in metres).
+# Units of analyze_bag's metrics (docs/model.md section 5: Psi is dimensionless, |e_p| in metres).
 METRIC_UNITS = {'psi_max': '1', 'psi_rms': '1', 'pos_err_max': 'm', 'pos_err_rms': 'm', 'window_s': 's'}
 
 
