@@ -41,11 +41,12 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from flap_msgs_py.config import ConfigError
+from flap_msgs_py.errors import UserError
 
 from .channel_map import ChannelMap, ChannelSpec
 
 
-class CalibrationError(ValueError):
+class CalibrationError(UserError, ValueError):
     """A measurement or a request that must not be used (message: one line, what and the fix)."""
 
 

@@ -8,7 +8,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 from typing import Any, Mapping, Sequence
 
-from flap_msgs_py.config import Field, config_path, load_config, validate
+from flap_msgs_py.config import ConfigError, Field, config_path, load_config, validate
+from flap_msgs_py.errors import did_you_mean
 
 from .allocation import AllocationGains
 from .attitude import AttitudeGains
@@ -126,10 +127,27 @@ def resolve_gain_set(node: str, params: dict, source: str = '<parameters>') -> d
         return params
     sets = params.get('gain_sets') or {}
     if name not in sets:
-        from flap_msgs_py.config import ConfigError
-        raise ConfigError(f"{source}: key '{node}.gain_set': unknown gain set {name!r}. Fix: use 'paper' or one of "
+        raise ConfigError(f"{source}: key '{node}.gain_set': unknown gain set {name!r}{did_you_mean(name, ['paper', *sets])}. Fix: use 'paper' or one of "
                           f"{sorted(sets)} (defined under {node}.gain_sets)")
     return validate(_deep_merge(params, sets[name]), SCHEMAS[node], f'{source} (gain set {name})', node)
+
+
+def gain_set_overrides(name: str, path=None) -> dict:
+    """{node: {'gain_set': name}} for every node of config/control.yaml that defines the gain set `name`
+    ('paper', the base values: every node with gain sets). A set no node defines is a ConfigError."""
+    out, known = {}, {'paper'}
+    for node, schema in SCHEMAS.items():
+        if 'gain_set' not in schema:
+            continue
+        p = config_path(path or 'control.yaml')
+        sets = load_config(p, {node: {'ros__parameters': schema}}, allow_extra=True)[node]['ros__parameters']['gain_sets']
+        known |= set(sets)
+        if name == 'paper' or name in sets:
+            out[node] = {'gain_set': name}
+    if not out:
+        raise ConfigError(f'gain set {name!r}: no node of {config_path(path or "control.yaml")} defines it'
+                          f'{did_you_mean(name, known)}. Fix: use one of {sorted(known)}')
+    return out
 
 
 def load_all(path=None, overrides: dict | None = None) -> dict:

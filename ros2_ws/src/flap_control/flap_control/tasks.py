@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flap_msgs_py.config import Field, config_path, load_config
+from flap_msgs_py.config import ConfigError, Field, config_path, load_config
 from flap_msgs_py.conversions import rot_from_euler_zyx
-
+from flap_msgs_py.errors import did_you_mean
 from flap_msgs_py.so3 import expm_so3
 
 VEC3 = Field(list, length=3, item=Field(float))
@@ -154,7 +154,8 @@ def make_task(name: str, R0=None, p0=None, path=None) -> Task:
     """The task `name` of config/tasks.yaml, starting at R0 (attitude) / p0 (position, m)."""
     tasks = load_tasks(path)
     if name not in tasks:
-        raise ValueError(f'unknown task {name!r} in {config_path(path or "tasks.yaml")}: choose one of {sorted(tasks)}')
+        raise ConfigError(f'{config_path(path or "tasks.yaml")}: unknown task {name!r}{did_you_mean(name, tasks)}. '
+                          f'Fix: use one of {sorted(tasks)}')
     spec = tasks[name]
     _check_spec(name, spec)
     return Task(name, spec, np.eye(3) if R0 is None else np.asarray(R0, dtype=float),
@@ -166,10 +167,10 @@ def _check_spec(name: str, s: dict) -> None:
             'steps': ['waypoints_m', 'switch_times_s'], 'circle': [], 'lemniscate': [], 'hover': []}[s['profile']]
     for key in need:
         if s.get(key) is None:
-            raise ValueError(f'tasks.yaml: key {"tasks." + name + "." + key!r}: missing for profile {s["profile"]!r}. '
-                             f'Fix: add {key}')
+            raise ConfigError(f'tasks.yaml: key {"tasks." + name + "." + key!r}: missing for profile {s["profile"]!r}. '
+                              f'Fix: add {key}')
     if s['profile'] == 'steps' and len(s['waypoints_m']) != len(s['switch_times_s']) + 1:
-        raise ValueError(f'tasks.yaml: key {"tasks." + name + ".waypoints_m"!r}: needs one more entry than '
-                         f'switch_times_s. Fix: list len(switch_times_s) + 1 waypoints')
+        raise ConfigError(f'tasks.yaml: key {"tasks." + name + ".waypoints_m"!r}: needs one more entry than '
+                          f'switch_times_s. Fix: list len(switch_times_s) + 1 waypoints')
     if s['profile'] in ('cosine_rate',) and s['angular_freq_rad_s'] <= 0.0:
-        raise ValueError(f'tasks.yaml: key {"tasks." + name + ".angular_freq_rad_s"!r}: must be > 0. Fix: give w in rad/s')
+        raise ConfigError(f'tasks.yaml: key {"tasks." + name + ".angular_freq_rad_s"!r}: must be > 0. Fix: give w in rad/s')

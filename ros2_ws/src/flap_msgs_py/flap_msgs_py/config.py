@@ -23,6 +23,8 @@ from typing import Any, Mapping
 
 import yaml
 
+from .errors import UserError, did_you_mean
+
 CONFIG_DIR_VAR = 'FLAP_CONFIG_DIR'
 _MISSING = object()
 
@@ -41,7 +43,7 @@ UNITS: dict[str, tuple[str, float]] = {
 }
 
 
-class ConfigError(ValueError):
+class ConfigError(UserError, ValueError):
     """A config value is missing, of the wrong type or unit, or out of range."""
 
 
@@ -134,8 +136,8 @@ def _check_field(value: Any, field: Field, source: str, key: str) -> Any:
         if field.item is not None:
             value = {k: _check_any(v, field.item, source, f'{key}.{k}') for k, v in value.items()}
     if field.choices is not None and value not in field.choices:
-        raise _fail(source, key, f'expected one of {list(field.choices)}, got {value!r}',
-                    f'use one of {list(field.choices)}')
+        raise _fail(source, key, f'expected one of {list(field.choices)}, got {value!r}'
+                    f'{did_you_mean(value, field.choices)}', f'use one of {list(field.choices)}')
     if field.range is not None and t in (float, int):
         lo, hi = field.range
         if (lo is not None and value < lo) or (hi is not None and value > hi):
@@ -186,7 +188,8 @@ def validate(data: Any, schema: Mapping[str, Any], source: str = '<config>', pre
         elif allow_extra:
             out[key] = value
         else:
-            raise _fail(source, full, f'unknown key (known: {sorted(k for k in schema if k != "*")})',
+            known = sorted(k for k in schema if k != '*')
+            raise _fail(source, full, f'unknown key{did_you_mean(key, known)} (known: {known})',
                         'remove it or correct its spelling')
     return out
 
@@ -286,10 +289,12 @@ def config_path(name: str | os.PathLike, folder: str | None = None) -> Path:
     for cand in tried:
         if cand.exists():
             return cand
-    known = ''
+    known, hint = '', ''
     if folder is not None and (base / folder).is_dir():
-        known = f' or one of {sorted(f.stem for f in (base / folder).glob("*.yaml"))}'
-    raise ConfigError(f'{name}: config file not found (looked at {", ".join(str(c) for c in tried)}). '
+        names = sorted(f.stem for f in (base / folder).glob('*.yaml'))
+        known = f' or one of {names}'
+        hint = did_you_mean(p.stem, names)
+    raise ConfigError(f'{name}: config file not found{hint} (looked at {", ".join(str(c) for c in tried)}). '
                       f'Fix: give an existing path, a path relative to {base}{known}')
 
 
@@ -305,11 +310,14 @@ def robot_file(name_or_path: str | os.PathLike | None = None) -> Path:
     if named.is_file():
         return named
     default = config_dir() / 'robot.yaml'
+    default_name = None
     if default.is_file():
         data = read_yaml(default)
-        if isinstance(data, dict) and (data.get('robot') or {}).get('name') == str(name_or_path):
+        default_name = (data.get('robot') or {}).get('name') if isinstance(data, dict) else None
+        if default_name == str(name_or_path):
             return default
     robots = config_dir() / 'robots'
     known = sorted(f.stem for f in robots.glob('*.yaml')) if robots.is_dir() else []
-    raise ConfigError(f'robot {name_or_path!r}: no such robot. Fix: give a YAML path, the default robot\'s '
-                      f'name, or one of config/robots/: {known}')
+    hint = did_you_mean(name_or_path, known + ([str(default_name)] if default_name else []))
+    raise ConfigError(f'robot {name_or_path!r}: no such robot{hint}. Fix: give a YAML path, the default robot\'s '
+                      f'name ({default_name!r}), or one of config/robots/: {known}')

@@ -22,12 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
+from flap_msgs_py.errors import UserError
+
 AXES = {'x': 0, 'y': 1, 'z': 2}
 MAX_SPAN_M = 2.0        # a flapping wing longer than this is a unit mistake (mm or cm mesh)
 MIN_SPAN_M = 1e-3
 
 
-class GeometryError(ValueError):
+class GeometryError(UserError, ValueError):
     """The mesh cannot give a strip table; the message says why and what to do."""
 
 

@@ -2,14 +2,19 @@
 
 The table below maps a subcommand to 'module:function'; the function takes the remaining argv
 (list of str) and returns an exit code. Modules are imported only when their subcommand runs, so
-`flap --help` is fast and a subcommand's dependencies load only when needed.
+`flap --help` is fast and a subcommand's dependencies load only when needed. A user error
+(flap_msgs_py.errors.UserError: ConfigError, BagError, ...) ends any subcommand the same way: one
+line on stderr naming the file, key, value and fix, exit 2 (flap_msgs_py.errors.report_errors).
+`flap --version` prints the package version and, in a git checkout, the commit.
 """
 from __future__ import annotations
 
 import importlib
+import subprocess
 import sys
 
 from flap_msgs_py.env import ensure_local_dds
+from flap_msgs_py.errors import did_you_mean, report_errors
 
 SUBCOMMANDS = {
     'launch': ('flap_msgs_py.launcher:main', 'start a graph of node processes from a graph YAML'),
@@ -33,12 +38,12 @@ SUBCOMMANDS = {
 }
 
 BENCHES = {
-    'aero': 'flap_tools.bench.sim:aero_main',
-    'sim': 'flap_tools.bench.sim:sim_main',
-    'control': 'flap_tools.bench.control:control_main',
-    'ros': 'flap_tools.bench.control:ros_main',
-    'sweep': 'flap_tools.bench.sweep:main',
-    'bag': 'flap_tools.bench.bag:bag_main',
+    'aero': ('flap_tools.bench.sim:aero_main', 'blade-element kernel speed (numba batch against numpy)'),
+    'sim': ('flap_tools.bench.sim:sim_main', "embedded runner's real-time factor and per-step cost split"),
+    'control': ('flap_tools.bench.control:control_main', 'controller comparison tables (tau1-3, u_t1-3) in closed loop'),
+    'ros': ('flap_tools.bench.control:ros_main', 'closed-loop ROS graph (every node a process): real-time factor'),
+    'sweep': ('flap_tools.bench.sweep:main', 'sweep throughput: local pool against a serial loop, Dask overhead'),
+    'bag': ('flap_tools.bench.bag:bag_main', 'bag writer and reader speed against baselines'),
 }
 
 
@@ -55,16 +60,49 @@ def _usage() -> str:
     return '\n'.join(lines)
 
 
+def _bench_usage() -> str:
+    width = max(len(k) for k in BENCHES)
+    lines = [f'usage: flap bench {{{",".join(BENCHES)}}} [options]', '', 'benchmarks:']
+    lines += [f'  {name:<{width}}  {doc}' for name, (_, doc) in BENCHES.items()]
+    lines += ['', "run 'flap bench <benchmark> --help' for its options"]
+    return '\n'.join(lines)
+
+
 def bench(argv: list[str]) -> int:
     """`flap bench NAME [options]`."""
     if not argv or argv[0] in ('-h', '--help'):
-        print(f'usage: flap bench {{{",".join(BENCHES)}}} [options]')
+        print(_bench_usage())
         return 0 if argv else 2
     name, rest = argv[0], argv[1:]
     if name not in BENCHES:
-        print(f'flap bench: unknown benchmark {name!r}; choose one of {", ".join(BENCHES)}', file=sys.stderr)
+        print(f'flap bench: unknown benchmark {name!r}{did_you_mean(name, BENCHES)}; choose one of '
+              f'{", ".join(BENCHES)}', file=sys.stderr)
         return 2
-    return int(_load(BENCHES[name])(rest) or 0)
+    return int(_load(BENCHES[name][0])(rest) or 0)
+
+
+def version_text() -> str:
+    """'flap VERSION' and, when the package runs from a git checkout, '(commit HASH[, modified])'."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from flap_msgs_py.config import repo_root
+    try:
+        text = f'flap {version("flap-tools")}'
+    except PackageNotFoundError:
+        text = 'flap (version unknown: flap-tools is not installed)'
+    root = repo_root()
+    if root is None:
+        return text
+    try:
+        commit = subprocess.run(['git', '-C', str(root), 'rev-parse', '--short=12', 'HEAD'], capture_output=True,
+                                text=True, timeout=10)
+        dirty = subprocess.run(['git', '-C', str(root), 'status', '--porcelain', '--untracked-files=no'],
+                               capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return text
+    if commit.returncode != 0 or not commit.stdout.strip():
+        return text
+    return f'{text} (commit {commit.stdout.strip()}{", modified" if dirty.stdout.strip() else ""})'
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -73,16 +111,19 @@ def main(argv: list[str] | None = None) -> int:
     if not argv or argv[0] in ('-h', '--help', 'help'):
         print(_usage())
         return 0 if argv else 2
+    if argv[0] in ('--version', '-V'):
+        print(version_text())
+        return 0
     name, rest = argv[0], argv[1:]
     if name not in SUBCOMMANDS:
-        print(f'flap: unknown command {name!r}\n\n{_usage()}', file=sys.stderr)
+        print(f'flap: unknown command {name!r}{did_you_mean(name, SUBCOMMANDS)}\n\n{_usage()}', file=sys.stderr)
         return 2
     try:
         func = _load(SUBCOMMANDS[name][0])
     except (ImportError, AttributeError) as exc:
         print(f'flap {name}: not available in this installation ({exc})', file=sys.stderr)
         return 2
-    return int(func(rest) or 0)
+    return report_errors(f'flap {name}', func, rest)
 
 
 if __name__ == '__main__':

@@ -30,13 +30,15 @@ from pathlib import Path
 
 import numpy as np
 
+from flap_msgs_py.errors import UserError
+
 REQUIRED_FIELDS = ('record_time_stamp', 'record_p', 'record_Flapper_att', 'record_Angle_vel', 'record_p_d',
                    'record_R_d', 'record_Output_channel_data', 'record_Observer_p', 'record_Observer_v',
                    'record_Observer_z', 'record_u_t')
 IMPORT_REPORT = 'import_report.json'   # the same name flap_tools.analysis.runlog reads
 
 
-class FlightLogError(ValueError):
+class FlightLogError(UserError, ValueError):
     """The .mat file is not a flight log of the expected format (names the field and the fix)."""
 
 

@@ -10,6 +10,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from ..errors import UserError
+
 ROS_DISTRO = 'jazzy'
 METADATA_VERSION = 9
 METADATA_FILE = 'metadata.yaml'
@@ -29,7 +31,7 @@ _PRIMITIVES = frozenset(('bool', 'byte', 'char', 'float32', 'float64', 'int8', '
 PROFILE_METADATA_NAME = 'rosbag2'
 
 
-class BagError(RuntimeError):
+class BagError(UserError, RuntimeError):
     """A bag cannot be written or read: names the file and what is wrong."""
 
 

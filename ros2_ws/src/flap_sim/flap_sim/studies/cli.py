@@ -12,10 +12,11 @@ from .context import StudyContext
 from .core import CaseFailure, default_jobs, run_cases
 from .output import write_csv, write_study_bag
 from flap_msgs_py.config import ConfigError
+from flap_msgs_py.errors import UserError
 
 from .params import STRIP_VELOCITY_CHOICES, load_study_params
 
-class StudyError(RuntimeError):
+class StudyError(UserError, RuntimeError):
     """A study produced no result."""
 
 
