@@ -10,6 +10,7 @@ sub-protocol 0, RX 0, option 0, 27-byte frames.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from .protocols import CHANNEL_COUNT, PROTOCOL_NAMES, get_protocol, hex_bytes
@@ -17,9 +18,13 @@ from .protocols import CHANNEL_COUNT, PROTOCOL_NAMES, get_protocol, hex_bytes
 
 def _numbers(text: str, kind):
     try:
-        return [kind(x) for x in text.split(',') if x.strip()]
+        values = [kind(x) for x in text.split(',') if x.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f'expected comma-separated numbers, got {text!r}') from None
+    bad = [v for v in values if not math.isfinite(v)]
+    if bad:
+        raise argparse.ArgumentTypeError(f'{bad[0]!r} in {text!r} is not a finite number; give finite values')
+    return values
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -61,18 +61,27 @@ def load_flight_mat(path) -> dict:
     if missing:
         raise FlightLogError(f'{path}: missing field(s) {missing}; a flight log has {list(REQUIRED_FIELDS)} '
                            f'(MODEL.md section 6)')
-    t = np.asarray(raw['record_time_stamp'], dtype=float).ravel()
+    def numbers(name):
+        a = np.asarray(raw[name])
+        if a.dtype.kind not in 'biuf':
+            what = 'text' if a.dtype.kind in 'US' else f'{a.dtype} data'
+            first = a.ravel()[0] if a.size else None
+            raise FlightLogError(f'{path}: field {name!r} holds {what} (e.g. {str(first)!r}), not numbers. '
+                                 f'Fix: store {name} as a numeric (double) array (MODEL.md section 6)')
+        return a.astype(float)
+
+    t = numbers('record_time_stamp').ravel()
     n = t.size
 
     def vec(name, width):
-        a = np.asarray(raw[name], dtype=float)
+        a = numbers(name)
         if a.size != n * width:
             raise FlightLogError(f'{path}: field {name!r} has shape {a.shape}; expected {n} samples of {width} '
                                f'values (as record_time_stamp has {n} samples)')
         return a.reshape(n, width)
 
     def mat(name):
-        a = np.asarray(raw[name], dtype=float)
+        a = numbers(name)
         if a.shape != (n, 3, 3):
             raise FlightLogError(f'{path}: field {name!r} has shape {a.shape}; expected ({n}, 3, 3)')
         return a

@@ -3,6 +3,8 @@
     from flap_tools.runner import run_scenario
     res = run_scenario('hover_open_loop', out_dir='runs/hover', seed=1)   # -> RunResult
     flap run hover_open_loop --out runs/hover [--seed N] [--duration S] [--no-progress]
+    flap run hover --attitude-controller tau1 [--trajectory-controller u_t2] [--task v_circle]
+             [--gain-set paper] [--wind VX,VY,VZ]      # overrides of the scenario's keys
 
 Each step: Simulator.step(); the messages due (SimOutputs) are written to the bag at the sim time;
 with a controller (the scenario names controllers, or one is passed), IMU and pose samples go to
@@ -14,6 +16,7 @@ seed fixes the bag's contents.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from dataclasses import dataclass, field
@@ -30,7 +33,8 @@ from flap_sim.scenario import Scenario, load_scenario
 @dataclass
 class RunResult:
     """bag_path: the bag folder (None without out_dir); end_reason / end_detail; success (end reason
-    'duration'); sim_time_s; wall_time_s; steps; messages (count written); rejected_commands."""
+    'duration'); sim_time_s; wall_time_s; steps; messages (count written); rejected_commands;
+    controllers (ControlStack.describe(), 'open loop', or '' for a controller without describe)."""
     bag_path: Path | None
     end_reason: str
     end_detail: str
@@ -41,6 +45,7 @@ class RunResult:
     messages: int = 0
     topic_counts: dict = field(default_factory=dict)
     rejected_commands: int = 0
+    controllers: str = ''
 
     @property
     def rtf(self) -> float:
@@ -55,22 +60,28 @@ def _write(writer, topic, msg, t_ns) -> None:
         writer.write(topic, msg, t_ns)
 
 
-def make_controller(scenario: Scenario, robot_source):
-    """The control engineer's ControlStack for the scenario's task and controllers."""
+def make_controller(scenario: Scenario, robot_source, gain_set: str | None = None):
+    """The ControlStack for the scenario's task and controllers; gain_set: a named gain set of
+    config/control.yaml for every node that defines it (None: control.yaml's own choice)."""
+    from flap_control.params import gain_set_overrides
     from flap_control.stack import ControlStack
     raw = scenario.raw
     return ControlStack.from_config(task=raw['task'] or 'hover', attitude_controller=raw['attitude_controller'] or None,
                                     trajectory_controller=raw['trajectory_controller'] or None,
-                                    robot=str(robot_source))
+                                    robot=str(robot_source),
+                                    overrides=gain_set_overrides(gain_set) if gain_set is not None else None)
 
 
 def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=None, progress: bool = False,
-                 duration_s: float | None = None, simulator=None, log=None, overwrite: bool = False) -> RunResult:
+                 duration_s: float | None = None, simulator=None, log=None, overwrite: bool = False,
+                 gain_set: str | None = None) -> RunResult:
     """Run a scenario (name, path, dict or Scenario) to its end. out_dir: bag folder (None: no bag);
     seed/duration_s: overrides; controller: an object with on_imu/on_pose/on_tick (default: a
     ControlStack when the scenario names controllers, else open loop); simulator: a prepared
     Simulator (then scenario/seed/duration come from it); log: callable(str) for warnings;
-    overwrite: replace a bag already in out_dir (default: refuse with BagError, nothing lost)."""
+    overwrite: replace a bag already in out_dir (default: refuse with BagError, nothing lost);
+    gain_set: a named gain set of config/control.yaml for the default ControlStack. A bag written
+    with a ControlStack names its controllers in metadata.yaml custom_data 'controllers'."""
     from flap_sim.messages import SimOutputs
     from flap_sim.simulator import Simulator
     warn = log or (lambda s: print(s, file=sys.stderr))
@@ -80,12 +91,13 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
     else:
         sim, sc = simulator, simulator.scenario
     if controller is None and sc.closed_loop:
-        controller = make_controller(sc, sim.robot.source)
+        controller = make_controller(sc, sim.robot.source, gain_set)
     outputs = SimOutputs(sim)
     writer = None
     if out_dir is not None:
         from flap_msgs_py.bag import BagWriter
-        writer = BagWriter(Path(out_dir), overwrite=overwrite)
+        custom = {'controllers': controller.describe()} if hasattr(controller, 'describe') else None
+        writer = BagWriter(Path(out_dir), overwrite=overwrite, custom_data=custom)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -144,34 +156,98 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
         if bar is not None:
             bar.close()
     return RunResult(Path(out_dir) if out_dir is not None else None, sim.end_reason.value if sim.end_reason else '', sim.end_detail,
-                     sim.success, sim.time_s, wall, sim.step_count, n_msgs, counts, rejected_total)
+                     sim.success, sim.time_s, wall, sim.step_count, n_msgs, counts, rejected_total,
+                     controller.describe() if hasattr(controller, 'describe') else 'open loop')
+
+
+def _wind(text: str) -> list[float]:
+    """'VX,VY,VZ' (m/s, world ENU) -> [vx, vy, vz]."""
+    try:
+        v = [float(x) for x in text.split(',')]
+    except ValueError:
+        v = []
+    if len(v) != 3 or not all(math.isfinite(x) for x in v):
+        raise argparse.ArgumentTypeError(f'--wind {text!r}: expected three finite numbers VX,VY,VZ in m/s, e.g. 0.5,0,0')
+    return v
+
+
+def scenario_overrides(sc: Scenario, task=None, attitude_controller=None, trajectory_controller=None,
+                       wind=None) -> Scenario:
+    """The scenario with the command line's changes (checked again; names checked with 'did you mean')."""
+    from flap_msgs_py.config import ConfigError
+    from flap_msgs_py.errors import did_you_mean
+    changes = {}
+    for key, value, flag in (('task', task, '--task'), ('attitude_controller', attitude_controller, '--attitude-controller'),
+                             ('trajectory_controller', trajectory_controller, '--trajectory-controller')):
+        if value is None:
+            continue
+        known = _known_names(key)
+        if value not in known:
+            raise ConfigError(f'{flag} {value!r}: unknown {key.replace("_", " ")}{did_you_mean(value, known)}. '
+                              f'Fix: use one of {sorted(known)}')
+        changes[key] = value
+    if wind is not None:
+        changes['wind'] = dict(sc.raw['wind'], constant=list(wind))
+    if not changes:
+        return sc
+    out = sc.with_(**changes)
+    if task is not None and not out.closed_loop:
+        raise ConfigError(f'--task {task!r}: scenario {sc.name!r} is open loop (no controllers). '
+                          f'Fix: add --attitude-controller (and --trajectory-controller for a position task)')
+    return out
+
+
+def _known_names(key: str) -> list[str]:
+    if key == 'task':
+        from flap_control.tasks import load_tasks
+        return sorted(load_tasks())
+    from flap_control.params import SCHEMAS
+    node = 'attitude_node' if key == 'attitude_controller' else 'trajectory_node'
+    return list(SCHEMAS[node]['controller'].choices)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """`flap run SCENARIO [--out DIR] [--seed N] [--duration S] [--no-progress]`. Exit 0 on success."""
+    """`flap run SCENARIO [--out DIR] [--seed N] [--duration S] [--task T] [--attitude-controller A]
+    [--trajectory-controller U] [--gain-set G] [--wind VX,VY,VZ] [--no-progress]`. Exit 0 on success;
+    a user error (unknown scenario, robot, controller; bad value) exits 2 with one line."""
     ap = argparse.ArgumentParser(prog='flap run', description='Run a scenario with the embedded runner (no DDS).')
     ap.add_argument('scenario', help='name in config/scenarios/ or a YAML path')
     ap.add_argument('--out', default=None, help='bag folder to write (default runs/<scenario>)')
     ap.add_argument('--seed', type=int, default=None)
     ap.add_argument('--duration', type=float, default=None, help='s')
+    ap.add_argument('--task', default=None, help="task of config/tasks.yaml (instead of the scenario's)")
+    ap.add_argument('--attitude-controller', default=None, help="tau1, tau2 or tau3 (instead of the scenario's)")
+    ap.add_argument('--trajectory-controller', default=None, help="u_t1, u_t2 or u_t3 (instead of the scenario's)")
+    ap.add_argument('--gain-set', default=None,
+                    help="named gain set of config/control.yaml for every node that defines it ('paper': the base values)")
+    ap.add_argument('--wind', type=_wind, default=None, metavar='VX,VY,VZ',
+                    help="constant wind in m/s, world ENU (instead of the scenario's; its gust is kept)")
     ap.add_argument('--no-progress', action='store_true')
     ap.add_argument('--overwrite', action='store_true', help='replace a bag already in --out')
     args = ap.parse_args(argv)
     from flap_msgs_py.bag import BagError
-    from flap_msgs_py.config import ConfigError
+    from flap_msgs_py.config import ConfigError, robot_file
+    sc = load_scenario(args.scenario, duration_s=args.duration, seed=args.seed)
+    sc = scenario_overrides(sc, args.task, args.attitude_controller, args.trajectory_controller, args.wind)
     try:
-        sc = load_scenario(args.scenario, duration_s=args.duration, seed=args.seed)
+        robot_file(sc.raw['robot'])        # an unknown robot fails here, before the model is built
     except ConfigError as exc:
-        print(f'flap run: {exc}', file=sys.stderr)
-        return 2
+        raise ConfigError(f"{sc.source or sc.name}: key 'scenario.robot': {exc}") from None
+    if args.gain_set is not None:
+        from flap_control.params import gain_set_overrides
+        gain_set_overrides(args.gain_set)  # an unknown gain set fails before the run
+        if not sc.closed_loop:
+            raise ConfigError(f'--gain-set {args.gain_set!r}: scenario {sc.name!r} is open loop (no controllers). '
+                              f'Fix: add --attitude-controller')
     out = args.out or str(Path('runs') / sc.name)
     try:
-        res = run_scenario(sc, out_dir=out, progress=not args.no_progress, overwrite=args.overwrite)
+        res = run_scenario(sc, out_dir=out, progress=not args.no_progress, overwrite=args.overwrite,
+                           gain_set=args.gain_set)
     except BagError as exc:
-        print(f'flap run: {exc} (flap run: add --overwrite to replace it)', file=sys.stderr)
-        return 2
+        raise BagError(f'{exc} (flap run: add --overwrite to replace it)') from None
     print(f'flap run: {sc.name}: {res.end_reason} ({res.end_detail}); sim {res.sim_time_s:.3f} s in '
           f'{res.wall_time_s:.2f} s wall (x{res.rtf:.1f}); {res.messages} messages -> {res.bag_path}')
+    print(f'flap run: controllers: {res.controllers}')
     return 0 if res.success else 1
 
 

@@ -242,12 +242,16 @@ def write_report(out_dir, result: dict, pngs: dict, skipped: dict) -> dict:
     return {'markdown': str(md_path), 'html': str(html_path)}
 
 
-def analyze_run(path, out_dir=None, window=None, plots: bool = True) -> dict:
-    """Metrics, plots and report of one bag. Returns {'metrics', 'out_dir', 'pngs', 'skipped', 'report'}."""
+def analyze_run(path, out_dir=None, window=None, plots: bool = True, progress=None) -> dict:
+    """Metrics, plots and report of one bag. Returns {'metrics', 'out_dir', 'pngs', 'skipped', 'report'}.
+    progress: callable(str) told each stage as it starts (reading, metrics, each plot, report)."""
     from flap_tools.analysis.runlog import load_run
     from flap_tools.analysis.settings import analysis_config
     from flap_tools.analysis.summary import summarize
+    say = progress or (lambda _text: None)
+    say(f'reading {path}')
     run = load_run(path)
+    say(f'metrics of {run.duration_s:.1f} s of log')
     result = summarize(run, window=window)
     out = Path(out_dir) if out_dir is not None else run.folder / 'analysis'
     out.mkdir(parents=True, exist_ok=True)
@@ -255,10 +259,14 @@ def analyze_run(path, out_dir=None, window=None, plots: bool = True) -> dict:
     pngs, skipped, rep = {}, {}, None
     if plots:
         dpi = analysis_config()['plots']['dpi']
-        for name, fig in build_figures(run, result).items():
+        say('building the figures')
+        figs = build_figures(run, result)
+        for i, (name, fig) in enumerate(figs.items(), 1):
             if isinstance(fig, str):
                 skipped[name] = fig
             else:
+                say(f'plot {i}/{len(figs)}: {name}')
                 pngs[name] = str(P.save(fig, out / f'{name}.png', dpi=dpi))
+        say(f'report in {out}')
         rep = write_report(out, result, pngs, skipped)
     return {'metrics': result, 'out_dir': str(out), 'pngs': pngs, 'skipped': skipped, 'report': rep}

@@ -123,6 +123,19 @@ DECODED_TOPICS = frozenset((C.POSE.name, C.IMU.name, C.IMU_FILTERED.name, C.SETP
                             C.GROUND_TRUTH.name, C.ACTUATOR_COMMAND.name, C.JOINT_STATES.name))
 
 
+def check_topic_types(path, topics: dict) -> None:
+    """A topic of the contract that the bag holds with another message type is a BagError naming the
+    file, the topic, its type and the expected one (the analysis could only misread it)."""
+    from flap_msgs_py.bag import BagError
+    from flap_msgs_py.bag.types import normalize_type
+    for name in sorted(DECODED_TOPICS & set(topics)):
+        want = C.TOPICS_BY_NAME[name].type
+        got = normalize_type(str(topics[name]))
+        if got != want:
+            raise BagError(f'{path}: topic {name} has type {got}; flap analyze reads it as {want}. '
+                           f'Fix: record {name} as {want} (flap_msgs_py.contract), or rename the topic in the bag')
+
+
 def load_run(path) -> RunData:
     """Read a bag (folder or .mcap) into a RunData. Raises flap_msgs_py.bag.BagError on a bad file."""
     from flap_msgs_py.bag import open_bag
@@ -130,6 +143,7 @@ def load_run(path) -> RunData:
     mcap_path = Path(reader.path)
     folder = mcap_path.parent
     topics = dict(reader.topics())
+    check_topic_types(mcap_path, topics)
     acc: dict = {k: ([], []) for k in ('pose', 'imu', 'imu_filtered', 'att_sp', 'pos_sp', 'torque',
                                        'thrust', 'wrench', 'odom', 'eso', 'ground_truth', 'induced')}
     cmd: dict = {}
