@@ -46,8 +46,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--jobs', type=int, default=None, help=f'worker processes (default: cores, {default_jobs()})')
     p.add_argument('--robot', default=None, help='robot name or config path (default: config/studies.yaml robot)')
     p.add_argument('--config', default=None, help='study parameter file (default: config/studies.yaml)')
-    p.add_argument('--no-write-config', action='store_true',
-                   help="trim: don't store f_hover and the band in the robot config's flight block (DIR/trim.yaml only)")
+    p.add_argument('--write-config', action='store_true',
+                   help="trim: also store f_hover and the band in the robot config's flight block "
+                        "(default: DIR/trim.yaml only)")
+    p.add_argument('--no-write-config', action='store_true', help=argparse.SUPPRESS)   # the default; accepted
     p.add_argument('--no-bag', action='store_true', help="don't write the study's MCAP")
     p.add_argument('--quiet', action='store_true', help='no progress bar')
     return p
@@ -62,8 +64,9 @@ def make_context(name: str, params: dict, robot: str | None = None, strip_veloci
                         out_dir=Path(out_dir), jobs=jobs, progress=progress)
 
 
-def run_study(ctx: StudyContext, write_config: bool = True, bag: bool = True) -> StudyOutput:
-    """Run one study end to end; returns what it wrote."""
+def run_study(ctx: StudyContext, write_config: bool = False, bag: bool = True) -> StudyOutput:
+    """Run one study end to end; returns what it wrote. write_config: trim also stores f_hover and the
+    band in the robot config's flight block (strip_point convention only)."""
     t0 = time.perf_counter()
     name = ctx.name
     ctx.out_dir.mkdir(parents=True, exist_ok=True)
@@ -152,7 +155,7 @@ def _main(args) -> int:
     for name in names:
         ctx = make_context(name, params, args.robot, args.strip_velocity, args.out, args.jobs, not args.quiet)
         try:
-            out = run_study(ctx, write_config=not args.no_write_config, bag=not args.no_bag)
+            out = run_study(ctx, write_config=args.write_config and not args.no_write_config, bag=not args.no_bag)
         except StudyError as exc:
             print(exc, file=sys.stderr)
             return 1

@@ -2,7 +2,7 @@
 thrust (body-Z aerodynamic force) equals the weight, and the controller band around it
 (f_hover - band_below .. f_hover + band_above, MODEL.md section 1), written back as a config snippet.
 
-The snippet is written to DIR/trim.yaml and (unless --no-write-config) stored in the robot
+The snippet is written to DIR/trim.yaml and (with --write-config) stored in the robot
 config's `flight:` block (f_hover, frequency_band), which the controllers read. Only the default
 strip velocity (strip_point) writes the robot config: the authors' `wing_com_plus_offset`
 convention is for comparison with the published figures only.
