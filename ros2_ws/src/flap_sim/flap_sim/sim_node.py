@@ -31,6 +31,7 @@ import time
 from flap_msgs_py import contract
 from flap_msgs_py.conversions import joint_state_to_dict, stamp_to_ns
 from flap_msgs_py.env import ensure_local_dds
+from flap_msgs_py.errors import report_errors
 
 PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed': -1, 'control_period_s': 0.01,
           'lockstep_required': [''], 'lockstep_timeout_s': 5.0, 'lockstep_on_timeout': 'abort',
@@ -155,6 +156,11 @@ class _SimShell:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The sim_node process; a user error (unknown scenario or robot, bad parameter) is one line, exit 2."""
+    return report_errors('sim_node', _run, argv)
+
+
+def _run(argv: list[str] | None) -> int:
     ensure_local_dds()
     import rclpy
     from rclpy.node import Node
@@ -164,21 +170,21 @@ def main(argv: list[str] | None = None) -> int:
 
     rclpy.init(args=argv if argv is not None else sys.argv)
     node = Node('sim_node')
-    p = {k: node.declare_parameter(k, v).value for k, v in PARAMS.items()}
-    sc = load_scenario(p['scenario'], duration_s=p['duration_s'] if p['duration_s'] > 0 else None,
-                       seed=p['seed'] if p['seed'] >= 0 else None)
-    mode = p['pacing'] or sc.raw['pacing']
     try:
-        if mode not in PACING_MODES:
-            raise ValueError(f'parameter pacing: {mode!r} is not one of {PACING_MODES}. Fix: set pacing to one of them')
-        if p['lockstep_on_timeout'] not in ('hold', 'abort'):
-            raise ValueError("parameter lockstep_on_timeout: use 'hold' or 'abort'")
-        waits = parse_waits(contract.SIM_STATUS.name, p['wait_for_subscribers'], p['wait_for'],
-                            lambda t: t in contract.TOPICS_BY_NAME or _is_wrench(t))
-    except ValueError as exc:
-        node.get_logger().error(str(exc))
-        return 2
-    try:
+        p = {k: node.declare_parameter(k, v).value for k, v in PARAMS.items()}
+        sc = load_scenario(p['scenario'], duration_s=p['duration_s'] if p['duration_s'] > 0 else None,
+                           seed=p['seed'] if p['seed'] >= 0 else None)
+        mode = p['pacing'] or sc.raw['pacing']
+        try:
+            if mode not in PACING_MODES:
+                raise ValueError(f'parameter pacing: {mode!r} is not one of {PACING_MODES}. Fix: set pacing to one of them')
+            if p['lockstep_on_timeout'] not in ('hold', 'abort'):
+                raise ValueError("parameter lockstep_on_timeout: use 'hold' or 'abort'")
+            waits = parse_waits(contract.SIM_STATUS.name, p['wait_for_subscribers'], p['wait_for'],
+                                lambda t: t in contract.TOPICS_BY_NAME or _is_wrench(t))
+        except ValueError as exc:
+            node.get_logger().error(str(exc))
+            return 2
         shell = _SimShell(node, p, sc, mode, waits)
         shell.wait_for_start()
         node.get_logger().info(f'scenario {sc.name}: robot {shell.sim.robot.name}, {sc.duration_s:g} s, '
