@@ -181,6 +181,9 @@ class ControlStack:
         a = self.params['attitude_node']
         traj = self.params['trajectory_node']['controller'] if self.trajectory else '-'
         law = a['plugin'] or a['controller']
-        return (f"task={self.task.name} attitude={law} trajectory={traj} "
+        gains = self.params['attitude_node']['gain_set']
+        if self.trajectory:
+            gains += '/' + self.params['trajectory_node']['gain_set']
+        return (f"task={self.task.name} attitude={law} trajectory={traj} gain_sets={gains} "
                 f"rate_filter={a['use_rate_filter']} robot={self.robot.name} "
                 f"f_hover={self.robot.f_hover_hz} Hz")

@@ -15,6 +15,7 @@ an installed package); `config_path('robot.yaml')` finds one (or says where it l
 """
 from __future__ import annotations
 
+import difflib
 import math
 import os
 from dataclasses import dataclass
@@ -173,11 +174,14 @@ def validate(data: Any, schema: Mapping[str, Any], source: str = '<config>', pre
         if key not in data:
             if isinstance(spec, Field):
                 if spec.required:
-                    raise _fail(source, full, f'missing required key ({_describe(spec)})',
-                                f'add {key}: <{_describe(spec)}>')
+                    typo = _misspelt(key, data, schema)
+                    raise _fail(source, full, f'missing required key ({_describe(spec)}){typo}',
+                                f'add {key}: <{_describe(spec)}>' + (' (or correct the misspelt key)' if typo else ''))
                 out[key] = spec.default
                 continue
-            raise _fail(source, full, 'missing required section', f'add a {key}: mapping')
+            typo = _misspelt(key, data, schema)
+            raise _fail(source, full, f'missing required section{typo}',
+                        f'add a {key}: mapping' + (' (or correct the misspelt key)' if typo else ''))
         out[key] = _check_any(data[key], spec, source, full)
     for key, value in data.items():
         if key in out:
@@ -192,6 +196,15 @@ def validate(data: Any, schema: Mapping[str, Any], source: str = '<config>', pre
             raise _fail(source, full, f'unknown key{did_you_mean(key, known)} (known: {known})',
                         'remove it or correct its spelling')
     return out
+
+
+def _misspelt(key: str, data: Mapping, schema: Mapping) -> str:
+    """'; found unknown key 'x' instead' when data holds a key the schema lacks that is close to key."""
+    if '*' in schema:
+        return ''
+    unknown = [str(k) for k in data if k not in schema]
+    close = difflib.get_close_matches(key, unknown, n=1, cutoff=0.6)
+    return f'; found the unknown key {close[0]!r} (did you mean {key!r}?)' if close else ''
 
 
 def _describe(field: Field) -> str:
