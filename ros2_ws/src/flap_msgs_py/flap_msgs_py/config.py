@@ -15,6 +15,7 @@ an installed package); `config_path('robot.yaml')` finds one (or says where it l
 """
 from __future__ import annotations
 
+import difflib
 import math
 import os
 from dataclasses import dataclass
@@ -22,6 +23,8 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import yaml
+
+from .errors import UserError, did_you_mean
 
 CONFIG_DIR_VAR = 'FLAP_CONFIG_DIR'
 _MISSING = object()
@@ -41,7 +44,7 @@ UNITS: dict[str, tuple[str, float]] = {
 }
 
 
-class ConfigError(ValueError):
+class ConfigError(UserError, ValueError):
     """A config value is missing, of the wrong type or unit, or out of range."""
 
 
@@ -134,8 +137,8 @@ def _check_field(value: Any, field: Field, source: str, key: str) -> Any:
         if field.item is not None:
             value = {k: _check_any(v, field.item, source, f'{key}.{k}') for k, v in value.items()}
     if field.choices is not None and value not in field.choices:
-        raise _fail(source, key, f'expected one of {list(field.choices)}, got {value!r}',
-                    f'use one of {list(field.choices)}')
+        raise _fail(source, key, f'expected one of {list(field.choices)}, got {value!r}'
+                    f'{did_you_mean(value, field.choices)}', f'use one of {list(field.choices)}')
     if field.range is not None and t in (float, int):
         lo, hi = field.range
         if (lo is not None and value < lo) or (hi is not None and value > hi):
@@ -171,11 +174,14 @@ def validate(data: Any, schema: Mapping[str, Any], source: str = '<config>', pre
         if key not in data:
             if isinstance(spec, Field):
                 if spec.required:
-                    raise _fail(source, full, f'missing required key ({_describe(spec)})',
-                                f'add {key}: <{_describe(spec)}>')
+                    typo = _misspelt(key, data, schema)
+                    raise _fail(source, full, f'missing required key ({_describe(spec)}){typo}',
+                                f'add {key}: <{_describe(spec)}>' + (' (or correct the misspelt key)' if typo else ''))
                 out[key] = spec.default
                 continue
-            raise _fail(source, full, 'missing required section', f'add a {key}: mapping')
+            typo = _misspelt(key, data, schema)
+            raise _fail(source, full, f'missing required section{typo}',
+                        f'add a {key}: mapping' + (' (or correct the misspelt key)' if typo else ''))
         out[key] = _check_any(data[key], spec, source, full)
     for key, value in data.items():
         if key in out:
@@ -186,9 +192,19 @@ def validate(data: Any, schema: Mapping[str, Any], source: str = '<config>', pre
         elif allow_extra:
             out[key] = value
         else:
-            raise _fail(source, full, f'unknown key (known: {sorted(k for k in schema if k != "*")})',
+            known = sorted(k for k in schema if k != '*')
+            raise _fail(source, full, f'unknown key{did_you_mean(key, known)} (known: {known})',
                         'remove it or correct its spelling')
     return out
+
+
+def _misspelt(key: str, data: Mapping, schema: Mapping) -> str:
+    """'; found unknown key 'x' instead' when data holds a key the schema lacks that is close to key."""
+    if '*' in schema:
+        return ''
+    unknown = [str(k) for k in data if k not in schema]
+    close = difflib.get_close_matches(key, unknown, n=1, cutoff=0.6)
+    return f'; found the unknown key {close[0]!r} (did you mean {key!r}?)' if close else ''
 
 
 def _describe(field: Field) -> str:
@@ -286,10 +302,12 @@ def config_path(name: str | os.PathLike, folder: str | None = None) -> Path:
     for cand in tried:
         if cand.exists():
             return cand
-    known = ''
+    known, hint = '', ''
     if folder is not None and (base / folder).is_dir():
-        known = f' or one of {sorted(f.stem for f in (base / folder).glob("*.yaml"))}'
-    raise ConfigError(f'{name}: config file not found (looked at {", ".join(str(c) for c in tried)}). '
+        names = sorted(f.stem for f in (base / folder).glob('*.yaml'))
+        known = f' or one of {names}'
+        hint = did_you_mean(p.stem, names)
+    raise ConfigError(f'{name}: config file not found{hint} (looked at {", ".join(str(c) for c in tried)}). '
                       f'Fix: give an existing path, a path relative to {base}{known}')
 
 
@@ -305,11 +323,14 @@ def robot_file(name_or_path: str | os.PathLike | None = None) -> Path:
     if named.is_file():
         return named
     default = config_dir() / 'robot.yaml'
+    default_name = None
     if default.is_file():
         data = read_yaml(default)
-        if isinstance(data, dict) and (data.get('robot') or {}).get('name') == str(name_or_path):
+        default_name = (data.get('robot') or {}).get('name') if isinstance(data, dict) else None
+        if default_name == str(name_or_path):
             return default
     robots = config_dir() / 'robots'
     known = sorted(f.stem for f in robots.glob('*.yaml')) if robots.is_dir() else []
-    raise ConfigError(f'robot {name_or_path!r}: no such robot. Fix: give a YAML path, the default robot\'s '
-                      f'name, or one of config/robots/: {known}')
+    hint = did_you_mean(name_or_path, known + ([str(default_name)] if default_name else []))
+    raise ConfigError(f'robot {name_or_path!r}: no such robot{hint}. Fix: give a YAML path, the default robot\'s '
+                      f'name ({default_name!r}), or one of config/robots/: {known}')
