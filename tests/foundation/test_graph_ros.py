@@ -235,6 +235,61 @@ def test_kill9_of_the_recorder_loses_about_a_second_at_most(tmp_path):
     assert len(a['/chatter']) == len(b['/chatter']) == n
 
 
+def test_recorder_stopping_alone_ends_the_graph_non_zero(tmp_path):
+    """SIGINT to the recorder alone: it closes its bag (exit 0), and the graph must not run on unrecorded."""
+    g = graph(tmp_path, """\
+  - {name: forever, package: flap_msgs_py, executable: talker, parameters: [{count: 0, rate_hz: 50.0}]}
+""")
+    bag = tmp_path / 'bag'
+    run = Launch([g, '--record', bag], cwd=tmp_path)
+    try:
+        run.wait_for(r'recording /chatter')
+        time.sleep(1.0)
+        os.kill(run.pids()['recorder'], signal.SIGINT)
+        code = run.wait(60)
+    finally:
+        run.cleanup()
+    assert code == 1, run.output
+    said = [line for line in run.lines if "required node 'recorder' ended" in line]
+    assert len(said) == 1 and 'stopping the graph (exit 1)' in said[0], run.output
+    assert_all_gone(run.pids().values())
+    reader = open_bag(bag)
+    assert reader.complete and reader.count()['/chatter'] >= 20
+
+
+def test_a_node_marked_required_ending_with_0_ends_the_graph(tmp_path):
+    g = graph(tmp_path, """\
+  - {name: forever, package: flap_msgs_py, executable: talker, parameters: [{count: 0, rate_hz: 20.0}]}
+  - {name: short, package: flap_msgs_py, executable: talker, required: true,
+     parameters: [{topic: /other, count: 5, rate_hz: 20.0}]}
+""")
+    run = Launch([g, '--no-record'], cwd=tmp_path)
+    try:
+        code = run.wait(60)
+    finally:
+        run.cleanup()
+    assert code == 1, run.output
+    assert "required node 'short' ended (exit code 0) while the graph ran" in run.output
+    assert "node 'short' finished" not in run.output
+    assert_all_gone(run.pids().values())
+
+
+def test_a_bad_controller_stops_the_closed_loop_in_one_line_without_tracebacks(tmp_path):
+    """The other nodes are stopped by SIGINT wherever they are in their start-up: quietly."""
+    run = Launch(['closed_loop', 'attitude_controller:=tau9', '--no-record'], cwd=tmp_path)
+    try:
+        code = run.wait(120)
+    finally:
+        run.cleanup()
+    assert code == 2, run.output
+    assert 'Traceback' not in run.output and 'KeyboardInterrupt' not in run.output, run.output
+    fatal = [line for line in run.lines if '[FATAL]' in line]
+    assert len(fatal) == 1 and "got 'tau9'" in fatal[0] and "['tau1', 'tau2', 'tau3']" in fatal[0], run.output
+    assert "node 'attitude_node' crashed (exit code 2)" in run.output
+    assert 'while stopping' not in run.output, run.output       # every other node ended with exit 0
+    assert_all_gone(run.pids().values())
+
+
 @pytest.mark.slow
 def test_kill9_of_the_launcher_takes_the_nodes_with_it(tmp_path):
     g = graph(tmp_path, """\

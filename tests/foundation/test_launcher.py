@@ -102,10 +102,24 @@ def test_missing_executable_names_paths_and_fix():
         find_executable('flap_msgs_py', 'nosuch')
 
 
+def test_recorder_is_required_unless_the_graph_says_otherwise(tmp_path):
+    g = load_graph(write_graph(tmp_path, """
+nodes:
+  - {name: rec, package: flap_msgs_py, executable: recorder_node}
+  - {name: a, package: flap_msgs_py, executable: talker}
+  - {name: b, package: flap_msgs_py, executable: talker, required: true}
+"""))
+    assert [n.required for n in g.nodes] == [True, False, True]
+    g = load_graph(write_graph(tmp_path, 'nodes: [{package: flap_msgs_py, executable: recorder_node, required: false}]'))
+    assert not g.nodes[0].required
+    with pytest.raises(GraphError, match=r"nodes\[0\]\.required"):
+        load_graph(write_graph(tmp_path, 'nodes: [{package: a, executable: b, required: sometimes}]'))
+
+
 def test_recorder_added_first_and_stopped_last(tmp_path):
     g = load_graph('record_test')
     rec = add_recorder(g, tmp_path / 'bag')
-    assert g.nodes[0] is rec and rec.stop_last and rec.executable == 'recorder_node'
+    assert g.nodes[0] is rec and rec.stop_last and rec.required and rec.executable == 'recorder_node'
     assert rec.parameters == [{'output_dir': str(tmp_path / 'bag')}]
     # a graph that already has a recorder keeps it (one recorder), pointed at the folder
     again = add_recorder(g, tmp_path / 'other')
@@ -166,6 +180,7 @@ def test_launch_node_kwargs_match_the_launcher(tmp_path):
     kw = launch_node_kwargs(g)
     assert [k['node']['name'] for k in kw] == [n.name for n in g.nodes]
     assert [k['end_of_run'] for k in kw] == [False, False, True]
+    assert [k['required'] for k in kw] == [True, False, False]
     talker = kw[1]['node']
     assert talker['package'] == 'flap_msgs_py' and talker['executable'] == 'talker'
     assert talker['parameters'][0]['topic'] == '/chatter' and talker['parameters'][-1] == {'use_sim_time': False}

@@ -35,6 +35,7 @@ NODE_SCHEMA = {
     'args': Field(list, default=[]),
     'end_of_run': Field(bool, default=False),
     'stop_last': Field(bool, default=False),
+    'required': Field(bool, default=None),      # None: true for the recorder, false for any other node
 }
 
 _ARG_RE = re.compile(r'\$\(arg ([A-Za-z_][A-Za-z0-9_]*)\)')
@@ -59,6 +60,12 @@ class NodeSpec:
     args: list = field(default_factory=list)
     end_of_run: bool = False
     stop_last: bool = False
+    required: bool = False
+
+
+def is_recorder(package: str, executable: str) -> bool:
+    """The recorder node (flap_msgs_py recorder_node), whatever its name in the graph."""
+    return package == RECORDER_PACKAGE and executable == RECORDER_EXECUTABLE
 
 
 @dataclass
@@ -209,7 +216,8 @@ def load_graph(graph: str | os.PathLike, args: dict | None = None) -> Graph:
             remaps={str(k): str(v) for k, v in spec['remaps'].items()},
             use_sim_time=header['use_sim_time'] if spec['use_sim_time'] is None else spec['use_sim_time'],
             env={**{str(k): str(v) for k, v in header['env'].items()}, **{str(k): str(v) for k, v in spec['env'].items()}},
-            args=[str(a) for a in spec['args']], end_of_run=spec['end_of_run'], stop_last=spec['stop_last']))
+            args=[str(a) for a in spec['args']], end_of_run=spec['end_of_run'], stop_last=spec['stop_last'],
+            required=is_recorder(spec['package'], spec['executable']) if spec['required'] is None else spec['required']))
     return Graph(name=header['name'] or path.stem, path=path, nodes=nodes, args=gargs,
                  use_sim_time=header['use_sim_time'], env={str(k): str(v) for k, v in header['env'].items()})
 
@@ -217,13 +225,13 @@ def load_graph(graph: str | os.PathLike, args: dict | None = None) -> Graph:
 def add_recorder(graph: Graph, output_dir: str | os.PathLike) -> NodeSpec:
     """Add the recorder node (or point the graph's own recorder) at output_dir; returns it."""
     for n in graph.nodes:
-        if n.package == RECORDER_PACKAGE and n.executable == RECORDER_EXECUTABLE:
+        if is_recorder(n.package, n.executable):
             n.parameters.append({'output_dir': str(output_dir)})
             n.stop_last = True
             return n
     name = RECORDER_NAME if RECORDER_NAME not in {n.name for n in graph.nodes} else f'{RECORDER_NAME}_flap'
     rec = NodeSpec(name=name, package=RECORDER_PACKAGE, executable=RECORDER_EXECUTABLE,
                    parameters=[{'output_dir': str(output_dir)}], use_sim_time=graph.use_sim_time,
-                   env=dict(graph.env), stop_last=True)
+                   env=dict(graph.env), stop_last=True, required=True)
     graph.nodes.insert(0, rec)   # first: it sees the other nodes' first messages
     return rec

@@ -27,7 +27,7 @@ from .launcher import launcher_settings
 
 
 def launch_node_kwargs(graph: Graph) -> list[dict]:
-    """For each node: {'node': kwargs of launch_ros.actions.Node, 'end_of_run': bool}."""
+    """For each node: {'node': kwargs of launch_ros.actions.Node, 'end_of_run': bool, 'required': bool}."""
     out = []
     for n in graph.nodes:
         params = [str(p) if isinstance(p, Path) else dict(p) for p in n.parameters]
@@ -35,7 +35,7 @@ def launch_node_kwargs(graph: Graph) -> list[dict]:
         out.append({'node': {'package': n.package, 'executable': n.executable, 'name': n.name,
                              'parameters': params, 'remappings': list(n.remaps.items()),
                              'additional_env': dict(n.env), 'arguments': list(n.args), 'output': 'screen'},
-                    'end_of_run': n.end_of_run})
+                    'end_of_run': n.end_of_run, 'required': n.required})
     return out
 
 
@@ -53,13 +53,15 @@ def graph_actions(graph: Graph) -> list:
     actions = []
     for entry in launch_node_kwargs(graph):
         node = Node(**entry['node'])
-        name, end_of_run = entry['node']['name'], entry['end_of_run']
+        name, end_of_run, required = entry['node']['name'], entry['end_of_run'], entry['required']
 
-        def on_exit(event, _context, name=name, end_of_run=end_of_run):
+        def on_exit(event, _context, name=name, end_of_run=end_of_run, required=required):
             if event.returncode != 0:
                 return [Shutdown(reason=f'node {name!r} crashed (exit code {event.returncode})')]
             if end_of_run:
                 return [Shutdown(reason=f'end of run: node {name!r} finished')]
+            if required:
+                return [Shutdown(reason=f'required node {name!r} ended (exit code 0) while the graph ran')]
             return None
 
         actions += [node, RegisterEventHandler(OnProcessExit(target_action=node, on_exit=on_exit))]

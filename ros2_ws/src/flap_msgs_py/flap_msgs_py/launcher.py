@@ -24,6 +24,10 @@ Graph YAML (see config/graphs/record_test.yaml):
         args: []                 # extra command-line arguments before --ros-args
         end_of_run: true         # the run ends (exit 0) when this node exits with 0
         stop_last: false         # stopped after the others (the recorder is)
+        required: false          # the run cannot go on without it: its ending, even with exit code 0,
+                                 # ends the graph (exit 1). Default: true for the recorder, false otherwise.
+                                 # A required node is not restarted: a restarted recorder would begin a
+                                 # second bag in the same folder; the run ends instead and says why.
 
 Executables are looked up in every prefix of AMENT_PREFIX_PATH (colcon install folders), then in
 this interpreter's prefix (the venv, where `make venv` puts console scripts at lib/<pkg>/<exe>).
@@ -33,8 +37,9 @@ The recorder (flap_msgs_py recorder_node) is added unless --no-record or the gra
 
 Ending: Ctrl-C / SIGTERM (exit 0 once the nodes stopped), the end-of-run node exiting 0 (exit 0),
 or any node exiting non-zero or by a signal (its name is printed; exit with its code, 128+signal
-for a signal). A node that exits 0 while not marked end_of_run just ends; when no node but
-stop_last ones remains, the run ends. Stopping: SIGINT to each node's process group (others first,
+for a signal), a required node ending with exit code 0 (its name is printed; exit 1). A node that
+exits 0 while neither end_of_run nor required just ends; when no node but stop_last ones remains,
+the run ends. Stopping: SIGINT to each node's process group (others first,
 stop_last ones after), SIGTERM after sigint_timeout_s, SIGKILL after sigterm_timeout_s
 (config/launcher.yaml). Each child has its own process group and PR_SET_PDEATHSIG=SIGTERM, so the
 nodes end even if the launcher is killed with SIGKILL. Every child gets local_dds_env().
@@ -62,6 +67,7 @@ from .graph import Graph, GraphError, NodeSpec, add_recorder, load_graph, parse_
 
 LAUNCHER_CONFIG = 'launcher.yaml'
 _PR_SET_PDEATHSIG = 1   # linux/prctl.h
+REQUIRED_ENDED_EXIT = 1  # the launcher's exit status when a required node ended with exit code 0
 
 LAUNCHER_SCHEMA = {
     'sigint_timeout_s': Field(float, unit='s', range=(0.0, 600.0)),
@@ -162,7 +168,7 @@ def _describe_exit(code: int) -> str:
 
 
 def _exit_status(code: int) -> int:
-    return 128 - code if code < 0 else (code or 1)
+    return 128 - code if code < 0 else (code or REQUIRED_ENDED_EXIT)
 
 
 class Launcher:
@@ -283,6 +289,12 @@ class Launcher:
                     for p in crashed:
                         self.say(f'node {p.node.name!r} crashed ({_describe_exit(p.returncode)}): stopping the graph')
                     code = _exit_status(crashed[0].returncode)
+                    break
+                lost = [p for p in ended if p.node.required and not p.node.end_of_run]
+                if lost:
+                    self.say(f'required node {lost[0].node.name!r} ended (exit code 0) while the graph ran: '
+                             f'stopping the graph (exit {REQUIRED_ENDED_EXIT})')
+                    code = REQUIRED_ENDED_EXIT
                     break
                 finished = [p for p in ended if p.node.end_of_run]
                 for p in ended:

@@ -34,6 +34,7 @@ from pathlib import Path
 from flap_msgs_py.config import ConfigError, Field, config_path, ros_parameters, validate
 from flap_msgs_py.contract import ALL_TOPICS
 from flap_msgs_py.env import ensure_local_dds
+from flap_msgs_py.stop import quiet_on_stop
 
 NODE_NAME = 'recorder'
 DRAIN_BATCH = 2000        # messages taken before the timers get a turn
@@ -226,6 +227,7 @@ def run(args: list[str] | None = None) -> int:
     return code
 
 
+@quiet_on_stop
 def main(args: list[str] | None = None) -> int:
     return run(sys.argv if args is None else args)
 

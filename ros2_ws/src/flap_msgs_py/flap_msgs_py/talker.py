@@ -23,6 +23,7 @@ import time
 
 from .conversions import ns_to_stamp
 from .env import ensure_local_dds
+from .stop import quiet_on_stop
 
 PARAMETERS = {
     'topic': '/chatter',
@@ -65,6 +66,7 @@ def make_message(kind: str, i: int, p: dict, stamp_ns: int):
     return msg
 
 
+@quiet_on_stop
 def main(args: list[str] | None = None) -> int:
     ensure_local_dds()
     import rclpy

@@ -29,8 +29,8 @@ import sys
 import time
 
 from flap_msgs_py import contract
-from flap_msgs_py.conversions import joint_state_to_dict, stamp_to_ns
 from flap_msgs_py.env import ensure_local_dds
+from flap_msgs_py.stop import StopSignals, quiet_on_stop
 
 PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed': -1, 'control_period_s': 0.01,
           'lockstep_required': [''], 'lockstep_timeout_s': 5.0, 'lockstep_on_timeout': 'abort',
@@ -62,14 +62,17 @@ class _Publishers:
 class _SimShell:
     """The Simulator and its pacing wired to one rclpy node: commands in, messages out."""
 
-    def __init__(self, node, p: dict, sc, mode: str, waits: list):
+    def __init__(self, node, p: dict, sc, mode: str, waits: list, stop: StopSignals):
         from flap_msgs_py.bag import message_class
+        from flap_msgs_py.conversions import joint_state_to_dict, stamp_to_ns
         from sensor_msgs.msg import JointState
 
         from .messages import SimOutputs
         from .pacing import Pacer
         from .simulator import Simulator
         self.node, self.p, self.log, self.waits = node, p, node.get_logger(), waits
+        self._stamp_ns, self._joint_values = stamp_to_ns, joint_state_to_dict
+        self.stop = stop
         self.sim = Simulator(scenario=sc)
         self.outputs = SimOutputs(self.sim)
         self.publisher = _Publishers(node, message_class)
@@ -87,7 +90,7 @@ class _SimShell:
 
     def on_command(self, msg) -> None:
         try:
-            values = self.pacer.on_command(stamp_to_ns(msg.header.stamp), joint_state_to_dict(msg))
+            values = self.pacer.on_command(self._stamp_ns(msg.header.stamp), self._joint_values(msg))
         except ValueError as exc:
             self.log.warning(f'/flap/actuators/command rejected: {exc}')
             return
@@ -96,6 +99,7 @@ class _SimShell:
 
     def spin(self, timeout_s: float) -> None:
         import rclpy
+        self.stop.check()
         rclpy.spin_once(self.node, timeout_sec=timeout_s)
 
     def subscribers(self, topic: str) -> int:
@@ -154,15 +158,18 @@ class _SimShell:
         return 0 if sim.success else 1
 
 
+@quiet_on_stop
 def main(argv: list[str] | None = None) -> int:
+    stop = StopSignals()     # the Simulator's numba compiling must not take a KeyboardInterrupt mid-callback
     ensure_local_dds()
     import rclpy
     from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
 
     from .pacing import parse_waits
     from .scenario import PACING_MODES, load_scenario
 
-    rclpy.init(args=argv if argv is not None else sys.argv)
+    rclpy.init(args=argv if argv is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     node = Node('sim_node')
     p = {k: node.declare_parameter(k, v).value for k, v in PARAMS.items()}
     sc = load_scenario(p['scenario'], duration_s=p['duration_s'] if p['duration_s'] > 0 else None,
@@ -179,13 +186,11 @@ def main(argv: list[str] | None = None) -> int:
         node.get_logger().error(str(exc))
         return 2
     try:
-        shell = _SimShell(node, p, sc, mode, waits)
+        shell = _SimShell(node, p, sc, mode, waits, stop)
         shell.wait_for_start()
         node.get_logger().info(f'scenario {sc.name}: robot {shell.sim.robot.name}, {sc.duration_s:g} s, '
                                f'seed {shell.sim.seed}, pacing {mode}')
         return shell.run()
-    except KeyboardInterrupt:
-        return 0
     finally:
         node.destroy_node()
         if rclpy.ok():

@@ -1,7 +1,9 @@
 """What every control node shares: parameters from config/control.yaml declared as ROS parameters,
 subscriptions/publications from the unit's declared topics with the contract's QoS, the conversion
 of messages to the unit's records and back (flap_control.messages), a last NaN guard on everything
-published, health changes logged, clean shutdown on SIGINT/SIGTERM.
+published, health changes logged, clean shutdown on SIGINT/SIGTERM (each node's `main` is
+wrapped in flap_msgs_py.stop.quiet_on_stop, and the heavy imports happen inside run_unit_node, so a
+SIGINT while the node is still starting ends it without a traceback too).
 
 Parameters: each key of the node's `ros__parameters` block in config/control.yaml is declared with
 that value as default (nested keys as dotted names, e.g. `u_t1.K_p`), so a graph's parameter file or
@@ -14,11 +16,9 @@ import math
 import sys
 from typing import Callable
 
-from flap_msgs_py import contract as C
-from flap_msgs_py.env import ensure_local_dds
+from flap_msgs_py.stop import quiet_on_stop
 
-from .. import messages as M
-from ..params import build_params, flatten, load_node_params, unflatten, validate_node_params
+__all__ = ['quiet_on_stop', 'run_unit_node']
 
 EXTRA = {'robot': 'xwing', 'task': 'hover'}   # node-level parameters outside control.yaml's schemas
 
@@ -44,6 +44,12 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
     handler(unit, wall_s) -> list) called on a steady (wall) clock, whatever the node's time source:
     the reference node's bound on how long a tick waits for its pose.
     """
+    from flap_msgs_py import contract as C
+    from flap_msgs_py.env import ensure_local_dds
+
+    from .. import messages as M
+    from ..params import build_params, flatten, load_node_params, unflatten, validate_node_params
+
     ensure_local_dds()
     import rclpy
     from rclpy.executors import ExternalShutdownException

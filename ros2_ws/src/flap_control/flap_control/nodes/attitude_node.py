@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import sys
 
-from ._base import run_unit_node
+from ._base import quiet_on_stop, run_unit_node
 
 
+@quiet_on_stop
 def main(argv=None) -> int:
     from ..units import AttitudeUnit
     return run_unit_node('attitude_node', lambda p, e: AttitudeUnit(p), argv=argv)

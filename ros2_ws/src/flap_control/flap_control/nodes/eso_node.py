@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import sys
 
-from ._base import run_unit_node
+from ._base import quiet_on_stop, run_unit_node
 
 
+@quiet_on_stop
 def main(argv=None) -> int:
     from ..robot_params import load_robot_params
     from ..units import EsoUnit

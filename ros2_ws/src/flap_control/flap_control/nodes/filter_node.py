@@ -3,9 +3,10 @@ from __future__ import annotations
 
 import sys
 
-from ._base import run_unit_node
+from ._base import quiet_on_stop, run_unit_node
 
 
+@quiet_on_stop
 def main(argv=None) -> int:
     from ..units import FilterUnit
     return run_unit_node('filter_node', lambda p, e: FilterUnit(p), argv=argv)
