@@ -263,7 +263,8 @@ def test_recover_bag_makes_a_killed_bag_complete_for_rosbags(tmp_path):
     w.path.write_bytes(data[:len(data) // 2])
     readable = sum(1 for _ in open_bag(folder).messages())
     assert 0 < readable < 500
-    assert recover_bag(folder) == folder
+    done = recover_bag(folder)
+    assert done.folder == folder and done.messages == readable and done.truncated and not done.skipped
     assert (folder / 'killed.mcap.incomplete').read_bytes() == data[:len(data) // 2]   # original kept
     info = yaml.safe_load((folder / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert info['message_count'] == readable
@@ -272,6 +273,73 @@ def test_recover_bag_makes_a_killed_bag_complete_for_rosbags(tmp_path):
         assert ar.message_count == readable
         got = [ar.deserialize(raw, c.msgtype).data for c, _, raw in ar.messages()]
     assert got == [str(i) for i in range(readable)]
+
+
+def _killed_bag_and_chunks(folder, n=2000):
+    """A bag as a killed writer leaves it (chunks, no summary) and its chunks' (offset, length, messages),
+    the messages of each chunk counted through the complete file's summary."""
+    from mcap.reader import make_reader
+    from std_msgs.msg import String
+    w = BagWriter(folder, chunk_size_bytes=2048, chunk_period_s=None)
+    for i in range(n):
+        w.write('/c', String(data=f'message number {i}'), 1000 + i)
+    w.flush()
+    data = bytearray(w.path.read_bytes())
+    w.close()
+    with open(w.path, 'rb') as f:
+        r = make_reader(f)
+        chunks = [(c.chunk_start_offset, c.chunk_length,
+                   sum(1 for _ in r.iter_messages(starting_at=c.message_start_time, ending_at=c.message_end_time)))
+                  for c in r.get_summary().chunk_indexes]
+    (folder / 'metadata.yaml').unlink()
+    return w.path, data, chunks
+
+
+@pytest.mark.parametrize('where', ['compressed data', 'length field'])
+def test_recover_skips_a_damaged_chunk_and_keeps_the_later_ones(tmp_path, where):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    folder = tmp_path / 'killed'
+    path, data, chunks = _killed_bag_and_chunks(folder)
+    assert len(chunks) >= 6
+    start, length, _ = chunks[2]
+    cut = chunks[-1][0] + chunks[-1][1] // 2          # killed inside the last chunk
+    damaged = bytearray(data[:cut])
+    at = start + length // 2 if where == 'compressed data' else start + 1 + 5    # a high byte of the uint64 length
+    damaged[at] ^= 0xFF
+    path.write_bytes(bytes(damaged))
+    per_chunk = [n for _, _, n in chunks]
+    assert sum(per_chunk) == 2000
+    expected = sum(per_chunk[:-1]) - per_chunk[2]     # all but the damaged chunk and the cut-off last one
+    reader = open_bag(folder)
+    got = [int(m.data.split()[-1]) for _, _, m in reader.messages()]
+    assert len(reader.skipped) == 1 and reader.truncated
+    done = recover_bag(folder)
+    assert done.messages == len(got) == expected, (done.messages, expected)
+    lost = set(range(2000)) - set(got)
+    assert min(lost) == sum(per_chunk[:2]) and len(lost) == 2000 - expected    # chunk 2 and the tail only
+    [skip] = done.skipped
+    assert skip.start == start and skip.end > start + length
+    assert skip.messages == (per_chunk[2] if where == 'compressed data' else None)
+    lines = done.report()
+    assert lines[0] == f'recovered {expected} messages into {folder} (the incomplete tail was dropped)'
+    assert lines[1].startswith(f'skipped bytes {start}..') and len(lines) == 2
+    info = yaml.safe_load((folder / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['message_count'] == expected and info['custom_data']['recovered_skipped'] == lines[1]
+    with AnyReader([folder], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as ar:
+        assert ar.message_count == expected
+
+
+def test_flap_bag_recover_says_what_it_skipped(tmp_path, capsys):
+    from flap_tools.cli import main
+    path, data, chunks = _killed_bag_and_chunks(tmp_path / 'k')
+    start, length, _ = chunks[1]
+    data[start + length // 2] ^= 0x01
+    path.write_bytes(bytes(data[:chunks[-1][0] + 3]))
+    assert main(['bag', 'recover', str(tmp_path / 'k')]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith('flap bag recover: recovered ') and out[1].startswith(f'flap bag recover: skipped bytes {start}..')
+    assert 'State:        complete' in out
 
 
 def test_bench_bag_runs_and_prints_every_row(capsys):

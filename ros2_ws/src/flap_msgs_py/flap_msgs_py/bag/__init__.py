@@ -28,16 +28,17 @@ mcap-ros2-support and rosbags:
 Times are integer nanoseconds (the log time of each message; for the recorder, the node clock at
 receipt, i.e. simulation time under use_sim_time; for the embedded runner, simulation time).
 A file without its summary (writer killed) reads up to its last complete chunk; `reader.truncated`
-then says so. Anything that is not an MCAP file raises `BagError` naming the file.
+then says so; a damaged chunk in such a file is skipped (`reader.skipped`) and the reading goes on
+with the next intact chunk (bag.scan). Anything that is not an MCAP file raises `BagError` naming the file.
 """
 from __future__ import annotations
 
 from .cli import info_text
 from .qos import qos_dict
 from .reader import BagReader, TopicInfo, open_bag
-from .recover import recover_bag
+from .recover import Recovery, recover_bag
 from .types import BagError, message_class, message_definition, normalize_type, type_hash, type_name_of
 from .writer import BagWriter
 
 __all__ = ['BagError', 'BagReader', 'BagWriter', 'TopicInfo', 'message_class', 'message_definition', 'normalize_type',
-           'info_text', 'open_bag', 'qos_dict', 'recover_bag', 'type_hash', 'type_name_of']
+           'info_text', 'open_bag', 'qos_dict', 'Recovery', 'recover_bag', 'type_hash', 'type_name_of']

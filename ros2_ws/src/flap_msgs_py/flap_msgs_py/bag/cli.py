@@ -50,8 +50,10 @@ def main(argv: list[str] | None = None) -> int:
         if ns.action == 'info':
             print(info_text(ns.path))
         else:
-            folder = recover_bag(ns.path)
-            print(info_text(folder))
+            done = recover_bag(ns.path)
+            for line in done.report():
+                print(f'flap bag recover: {line}')
+            print(info_text(done.folder))
     except BagError as exc:
         print(f'flap bag: {exc}', file=sys.stderr)
         return 2

@@ -61,7 +61,9 @@ class BagReader:
     """Reads a bag folder or .mcap file. Use `open_bag(path)`.
 
     Attributes: path (the .mcap), metadata (metadata.yaml's rosbag2_bagfile_information or None),
-    complete (the file has its footer), truncated (a read stopped at an incomplete tail).
+    complete (the file has its footer), truncated (a read stopped at an incomplete tail),
+    skipped (the damaged stretches the last read skipped: scan.Skipped), lost_messages (messages
+    that last read could not attribute because their channel's definition was in a skipped chunk).
     """
 
     def __init__(self, path: str | os.PathLike):
@@ -80,28 +82,21 @@ class BagReader:
             raise BagError(f'{self.path}: not an MCAP file (starts with {head!r}, expected {_MCAP_MAGIC!r})')
         self.complete = tail == _MCAP_MAGIC
         self.truncated = False
+        self.skipped: list = []
+        self.lost_messages = 0
         self._topics: dict[str, TopicInfo] | None = None
         self.profile: str | None = None
         self._classes: dict[str, Any] = {}      # type name -> installed message class
 
-    # -- low level: records in file order, stopping at an incomplete tail
+    # -- low level: records in file order (scan.RecordScan: a complete file must be undamaged; an
+    # incomplete one is read past damaged chunks, up to its incomplete tail)
     def _records(self):
-        from mcap.stream_reader import StreamReader
-        with open(self.path, 'rb') as f:
-            reader = StreamReader(f, skip_magic=False, validate_crcs=True)
-            it = reader.records
-            while True:
-                try:
-                    record = next(it)
-                except StopIteration:
-                    return
-                except Exception as exc:  # McapError, struct.error, zstd errors: no common base class
-                    if self.complete:
-                        raise BagError(f'{self.path}: corrupt MCAP at byte {f.tell()}: '
-                                       f'{type(exc).__name__}: {exc}') from None
-                    self.truncated = True
-                    return
-                yield record
+        from .scan import RecordScan
+        scan = RecordScan(self.path, strict=self.complete)
+        self.skipped = scan.skipped        # filled as the scan goes
+        self.lost_messages = 0
+        yield from scan
+        self.truncated = self.truncated or scan.truncated
 
     def _scan(self) -> None:
         from mcap.records import Channel, Header, Schema
@@ -158,6 +153,9 @@ class BagReader:
         for rec in self._records():
             if isinstance(rec, Message):
                 ch = channels.get(rec.channel_id)
+                if ch is None and self.skipped:
+                    self.lost_messages += 1
+                    continue
                 if ch is None:
                     raise BagError(f'{self.path}: message on unknown channel id {rec.channel_id}')
                 if wanted is None or ch[0] in wanted:
