@@ -144,6 +144,31 @@ def test_spec_file_errors(tmp_path):
         load_spec(p)
 
 
+@pytest.mark.parametrize('where, path, said', [
+    ('parameters', 'control.atitude_node.k_R', "'atitude_node' is not a control node (config/control.yaml). "
+                                               "Fix: did you mean 'attitude_node'?"),
+    ('parameters', 'control.attitude_node.k_Rr', "'k_Rr' is not a parameter of attitude_node (config/control.yaml). "
+                                                 "Fix: did you mean 'k_R'?"),
+    ('override', 'control.eso_nod.omega_o', "'eso_nod' is not a control node"),
+    ('parameters', 'control.attitude_node', 'a control path is control.<node>.<param>'),
+])
+def test_misspelt_control_paths_are_refused_naming_file_key_and_the_near_name(tmp_path, where, path, said):
+    sc = tmp_path / 'mine.yaml'
+    sc.write_text(yaml.safe_dump({'scenario': {'name': 'mine', 'duration': 2.0, 'task': 'a'}}))
+    spec = raw(base={'scenario': str(sc)}, parameters={'start.position[2]': {'values': [1.0, 2.0]}})
+    if where == 'override':
+        spec['base']['override'] = {path: 1.0}
+    else:
+        spec['parameters'][path] = {'values': [1.0, 3.0]}
+    p = tmp_path / 's.yaml'
+    p.write_text(yaml.safe_dump({'sweep': spec}))
+    with pytest.raises(ConfigError) as e:
+        load_spec(p)
+    msg = str(e.value)
+    key = f"sweep.{'base.override' if where == 'override' else 'parameters'}.{path}"
+    assert msg.startswith(f"{p}: key '{key}': ") and said in msg and '\n' not in msg, msg
+
+
 def test_digest_changes_with_the_spec_or_scenario():
     a = make(raw())
     assert a.digest == make(raw()).digest
@@ -198,6 +223,10 @@ def test_list_items_by_index():
 @pytest.mark.parametrize('expr, msg', [
     ('__import__("os")', 'not allowed'), ('a.real', 'not allowed'), ('nope * 2', "unknown name 'nope'"),
     ('[1, 2', 'not a valid expression'), ('log(-1.0 * x)', 'cannot evaluate'),
+    ('9 ** 9 ** 9', 'exponent 3.8742e+08 is beyond the limit of 64'),
+    ('[0.0] * 10 ** 8', 'a list of 1e+08 items is beyond the limit of 10000'),
+    ('10 ** 60 * 10 ** 60 * 10 ** 60 * 10 ** 60 * 10 ** 60 * 10 ** 60', 'beyond 1e+300 in magnitude'),
+    ('x * [0.0]', 'not a whole number'), ('-' * 100000 + '1', 'not a valid expression'),
 ])
 def test_derived_expressions_are_safe_and_checked(expr, msg):
     with pytest.raises(ConfigError) as e:

@@ -72,6 +72,11 @@ _FUNCS = {'sin': math.sin, 'cos': math.cos, 'tan': math.tan, 'sqrt': math.sqrt, 
 _CONSTS = {'pi': math.pi}
 _BINOPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
            ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a ** b, ast.Mod: lambda a, b: a % b}
+# Bounds of that arithmetic, so a spec cannot make the loader compute without end (`9 ** 9 ** 9`)
+# or fill memory (`[0.0] * 10 ** 8`): every exponent, every intermediate number and every list.
+MAX_EXPONENT = 64            # |b| of a ** b
+MAX_MAGNITUDE = 1e300        # |value| of any number computed
+MAX_ITEMS = 10_000           # items of any list computed
 
 
 def eval_expression(expr: str, names: Mapping[str, Any], source: str = '<spec>', where: str = '') -> Any:
@@ -79,9 +84,16 @@ def eval_expression(expr: str, names: Mapping[str, Any], source: str = '<spec>',
     def fail(msg, fix):
         return ConfigError(f'{source}: key {where!r}: {msg} in {expr!r}. Fix: {fix}')
 
+    def bounded(v):
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) > MAX_MAGNITUDE:
+            raise fail(f'a number beyond {MAX_MAGNITUDE:g} in magnitude', 'keep the arithmetic within that')
+        if isinstance(v, list) and len(v) > MAX_ITEMS:
+            raise fail(f'a list of {len(v)} items is beyond the limit of {MAX_ITEMS}', 'build a shorter list')
+        return v
+
     try:
         tree = ast.parse(expr, mode='eval')
-    except SyntaxError:
+    except (SyntaxError, RecursionError, MemoryError):
         raise fail('not a valid expression', 'write arithmetic such as "[s * cos(d), s * sin(d), 0.0]"') from None
 
     def ev(node):
@@ -101,18 +113,29 @@ def eval_expression(expr: str, names: Mapping[str, Any], source: str = '<spec>',
             v = ev(node.operand)
             return -v if isinstance(node.op, ast.USub) else +v
         if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
-            return _BINOPS[type(node.op)](ev(node.left), ev(node.right))
+            a, b = ev(node.left), ev(node.right)
+            if isinstance(node.op, ast.Pow) and isinstance(b, (int, float)) and abs(b) > MAX_EXPONENT:
+                raise fail(f'exponent {b:g} is beyond the limit of {MAX_EXPONENT}', 'use a smaller exponent')
+            if isinstance(node.op, ast.Mult) and (isinstance(a, list) or isinstance(b, list)):
+                n = len(a) * b if isinstance(a, list) else len(b) * a
+                if not isinstance(n, int):
+                    raise fail('a list times a number that is not a whole number', 'repeat a list a whole number of times')
+                if n > MAX_ITEMS:
+                    raise fail(f'a list of {n:g} items is beyond the limit of {MAX_ITEMS}', 'build a shorter list')
+            return bounded(_BINOPS[type(node.op)](a, b))
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCS \
                 and not node.keywords:
-            return _FUNCS[node.func.id](*[ev(a) for a in node.args])
+            return bounded(_FUNCS[node.func.id](*[ev(a) for a in node.args]))
         raise fail(f'{type(node).__name__} is not allowed',
                    f'use numbers, parameter names, + - * / ** %, lists and {sorted(_FUNCS)}')
 
     try:
         out = ev(tree)
-    except (ArithmeticError, ValueError, TypeError) as exc:
-        raise fail(f'cannot evaluate ({exc})', 'check the expression and the parameter ranges') from None
-    return [float(v) for v in out] if isinstance(out, list) else float(out)
+        return [float(v) for v in out] if isinstance(out, list) else float(out)
+    except ConfigError:
+        raise
+    except (ArithmeticError, ValueError, TypeError, RecursionError) as exc:
+        raise fail(f'cannot evaluate ({type(exc).__name__}: {exc})', 'check the expression and the parameter ranges') from None
 
 
 def get_path(tree: Mapping, path: str, default: Any = None) -> Any:

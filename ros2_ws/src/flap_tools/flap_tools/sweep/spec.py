@@ -441,6 +441,7 @@ def spec_from_dict(raw: Mapping, source: str = '<spec>', default_name: str = 'sw
                      raw=copy.deepcopy(dict(raw)), derived=derived)
     first = spec.run(0)  # walks every dotted path once: a bad path fails here, not mid-sweep
     if check:
+        check_control_paths(spec)
         check_run(first, source)
     return spec
 
@@ -452,6 +453,35 @@ def normalised_scenario(scenario: Mapping, source: str) -> dict:
     except ImportError:
         return dict(scenario)
     return copy.deepcopy(scenario_from_dict(copy.deepcopy(dict(scenario)), source=source).raw)
+
+
+def check_control_paths(spec: SweepSpec) -> None:
+    """Every `control.<node>.<param>` path of the spec names a control node and one of its parameters
+    (config/control.yaml); a misspelt one would otherwise be an override nobody reads."""
+    import difflib
+
+    from flap_tools.sweep.paths import split_path
+    try:
+        from flap_control.params import load_all
+    except ImportError:
+        return
+    known = load_all()
+    paths = ([('sweep.parameters', p.path) for p in spec.parameters if p.to_scenario]
+             + [('sweep.base.override', str(k)) for k in spec.override] + [('sweep.derived', k) for k, _ in spec.derived])
+    for where, path in paths:
+        keys = split_path(path, spec.source, where)
+        if keys[0] != CONTROL_NS:
+            continue
+        key = f'{where}.{path}'
+        if len(keys) < 3 or not all(isinstance(k, str) for k in keys[1:3]):
+            raise ConfigError(f'{spec.source}: key {key!r}: a control path is control.<node>.<param>. '
+                              f'Fix: e.g. control.attitude_node.k_R (nodes: {sorted(known)})')
+        for name, pool, what in ((keys[1], known, 'control node'), (keys[2], known.get(keys[1], {}), f'parameter of {keys[1]}')):
+            if name not in pool:
+                close = difflib.get_close_matches(name, list(pool), n=1)
+                hint = f'did you mean {close[0]!r}? ' if close else ''
+                raise ConfigError(f'{spec.source}: key {key!r}: {name!r} is not a {what} (config/control.yaml). '
+                                  f'Fix: {hint}use one of {sorted(pool)}')
 
 
 def check_run(run: RunSpec, source: str) -> None:
