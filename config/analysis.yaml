@@ -15,8 +15,41 @@ analysis:
     max_settle_fraction: 0.5
     trim_end_s: 0.0
   rates:
-    # A gap longer than drop_factor x the topic's median gap counts as drops: round(gap/median) - 1 messages.
-    drop_factor: 1.5
+    # Message rates and gaps are measured on each message's sample time: its header stamp, for /clock its
+    # clock field, for a MarkerArray its first marker's stamp, for rcl_interfaces/Log its stamp (the log
+    # time only for a topic with none of these). Messages that share a stamp count once (several
+    # publishers: the attitude and the reference/trajectory node each send /flap/actuators/command per tick).
+    # A gap longer than missing_factor expected periods counts round(gap / period) - 1 missing messages.
+    missing_factor: 1.5
+    # Where each periodic topic's expected rate is set, for simulator runs (run metadata source
+    # 'simulation'): sim.<key>... of config/sim.yaml with the scenario's publish overrides (a rate in Hz),
+    # control.<node>.<key> of config/control.yaml with the run's parameter overrides (a period in s;
+    # 'A or B': B where A is 0, e.g. a filter that publishes every IMU sample). Patterns as in fnmatch.
+    # Other topics, and every topic of a flight log or of a bag without run metadata, are measured
+    # against their median stamp gap.
+    expected:
+      /clock: sim.publish.clock
+      /flap/pose: sim.sensors.mocap.rate
+      /flap/imu: sim.sensors.imu.rate
+      /flap/imu/filtered: control.filter_node.publish_period_s or sim.sensors.imu.rate
+      /flap/joint_states: sim.publish.joint_states
+      /flap/aero/wrench: sim.publish.aero_wrench
+      /flap/aero/wrench/*: sim.publish.aero_wrench
+      /flap/aero/elements: sim.publish.aero_elements
+      /flap/aero/markers: sim.publish.aero_markers
+      /flap/induced_velocity: sim.publish.induced_velocity
+      /flap/ground_truth/odom: sim.publish.ground_truth
+      /flap/odom: control.eso_node.publish_period_s or sim.sensors.mocap.rate
+      /flap/eso/disturbance: control.eso_node.publish_period_s or sim.sensors.mocap.rate
+      /flap/setpoint/position: control.reference_node.control_period_s
+      /flap/setpoint/attitude: control.reference_node.control_period_s
+      /flap/control/thrust: control.trajectory_node.control_period_s
+      /flap/control/torque: control.attitude_node.control_period_s
+      /flap/actuators/command: control.attitude_node.control_period_s
+    # Topics that carry events, not a rate (status and diagnostics, logs, commands a person sends):
+    # reported as a count with the diagnostic levels seen.
+    events: ['/flap/sim/status', '/flap/control/status', '/flap/bridge/status', '/flap/bridge/arm',
+             '/flap/study/cases', '/rosout', '/parameter_events', '/diagnostics']
   saturation:
     # A command counts as saturated within this fraction of its range from a limit.
     tolerance_fraction: 0.01

@@ -12,3 +12,4 @@ recorder:
     chunk_size_bytes: 1048576   # bytes (uncompressed), a chunk closes at this size
     drain_s: 0.3                # s (wall) spent receiving in-flight messages after SIGINT/SIGTERM
     presubscribe_contract: true # subscribe to the contract's topics at start (their first messages are kept)
+    run_metadata: ''            # what flew (YAML mapping or file; `flap launch --record` fills it from the graph)

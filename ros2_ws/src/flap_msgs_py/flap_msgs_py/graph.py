@@ -214,16 +214,61 @@ def load_graph(graph: str | os.PathLike, args: dict | None = None) -> Graph:
                  use_sim_time=header['use_sim_time'], env={str(k): str(v) for k, v in header['env'].items()})
 
 
-def add_recorder(graph: Graph, output_dir: str | os.PathLike) -> NodeSpec:
-    """Add the recorder node (or point the graph's own recorder) at output_dir; returns it."""
+# Graph arguments that say what flew (copied into the run metadata under their own names).
+RUN_ARGS = ('robot', 'task', 'attitude_controller', 'trajectory_controller', 'pacing', 'seed')
+# The control nodes declare their defaults (and their gain set) from this config file.
+CONTROL_CONFIG = 'control.yaml'
+
+
+def _scenario_of(value: Any) -> Any:
+    """The `scenario:` mapping of a scenario name (config/scenarios/) or path, else the value itself."""
+    if not isinstance(value, str) or not value:
+        return value
+    try:
+        data = read_yaml(config_path(value, 'scenarios'))
+    except ConfigError:
+        return value
+    return data['scenario'] if isinstance(data, dict) and isinstance(data.get('scenario'), dict) else value
+
+
+def graph_run_metadata(graph: Graph) -> dict:
+    """Run metadata (flap_msgs_py.run_metadata) of a graph: its name and arguments, the scenario file
+    it names (as flown), the RUN_ARGS, each node's inline parameters (parameter_overrides) and the
+    gain set each control node runs (inline `gain_set`, else CONTROL_CONFIG's)."""
+    from .run_metadata import run_metadata
+    try:
+        control = read_yaml(config_path(CONTROL_CONFIG)) or {}
+    except ConfigError:
+        control = {}
+    overrides, gain_sets = {}, {}
     for n in graph.nodes:
         if n.package == RECORDER_PACKAGE and n.executable == RECORDER_EXECUTABLE:
-            n.parameters.append({'output_dir': str(output_dir)})
+            continue
+        inline = {k: v for p in n.parameters if isinstance(p, dict) for k, v in p.items()}
+        if inline:
+            overrides[n.name] = inline
+        block = control.get(n.name) if isinstance(control, dict) else None
+        default = (block.get('ros__parameters') or {}).get('gain_set') if isinstance(block, dict) else None
+        if inline.get('gain_set', default) is not None:
+            gain_sets[n.name] = inline.get('gain_set', default)
+    return run_metadata('flap launch', scenario=_scenario_of(graph.args.get('scenario')), graph=graph.name,
+                        graph_args=dict(graph.args), parameter_overrides=overrides, gain_sets=gain_sets or None,
+                        **{k: graph.args[k] for k in RUN_ARGS if k in graph.args})
+
+
+def add_recorder(graph: Graph, output_dir: str | os.PathLike) -> NodeSpec:
+    """Add the recorder node (or point the graph's own recorder) at output_dir, with the graph's run
+    metadata (graph_run_metadata, YAML) as its run_metadata parameter; returns it."""
+    params = {'output_dir': str(output_dir),
+              'run_metadata': yaml.safe_dump(graph_run_metadata(graph), sort_keys=False)}
+    for n in graph.nodes:
+        if n.package == RECORDER_PACKAGE and n.executable == RECORDER_EXECUTABLE:
+            n.parameters.append(params)
             n.stop_last = True
             return n
     name = RECORDER_NAME if RECORDER_NAME not in {n.name for n in graph.nodes} else f'{RECORDER_NAME}_flap'
     rec = NodeSpec(name=name, package=RECORDER_PACKAGE, executable=RECORDER_EXECUTABLE,
-                   parameters=[{'output_dir': str(output_dir)}], use_sim_time=graph.use_sim_time,
+                   parameters=[params], use_sim_time=graph.use_sim_time,
                    env=dict(graph.env), stop_last=True)
     graph.nodes.insert(0, rec)   # first: it sees the other nodes' first messages
     return rec

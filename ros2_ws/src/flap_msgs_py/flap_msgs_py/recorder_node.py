@@ -50,6 +50,7 @@ SCHEMA = {
     'chunk_size_bytes': Field(int, range=(1024, 1 << 30)),
     'drain_s': Field(float, unit='s', range=(0.0, 10.0)),
     'presubscribe_contract': Field(bool),
+    'run_metadata': Field(str, default='', doc="what flew (YAML mapping, flap_msgs_py.run_metadata); '' = none"),
 }
 
 
@@ -65,6 +66,22 @@ def _compile(pattern: str, key: str):
     except re.error as exc:
         raise ConfigError(f'recorder parameter {key!r}: invalid regular expression {pattern!r} ({exc}). '
                           f'Fix: give a Python regex, or "" for none') from None
+
+
+def _run_metadata(text: str) -> dict | None:
+    """The run_metadata parameter (a YAML mapping, or the path of a YAML file holding one) as a dict."""
+    import yaml
+    if not text.strip():
+        return None
+    if '\n' not in text and Path(text).is_file():
+        text = Path(text).read_text(encoding='utf-8')
+    try:
+        meta = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f'recorder parameter run_metadata: not valid YAML ({exc}). Fix: give a YAML mapping') from None
+    if not isinstance(meta, dict):
+        raise ConfigError('recorder parameter run_metadata: expected a YAML mapping (key: value)')
+    return meta
 
 
 def run(args: list[str] | None = None) -> int:
@@ -100,10 +117,12 @@ def run(args: list[str] | None = None) -> int:
             self._include = _compile(p['include_regex'], 'include_regex')
             self._exclude = _compile(p['exclude_regex'], 'exclude_regex')
             self._depth = p['queue_depth']
+            meta = _run_metadata(p['run_metadata'])
             folder = p['output_dir'] or str(Path('runs') / datetime.now(timezone.utc).strftime('record_%Y_%m_%d-%H_%M_%S'))
             self.writer = BagWriter(folder, p['bag_name'] or None, chunk_size_bytes=p['chunk_size_bytes'],
                                     chunk_period_s=p['chunk_period_s'],
-                                    custom_data={'recorder_node': self.get_fully_qualified_name()})
+                                    custom_data={'recorder_node': self.get_fully_qualified_name()},
+                                    run_metadata=meta)
             self.get_logger().info(f'recording to {self.writer.path}')
             self._subs: dict[str, object] = {}
             self._skipped: set[str] = set()

@@ -187,6 +187,31 @@ class BagReader:
         for topic, type_name, t_ns, data in self.raw_messages(topics):
             yield topic, t_ns, self.decode(topic, type_name, t_ns, data)
 
+    def run_metadata(self) -> dict:
+        """What flew (flap_msgs_py.run_metadata, decoded): the MCAP metadata record 'flap_run', else
+        the same keys in metadata.yaml's custom_data; {} for a bag without either."""
+        from ..run_metadata import RECORD_NAME, STRUCTURED_KEYS, decode
+        if self.complete:
+            from mcap.reader import make_reader
+            try:
+                with open(self.path, 'rb') as f:
+                    for rec in make_reader(f).iter_metadata():
+                        if rec.name == RECORD_NAME:
+                            return decode(rec.metadata)
+            except Exception as exc:  # noqa: BLE001 - the mcap library has no common error base
+                raise BagError(f'{self.path}: unreadable MCAP metadata: {type(exc).__name__}: {exc}') from None
+        else:
+            from mcap.records import Message, Metadata
+            for rec in self._records():      # the writer puts the record before the first message
+                if isinstance(rec, Metadata) and rec.name == RECORD_NAME:
+                    return decode(rec.metadata)
+                if isinstance(rec, Message):
+                    break
+        custom = (self.metadata or {}).get('custom_data') or {}
+        if 'runner' in custom or any(k in custom for k in STRUCTURED_KEYS):
+            return decode({str(k): str(v) for k, v in custom.items()})
+        return {}
+
     def count(self, topics: Iterable[str] | str | None = None) -> dict[str, int]:
         """{topic: number of readable messages} by reading the file."""
         out: dict[str, int] = {}

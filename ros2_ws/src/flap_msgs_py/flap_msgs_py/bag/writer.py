@@ -35,12 +35,14 @@ class BagWriter:
     chunk_period_s=None closes chunks by size only: the file's bytes then depend on the messages alone
     (identical runs give identical files), not on wall-clock timing.
     custom_data: str -> str written into metadata.yaml's custom_data.
+    run_metadata: what flew (flap_msgs_py.run_metadata): written at once as the MCAP metadata record
+    'flap_run' (so a killed writer's file still has it) and into custom_data.
     Use as a context manager, or call close(); close() is idempotent.
     """
 
     def __init__(self, folder: str | os.PathLike, name: str | None = None, *, overwrite: bool = False,
                  chunk_size_bytes: int = CHUNK_SIZE_BYTES, chunk_period_s: float | None = CHUNK_PERIOD_S,
-                 custom_data: dict | None = None):
+                 custom_data: dict | None = None, run_metadata: dict | None = None):
         from mcap.writer import CompressionType, Writer
         self.folder = Path(folder)
         self.name = name or self.folder.resolve().name
@@ -58,6 +60,11 @@ class BagWriter:
         self._file = open(self.path, 'wb')
         self._writer = Writer(self._file, chunk_size=int(chunk_size_bytes), compression=CompressionType.ZSTD)
         self._writer.start(profile=PROFILE, library=f'{LIBRARY}; mcap {_mcap_version()}')
+        if run_metadata:
+            from ..run_metadata import RECORD_NAME, encode
+            record = encode(run_metadata)
+            self._writer.add_metadata(RECORD_NAME, record)
+            self.custom_data.update(record)
         self._file.flush()
         self._chunk_period_s = float('inf') if chunk_period_s is None else float(chunk_period_s)
         self._chunk_started = None        # monotonic time of the open chunk's first message

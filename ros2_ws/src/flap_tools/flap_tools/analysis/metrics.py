@@ -8,7 +8,6 @@ numpy only at import time (no matplotlib, no rclpy), so sweeps and studies can r
 - `attitude_metrics` / `position_metrics`: MAX and RMS of Psi or of |e_p| = |p_d - p| over a window.
 - `steady_state_window`: the automatic window after settling (rule in config/analysis.yaml).
 - `upsilon`: oscillation statistic sqrt(sup_{tau1<tau2} |sum_{s=tau1}^{tau2} (f(s) - f_bar) l|), O(n).
-- `rate_stats`: mean rate, p99 gap, drops of a topic's message times.
 - `saturation_fractions`: fraction of command samples at a limit.
 - `cycle_average`: mean of a signal over whole stroke cycles (phase from the flapping frequency).
 - `analyze_bag(path, window=None)`: all of the above from a bag, as a JSON-ready dict.
@@ -154,39 +153,6 @@ def steady_state_window(t_s: np.ndarray, error: np.ndarray, span: Sequence[float
     return Window(start, max(start, end), rule, start)
 
 
-# ---------------------------------------------------------------- oscillation statistic
-def rate_stats(t_ns: np.ndarray, drop_factor: float | None = None) -> dict:
-    """Rate statistics of one topic's message log times (ns).
-
-    Returns {'count', 'mean_rate_hz', 'median_gap_ms', 'p99_gap_ms', 'max_gap_ms', 'drops',
-    'duplicate_stamps'}: mean rate = (count - 1) / (last - first); the median gap is taken over the
-    non-zero gaps (messages logged twice at one time count as duplicate_stamps); a gap longer than
-    drop_factor x the median gap counts round(gap / median) - 1 dropped messages (drop_factor from
-    config/analysis.yaml rates).
-    """
-    if drop_factor is None:
-        from flap_tools.analysis.settings import analysis_config
-        drop_factor = analysis_config()['rates']['drop_factor']
-    t = np.sort(np.asarray(t_ns, dtype=np.int64))
-    out = {'count': int(t.size), 'mean_rate_hz': None, 'median_gap_ms': None, 'p99_gap_ms': None,
-           'max_gap_ms': None, 'drops': 0, 'duplicate_stamps': 0}
-    if t.size < 2:
-        return out
-    gaps = np.diff(t).astype(float) * 1e-9
-    span = float(t[-1] - t[0]) * 1e-9
-    pos = gaps[gaps > 0]
-    out['duplicate_stamps'] = int(gaps.size - pos.size)
-    out['mean_rate_hz'] = (t.size - 1) / span if span > 0 else None
-    out['p99_gap_ms'] = float(np.percentile(gaps, 99)) * 1e3
-    out['max_gap_ms'] = float(np.max(gaps)) * 1e3
-    if pos.size:
-        med = float(np.median(pos))
-        out['median_gap_ms'] = med * 1e3
-        big = pos[pos > drop_factor * med]
-        out['drops'] = int(np.sum(np.maximum(np.round(big / med) - 1, 0)))
-    return out
-
-
 # ---------------------------------------------------------------- saturation
 def saturation_fractions(values: Mapping[str, np.ndarray], limits: Mapping[str, tuple[float, float]],
                          tolerance_fraction: float | None = None) -> dict:
@@ -271,7 +237,8 @@ def analyze_bag(path, window: Sequence[float] | None = None, config=None) -> dic
     Keys (None where not applicable): psi_max, psi_rms (attitude, over the window), pos_err_max,
     pos_err_rms (m), window_s ([start, end] s from the first message), window_rule, task
     ('attitude' | 'position' | 'attitude+position' | None), span_s (scored span), airborne (real
-    flights: segments [start, end] s), rates {topic: rate_stats}, saturation {joint: fractions},
+    flights: segments [start, end] s), run (run metadata: what flew), rates {topic: periodic or event
+    statistics, flap_tools.analysis.rates}, saturation {joint: fractions},
     upsilon {channel: value} of /flap/aero/wrench, cycle_average {channel: mean} over whole cycles,
     duration_s, source. window: [t0, t1] s from the first message, or None for the automatic window.
     """

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from flap_msgs_py import contract as C
+from flap_msgs_py.run_metadata import scenario_text, summary_rows
 
 from flap_tools.analysis import metrics as M
 from flap_tools.analysis import plots as P
@@ -134,7 +135,7 @@ def _fmt(v, digits=4):
 
 def metric_rows(result: dict) -> list[tuple[str, str]]:
     """(label, value) rows of the headline metrics."""
-    rows = [('task', _fmt(result.get('task'))), ('state used', _fmt(result.get('state_source'))),
+    rows = [('task kind (from the setpoint topics)', _fmt(result.get('task'))), ('state used', _fmt(result.get('state_source'))),
             ('steady-state window (s from first message)',
              f"[{result['window_s'][0]:.3f}, {result['window_s'][1]:.3f}]"),
             ('window rule', result['window_rule']),
@@ -153,6 +154,55 @@ def metric_rows(result: dict) -> list[tuple[str, str]]:
     return rows
 
 
+PSI_TEXT = ('Psi is the attitude error of MODEL.md 4.2: Psi(R, R_d) = 1/2 tr(G (I - R_d^T R)) with G = I, '
+            'i.e. 1 - cos(theta) for a rotation error of angle theta between the attitude R and the desired R_d '
+            '(0 when they agree, 2 when upside down; Psi = 0.01 is about 8.1 deg, 0.1 about 25.8 deg). '
+            'MAX and RMS are taken over the steady-state window.')
+
+
+def periodic_rates(result: dict) -> list:
+    return [(t, r) for t, r in (result.get('rates') or {}).items() if r.get('kind') == 'periodic']
+
+
+def event_rates(result: dict) -> list:
+    return [(t, r) for t, r in (result.get('rates') or {}).items() if r.get('kind') == 'event']
+
+
+def _expected(r: dict) -> str:
+    if r.get('expected_rate_hz') is None:
+        return r.get('expected_from') or 'unknown'
+    err = r.get('rate_error')
+    return f"{_fmt(r['expected_rate_hz'])} Hz ({r.get('expected_from')}" + (
+        f', {100 * err:+.1f} %)' if err is not None else ')')
+
+
+def missing_line(result: dict) -> str:
+    """One line: the messages missing inside each periodic topic (gaps over missing_factor periods)."""
+    from flap_tools.analysis.settings import analysis_config
+    f = analysis_config()['rates']['missing_factor']
+    lost = [(t, r) for t, r in periodic_rates(result) if r['missing']]
+    head = f'missing messages (gaps > {f:g} expected periods): '
+    if not lost:
+        return head + 'none'
+    return head + ', '.join(f"{t} {r['missing']} in {r['missing_gaps']} gap{'s' if r['missing_gaps'] > 1 else ''}"
+                            for t, r in lost)
+
+
+def duplicate_line(result: dict) -> str:
+    """'' or one line naming the topics with more messages per stamp than they have publishers."""
+    dup = [(t, r) for t, r in periodic_rates(result) if r.get('duplicates')]
+    if not dup:
+        return ''
+    return 'duplicate stamps (more messages at one stamp than the topic has publishers): ' + ', '.join(
+        f"{t} {r['duplicates']}" for t, r in dup)
+
+
+def _event_text(r: dict) -> str:
+    lv = ', '.join(f'{k} {v}' for k, v in r['levels'].items())
+    return (f"{r['count']} message{'s' if r['count'] != 1 else ''} (t {_fmt(r['first_s'])} .. {_fmt(r['last_s'])} s)"
+            + (f'; statuses {lv}' if lv else ''))
+
+
 def text_summary(result: dict) -> str:
     """Plain-text summary for the terminal."""
     lines = [f"run: {result['source']}"]
@@ -164,11 +214,21 @@ def text_summary(result: dict) -> str:
             lines.append(f"    span [{s['span_s'][0]:.2f}, {s['span_s'][1]:.2f}] window [{s['window_s'][0]:.2f}, "
                          f"{s['window_s'][1]:.2f}]: Psi MAX {_fmt(s['psi_max'])} RMS {_fmt(s['psi_rms'])}, "
                          f"|e_p| MAX {_fmt(s['pos_err_max'])} RMS {_fmt(s['pos_err_rms'])} m")
-    lines.append('  topic rates:')
-    for topic, r in result['rates'].items():
-        lines.append(f"    {topic:<32} n={r['count']:<7} mean {_fmt(r['mean_rate_hz'])} Hz  "
-                     f"p99 gap {_fmt(r['p99_gap_ms'])} ms  drops {r['drops']}"
-                     + (f"  duplicate stamps {r['duplicate_stamps']}" if r.get('duplicate_stamps') else ''))
+    run_rows = summary_rows(result.get('run') or {})
+    lines.append('  what flew (run metadata):' if run_rows else '  what flew: no run metadata in the bag')
+    lines += [f'    {k:<22} {v}' for k, v in run_rows]
+    lines.append('  topic rates (on sample times: header stamps, /clock by its clock field):')
+    for topic, r in periodic_rates(result):
+        lines.append(f"    {topic:<34} n={r['count']:<7} {_fmt(r['rate_hz'])} Hz, expected {_expected(r)}  "
+                     f"largest gap {_fmt(r['largest_gap_ms'])} ms")
+    lines.append(f'  {missing_line(result)}')
+    dup = duplicate_line(result)
+    if dup:
+        lines.append(f'  {dup}')
+    ev = event_rates(result)
+    if ev:
+        lines.append('  events:')
+        lines += [f'    {topic:<34} {_event_text(r)}' for topic, r in ev]
     if result['saturation']:
         lines.append('  command saturation (fraction of window samples at a limit):')
         for j, s in result['saturation'].items():
@@ -193,10 +253,15 @@ def _tables_md(result: dict) -> str:
         out += [f"| [{s['span_s'][0]:.2f}, {s['span_s'][1]:.2f}] | [{s['window_s'][0]:.2f}, {s['window_s'][1]:.2f}] | "
                 f"{_fmt(s['psi_max'])} | {_fmt(s['psi_rms'])} | {_fmt(s['pos_err_max'])} | {_fmt(s['pos_err_rms'])} |"
                 for s in result['segments']]
-    out += ['', '| topic | messages | mean rate (Hz) | median gap (ms) | p99 gap (ms) | drops | duplicate stamps |',
+    out += ['', '| topic | messages | rate (Hz) | expected (Hz) | expected from | largest gap (ms) | missing |',
             '|---|---|---|---|---|---|---|']
-    out += [f"| {t} | {r['count']} | {_fmt(r['mean_rate_hz'])} | {_fmt(r['median_gap_ms'])} | {_fmt(r['p99_gap_ms'])} | "
-            f"{r['drops']} | {r.get('duplicate_stamps', 0)} |" for t, r in result['rates'].items()]
+    out += [f"| {t} | {r['count']} | {_fmt(r['rate_hz'])} | {_fmt(r['expected_rate_hz'])} | {r.get('expected_from', '')} | "
+            f"{_fmt(r['largest_gap_ms'])} | {r['missing']} |" for t, r in periodic_rates(result)]
+    ev = event_rates(result)
+    if ev:
+        out += ['', '| event topic | messages | first (s) | last (s) | diagnostic levels |', '|---|---|---|---|---|']
+        out += [f"| {t} | {r['count']} | {_fmt(r['first_s'])} | {_fmt(r['last_s'])} | "
+                f"{', '.join(f'{k} {v}' for k, v in r['levels'].items()) or '-'} |" for t, r in ev]
     if result['saturation']:
         out += ['', '| command | at low limit | at high limit | limits |', '|---|---|---|---|']
         out += [f"| {j} | {s['low']:.3f} | {s['high']:.3f} | [{s['limits'][0]:.4g}, {s['limits'][1]:.4g}] |"
@@ -208,34 +273,81 @@ def _tables_md(result: dict) -> str:
     return '\n'.join(out)
 
 
+def _md_table(header: tuple, rows) -> str:
+    return '\n'.join([f"| {' | '.join(header)} |", '|' + '---|' * len(header)] +
+                     [f"| {' | '.join(str(c) for c in r)} |" for r in rows])
+
+
+def report_blocks(result: dict, pngs: dict, skipped: dict) -> list[tuple]:
+    """The report as blocks ('h2' | 'p' | 'table' | 'pre', text) and ('img', name, path), in order."""
+    run = result.get('run') or {}
+    rows = summary_rows(run)
+    blocks: list[tuple] = [('h2', 'What flew')]
+    if rows:
+        blocks.append(('table', _md_table(('run metadata', 'value'), rows)))
+        sc = scenario_text(run)
+        if sc:
+            blocks += [('p', 'Scenario as flown:'), ('pre', sc)]
+    else:
+        blocks.append(('p', 'The bag carries no run metadata (flap_run record / custom_data): what flew is unknown.'))
+    blocks += [('h2', 'Metrics'), ('p', PSI_TEXT)]
+    tables = _tables_md(result).split('\n\n')
+    blocks += [('table', t) for t in tables if not t.startswith('| topic') and not t.startswith('| event topic')]
+    blocks += [('h2', 'Topic rates'),
+               ('p', 'Rates and gaps on each message\'s sample time (header stamp; /clock: its clock field), '
+                     'against the rate the run was configured for.'),
+               ('p', missing_line(result))]
+    dup = duplicate_line(result)
+    if dup:
+        blocks.append(('p', dup))
+    blocks += [('table', t) for t in tables if t.startswith('| topic') or t.startswith('| event topic')]
+    for name, path in pngs.items():
+        blocks += [('h2', PLOT_TITLES[name]), ('img', name, path)]
+    if skipped:
+        blocks += [('h2', 'Plots not made'), ('ul', [f'{PLOT_TITLES[k]}: {v}' for k, v in skipped.items()])]
+    return blocks
+
+
+def _html_table(block: str) -> str:
+    rows = [r for r in block.strip().split('\n') if r and not r.startswith('|---')]
+    cells = [[html.escape(c.strip()) for c in r.strip().strip('|').split(' | ')] for r in rows]
+    return ('<table><tr>' + ''.join(f'<th>{c}</th>' for c in cells[0]) + '</tr>' +
+            ''.join('<tr>' + ''.join(f'<td>{c}</td>' for c in r) + '</tr>' for r in cells[1:]) + '</table>')
+
+
 def write_report(out_dir, result: dict, pngs: dict, skipped: dict) -> dict:
     """report.md + report.html in out_dir; returns {'markdown': path, 'html': path}."""
     out_dir = Path(out_dir)
     title = f"Run report: {Path(result['source']).stem}"
-    md = [f'# {title}', '', f"Source: `{result['source']}`", '', _tables_md(result), '']
-    for name, path in pngs.items():
-        md += [f'## {PLOT_TITLES[name]}', '', f'![{name}]({Path(path).name})', '']
-    if skipped:
-        md += ['## Plots not made', ''] + [f'- {PLOT_TITLES[k]}: {v}' for k, v in skipped.items()] + ['']
+    blocks = report_blocks(result, pngs, skipped)
+    md = [f'# {title}', '', f"Source: `{result['source']}`", '']
+    body = [f'<h1>{html.escape(title)}</h1>', f"<p>Source: <code>{html.escape(result['source'])}</code></p>"]
+    for kind, *rest in blocks:
+        if kind == 'h2':
+            md += [f'## {rest[0]}', '']
+            body.append(f'<h2>{html.escape(rest[0])}</h2>')
+        elif kind == 'p':
+            md += [rest[0], '']
+            body.append(f'<p>{html.escape(rest[0])}</p>')
+        elif kind == 'pre':
+            md += ['```yaml', rest[0], '```', '']
+            body.append(f'<pre>{html.escape(rest[0])}</pre>')
+        elif kind == 'table':
+            md += [rest[0], '']
+            body.append(_html_table(rest[0]))
+        elif kind == 'ul':
+            md += [f'- {x}' for x in rest[0]] + ['']
+            body.append('<ul>' + ''.join(f'<li>{html.escape(x)}</li>' for x in rest[0]) + '</ul>')
+        elif kind == 'img':
+            name, path = rest
+            md += [f'![{name}]({Path(path).name})', '']
+            data = base64.b64encode(Path(path).read_bytes()).decode('ascii')
+            body.append(f'<img alt="{name}" src="data:image/png;base64,{data}">')
     md_path = out_dir / 'report.md'
     md_path.write_text('\n'.join(md))
-    # HTML: the same tables, PNGs embedded
-    body = [f'<h1>{html.escape(title)}</h1>', f"<p>Source: <code>{html.escape(result['source'])}</code></p>"]
-    for block in _tables_md(result).split('\n\n'):
-        rows = [r for r in block.strip().split('\n') if r and not r.startswith('|---')]
-        if not rows:
-            continue
-        cells = [[html.escape(c.strip()) for c in r.strip('|').split('|')] for r in rows]
-        body.append('<table><tr>' + ''.join(f'<th>{c}</th>' for c in cells[0]) + '</tr>' +
-                    ''.join('<tr>' + ''.join(f'<td>{c}</td>' for c in r) + '</tr>' for r in cells[1:]) + '</table>')
-    for name, path in pngs.items():
-        data = base64.b64encode(Path(path).read_bytes()).decode('ascii')
-        body.append(f'<h2>{html.escape(PLOT_TITLES[name])}</h2><img alt="{name}" src="data:image/png;base64,{data}">')
-    if skipped:
-        body.append('<h2>Plots not made</h2><ul>' + ''.join(
-            f'<li>{html.escape(PLOT_TITLES[k])}: {html.escape(v)}</li>' for k, v in skipped.items()) + '</ul>')
     style = ('body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;margin:1em 0}'
-             'td,th{border:1px solid #ccc;padding:2px 8px;font-size:90%}img{max-width:100%}')
+             'td,th{border:1px solid #ccc;padding:2px 8px;font-size:90%}img{max-width:100%}'
+             'pre{background:#f6f6f6;padding:6px;font-size:85%;max-height:24em;overflow:auto}')
     html_path = out_dir / 'report.html'
     html_path.write_text(f'<!doctype html><html><head><meta charset="utf-8"><title>{html.escape(title)}</title>'
                          f'<style>{style}</style></head><body>{"".join(body)}</body></html>\n')

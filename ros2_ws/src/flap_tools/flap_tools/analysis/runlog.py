@@ -8,7 +8,8 @@ them for chosen instants only.
 
 Time axis: each sample's header stamp (its log time when it has no header or a zero stamp: the sim
 clock for simulator bags, record_time_stamp for imported flights), minus the log time of the bag's
-first message; series are sorted by it. Message rates and gaps (`times_ns`) stay on log times. Setpoint layouts
+first message; series are sorted by it. `times_ns` keeps every message's log time, `stamps_ns` its
+sample time read from its bytes (flap_tools.analysis.rates), on which rates and gaps are measured. Setpoint layouts
 (trajectory_msgs/MultiDOFJointTrajectory, first point, first transform): position setpoint
 translation = p_d (m, world), velocities[0].linear = v_d, accelerations[0].linear = a_d; attitude
 setpoint rotation = R_d, velocities[0].angular = Omega_d (rad/s body), accelerations[0].angular =
@@ -91,6 +92,10 @@ class RunData:
     joint_states: dict             # {joint: Series with 'position'} from /flap/joint_states
     import_report: dict | None     # flap import's side file, for real flights
     truncated: bool = False        # the file had no summary (writer killed): read up to its last chunk
+    stamps_ns: dict = field(default_factory=dict)   # {topic: (n,) int64 sample times}, for rate statistics
+    publishers: dict = field(default_factory=dict)  # {topic: publishers the bag lists (offered QoS profiles)}
+    diagnostic_levels: dict = field(default_factory=dict)   # {DiagnosticArray topic: {level name: statuses}}
+    run_metadata: dict = field(default_factory=dict)        # what flew (flap_msgs_py.run_metadata), {} if unknown
 
     def has(self, name: str) -> bool:
         return name in self.series and len(self.series[name]) > 0
@@ -123,13 +128,22 @@ DECODED_TOPICS = frozenset((C.POSE.name, C.IMU.name, C.IMU_FILTERED.name, C.SETP
                             C.GROUND_TRUTH.name, C.ACTUATOR_COMMAND.name, C.JOINT_STATES.name))
 
 
+DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
+
+
 def load_run(path) -> RunData:
     """Read a bag (folder or .mcap) into a RunData. Raises flap_msgs_py.bag.BagError on a bad file."""
     from flap_msgs_py.bag import open_bag
+
+    from flap_tools.analysis.rates import DIAGNOSTIC_LEVELS, sample_time_ns, sample_time_offset
     reader = open_bag(path)            # a folder through its metadata.yaml, or an .mcap file
     mcap_path = Path(reader.path)
     folder = mcap_path.parent
-    topics = dict(reader.topics())
+    info = reader.topic_info()
+    topics = {n: t.type for n, t in info.items()}
+    publishers = {n: max(1, len(t.offered_qos_profiles or [])) for n, t in info.items()}
+    stamps: dict = {}
+    levels: dict = {}
     acc: dict = {k: ([], []) for k in ('pose', 'imu', 'imu_filtered', 'att_sp', 'pos_sp', 'torque',
                                        'thrust', 'wrench', 'odom', 'eso', 'ground_truth', 'induced')}
     cmd: dict = {}
@@ -147,6 +161,12 @@ def load_run(path) -> RunData:
         if t0 is None or t_ns < t0:
             t0 = t_ns if t0 is None else min(t0, t_ns)
         times.setdefault(topic, []).append(t_ns)
+        stamps.setdefault(topic, []).append(sample_time_ns(data, sample_time_offset(type_name), t_ns))
+        if type_name == DIAGNOSTIC_ARRAY:
+            lv = levels.setdefault(topic, {})
+            for status in reader.decode(topic, type_name, t_ns, data).status:
+                name = DIAGNOSTIC_LEVELS.get(int.from_bytes(bytes(status.level), 'little'), str(status.level))
+                lv[name] = lv.get(name, 0) + 1
         if topic not in DECODED_TOPICS:      # only counted (rates); per-strip clouds: read_elements
             continue
         msg = reader.decode(topic, type_name, t_ns, data)
@@ -234,6 +254,7 @@ def load_run(path) -> RunData:
     commands = {n: sorted_series(t, v, 'value') for n, (t, v) in cmd.items()}
     joint_states = {n: sorted_series(t, v, 'position') for n, (t, v) in js.items()}
     times_ns = {k: np.asarray(v, dtype=np.int64) for k, v in times.items()}
+    stamps_ns = {k: np.asarray(v, dtype=np.int64) for k, v in stamps.items()}
     t_end = max((int(v.max()) for v in times_ns.values() if v.size), default=t0)
     report = None
     rp = folder / IMPORT_REPORT
@@ -245,7 +266,8 @@ def load_run(path) -> RunData:
     return RunData(path=mcap_path, folder=folder, t0_ns=int(t0), duration_s=(t_end - t0) / NS_PER_S,
                    topics=topics, times_ns=times_ns, series=series, commands=commands,
                    joint_states=joint_states, import_report=report,
-                   truncated=bool(getattr(reader, 'truncated', False)))
+                   truncated=bool(getattr(reader, 'truncated', False)), stamps_ns=stamps_ns,
+                   publishers=publishers, diagnostic_levels=levels, run_metadata=reader.run_metadata())
 
 
 def hold(t_src: np.ndarray, values: np.ndarray, t_query: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

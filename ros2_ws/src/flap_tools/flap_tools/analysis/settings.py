@@ -16,7 +16,9 @@ SCHEMA = {
         'max_settle_fraction': Field(float, range=(0.0, 0.95)),
         'trim_end_s': Field(float, unit='s', range=(0.0, None)),
     },
-    'rates': {'drop_factor': Field(float, range=(1.0, None))},
+    'rates': {'missing_factor': Field(float, range=(1.0, None)),
+              'expected': Field(dict, item=Field(str)),
+              'events': Field(list, item=Field(str))},
     'saturation': {'tolerance_fraction': Field(float, range=(0.0, 0.5))},
     'airborne': {
         'min_altitude_m': Field(float, unit='m'),

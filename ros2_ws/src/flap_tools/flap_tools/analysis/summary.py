@@ -9,6 +9,7 @@ import numpy as np
 from flap_msgs_py import contract as C
 
 from flap_tools.analysis import metrics as M
+from flap_tools.analysis.rates import topic_rates
 from flap_tools.analysis.runlog import RunData, hold
 
 WRENCH_CHANNELS = ('force_x', 'force_y', 'force_z', 'torque_x', 'torque_y', 'torque_z')
@@ -191,8 +192,8 @@ def summarize(run: RunData, window: Sequence[float] | None = None, config=None) 
         out['segments'] = [segment_metrics(run, err, s) for s in rep.get('airborne_segments_s') or []]
         out['import'] = {k: rep[k] for k in ('source_file', 'samples', 'invalid_rotations', 'controller')
                          if k in rep}
-    out['rates'] = {topic: M.rate_stats(t, cfg['rates']['drop_factor'])
-                    for topic, t in sorted(run.times_ns.items())}
+    out['run'] = dict(run.run_metadata)
+    out['rates'] = topic_rates(run, cfg['rates'])
     lim = command_limits(run)
     vals = {}
     for j, s in run.commands.items():
