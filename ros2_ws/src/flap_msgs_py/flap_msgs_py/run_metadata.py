@@ -3,11 +3,12 @@
 A run's metadata is a mapping with these keys (any may be missing; the writers fill what they know):
 
     runner        who made the bag: 'flap run' (embedded), 'flap launch' (ROS graph), 'flap study', 'flap import'
-    source        'simulation' or 'flight log' (topic rates of a flight log are not the simulator's)
+    source        'simulation', 'flight log' or a study's (only a 'simulation' is held to the simulator's rates)
     scenario      the scenario mapping as flown (flap_sim.scenario schema), or its name
     robot, task, attitude_controller, trajectory_controller, pacing, seed
     gain_sets     {control node: gain set name}; parameter_overrides {node: {param: value}}
     graph, graph_args   the ROS graph and its arguments (flap launch)
+    study, cases  a study's name and case labels (flap study); flight_log, controller (flap import)
     versions      {distribution: version} of the flap packages and the libraries a run depends on
     git_commit    commit of the source checkout ('<sha>' or '<sha>-dirty'), '' outside a checkout
     created_utc   when the bag was started (ISO 8601)
@@ -27,12 +28,12 @@ import yaml
 
 RECORD_NAME = 'flap_run'
 # Keys whose values are mappings or lists (YAML text in the bag).
-STRUCTURED_KEYS = ('scenario', 'gain_sets', 'parameter_overrides', 'graph_args', 'versions', 'nodes')
+STRUCTURED_KEYS = ('scenario', 'gain_sets', 'parameter_overrides', 'graph_args', 'versions', 'cases')
 PACKAGES = ('flap_msgs_py', 'flap_sim', 'flap_control', 'flap_bridge', 'flap_tools', 'mcap', 'mujoco', 'numpy')
 # Order in which `summary_rows` lists the keys a person reads first.
 SUMMARY_KEYS = ('runner', 'source', 'scenario_name', 'description', 'robot', 'task', 'attitude_controller',
                 'trajectory_controller', 'gain_sets', 'parameter_overrides', 'seed', 'pacing', 'duration_s',
-                'graph', 'git_commit', 'created_utc')
+                'graph', 'study', 'flight_log', 'controller', 'git_commit', 'created_utc')
 
 
 def encode(meta: Mapping[str, Any]) -> dict[str, str]:

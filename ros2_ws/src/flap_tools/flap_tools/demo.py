@@ -47,6 +47,9 @@ def main(argv: list[str] | None = None) -> int:
                    args.trajectory_controller if kind == 'position' else '', duration_s=args.duration)
     scenario = spec.scenario()
     scenario['name'] = f'demo_{args.task}'
+    scenario['description'] = (f'flap demo: task {args.task} ({tasks[args.task]["description"]}), '
+                               f'{args.attitude_controller}' + (f' + {args.trajectory_controller}' if kind == 'position' else '')
+                               + f' over DDS, pacing {args.pacing}')
     scenario['publish'] = {}                    # the simulator's full topic set, for the log and Foxglove
     print(f'flap demo: {args.task} ({tasks[args.task]["description"]}), {args.attitude_controller}'
           f'{" + " + args.trajectory_controller if kind == "position" else ""}, {args.duration:g} s simulated, '

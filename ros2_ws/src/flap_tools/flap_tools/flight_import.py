@@ -145,6 +145,15 @@ def _traj_msg(t_ns, frame, translation=None, rotation=None):
     return msg
 
 
+FLIGHT_TASK = 'attitude_hold'      # the authors' flights hold the identity attitude
+
+
+def controller_of(mat_path) -> str | None:
+    """The attitude controller a flight log's file name names ('..._tau3.mat' -> 'tau3'), else None."""
+    m = re.search(r'tau(\d)', Path(mat_path).name)
+    return f'tau{m.group(1)}' if m else None
+
+
 def import_flight(mat_path, out_dir, name: str | None = None, config=None) -> dict:
     """Convert one flight log into a bag folder `out_dir`; returns the import report (also saved)."""
     from geometry_msgs.msg import Vector3Stamped
@@ -182,7 +191,10 @@ def import_flight(mat_path, out_dir, name: str | None = None, config=None) -> di
     R_d, bad_Rd = fix(d['R_d'])
     out_dir = Path(out_dir)
     name = name or out_dir.name
-    with BagWriter(out_dir, name=name, overwrite=True) as bag:
+    from flap_msgs_py.run_metadata import run_metadata
+    meta = run_metadata('flap import', source='flight log', flight_log=Path(mat_path).name,
+                        task=FLIGHT_TASK, attitude_controller=controller_of(mat_path))
+    with BagWriter(out_dir, name=name, overwrite=True, run_metadata=meta) as bag:
         for i in range(n):
             t = int(t_ns[i])
             stamp = ns_to_stamp(t)
@@ -216,11 +228,10 @@ def import_flight(mat_path, out_dir, name: str | None = None, config=None) -> di
     motor_on = motor_running(cmap, d['pwm_us'], cfg['airborne']['motor_stop_margin_us'])
     t_rel = d['t_s'] - d['t_s'][0]
     segs = airborne_segments(t_rel, d['p'][:, 2], motor_on, cfg['airborne'])
-    m = re.search(r'tau(\d)', Path(mat_path).name)
     report = {
         'source_file': str(Path(mat_path).resolve()),
-        'controller': f'tau{m.group(1)}' if m else None,
-        'task': 'attitude_hold',
+        'controller': controller_of(mat_path),
+        'task': FLIGHT_TASK,
         'samples': int(n),
         'topic_counts': counts,
         'first_stamp_s': float(d['t_s'][0]),

@@ -70,10 +70,11 @@ def run_graph(scenario, out_dir: str | os.PathLike, task: str = 'hover', attitud
               timeout_s: float = 300.0, quiet: bool = True) -> dict:
     """Launch the graph until the sim node ends the run (or timeout_s, then SIGINT); returns
     {scenario, exit_code, bag, sim_time_s, wall_s, rtf, startup_s, total_wall_s, output}.
-    scenario: a name/path for sim_node, or a mapping (written next to the bag folder first)."""
+    scenario: a name/path for sim_node, or a mapping (written next to the bag folder first, with the
+    pacing it flies: sim_node takes the graph's pacing, not the file's)."""
     out = Path(out_dir)
     if isinstance(scenario, dict):
-        scenario = str(write_scenario(scenario, out.parent / f'{out.name}_scenario.yaml').resolve())
+        scenario = str(write_scenario(dict(scenario, pacing=pacing), out.parent / f'{out.name}_scenario.yaml').resolve())
     cmd = launch_command(scenario, out, task, attitude_controller, trajectory_controller, pacing, use_rate_filter)
     env = local_dds_env()
     if not env.get('ROS_DOMAIN_ID'):

@@ -64,6 +64,39 @@ def make_controller(scenario: Scenario, robot_source):
                                     robot=str(robot_source))
 
 
+def control_metadata(controller) -> dict:
+    """What a controller flies, for the run metadata: a ControlStack's task, controllers, gain sets and
+    the parameters that differ from config/control.yaml's; another object's class name."""
+    from flap_control.params import flatten, load_node_params
+    from flap_control.stack import ControlStack
+    if controller is None:
+        return {'attitude_controller': '', 'trajectory_controller': '', 'controller': 'open loop'}
+    if not isinstance(controller, ControlStack):
+        return {'controller': f'{type(controller).__module__}.{type(controller).__qualname__}'}
+    p = controller.params
+    att = p['attitude_node']
+    named = {'attitude_node': ('controller', 'plugin'), 'trajectory_node': ('controller',), 'reference_node': ('task',)}
+    overrides, gain_sets = {}, {}
+    for node, params in p.items():
+        if 'gain_set' in params:
+            gain_sets[node] = params['gain_set']
+        base = flatten(load_node_params(node, overrides={k: params[k] for k in ('gain_set',) if k in params}))
+        changed = {k: v for k, v in flatten(params).items()
+                   if base.get(k) != v and k.split('.')[0] not in named.get(node, ())}
+        if changed:
+            overrides[node] = changed
+    return {'task': p['reference_node']['task'], 'attitude_controller': att.get('plugin') or att['controller'],
+            'trajectory_controller': p['trajectory_node']['controller'], 'gain_sets': gain_sets,
+            'parameter_overrides': overrides or None}
+
+
+def embedded_metadata(sc: Scenario, controller) -> dict:
+    """Run metadata (flap_msgs_py.run_metadata) of an embedded run: the scenario as flown and the controller."""
+    from flap_msgs_py.run_metadata import run_metadata
+    return run_metadata('flap run', scenario=sc.raw, pacing='embedded (one process: every tick answered, no DDS)',
+                        **control_metadata(controller))
+
+
 def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=None, progress: bool = False,
                  duration_s: float | None = None, simulator=None, log=None, overwrite: bool = False) -> RunResult:
     """Run a scenario (name, path, dict or Scenario) to its end. out_dir: bag folder (None: no bag);
@@ -85,7 +118,7 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
     writer = None
     if out_dir is not None:
         from flap_msgs_py.bag import BagWriter
-        writer = BagWriter(Path(out_dir), overwrite=overwrite)
+        writer = BagWriter(Path(out_dir), overwrite=overwrite, run_metadata=embedded_metadata(sc, controller))
     bar = None
     if progress:
         from tqdm import tqdm

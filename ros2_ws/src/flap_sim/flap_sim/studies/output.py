@@ -66,10 +66,13 @@ def write_study_bag(out_dir: Path, name: str, results: list, rows_by_case: dict)
     from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 
     from flap_msgs_py.bag import BagWriter
+    from flap_msgs_py.run_metadata import run_metadata
 
     folder = Path(out_dir) / name
     t_base = 0
-    with BagWriter(folder, name=name, overwrite=True) as w:  # a rerun replaces the study's outputs
+    meta = run_metadata('flap study', source='simulation study (cases end to end)', study=name,
+                        cases=[res.spec.label for res in results])
+    with BagWriter(folder, name=name, overwrite=True, run_metadata=meta) as w:  # a rerun replaces the study's outputs
         for res in results:
             rec = res.record
             t_rel = np.asarray(rec.get('t_s', []), dtype=float)
