@@ -111,5 +111,5 @@ def test_bag_cut_by_kill_9_is_analysed(tmp_path):
     assert m['truncated'] is True
     n = m['rates']['/flap/pose']['count']
     assert 0 < n <= written + 200
-    assert m['rates']['/flap/pose']['drops'] == 0
-    assert m['rates']['/flap/pose']['mean_rate_hz'] == pytest.approx(100.0)
+    assert m['rates']['/flap/pose']['missing'] == 0
+    assert m['rates']['/flap/pose']['rate_hz'] == pytest.approx(100.0)

@@ -42,6 +42,6 @@ def test_analyze_reads_a_rosbags_written_mcap_bag(tmp_path):
     m = analyze_bag(folder, window=[0.5, 2.5])
     assert m['task'] == 'attitude'
     assert m['psi_max'] == pytest.approx(1 - math.cos(angle), rel=1e-9)
-    assert m['rates']['/flap/pose']['mean_rate_hz'] == pytest.approx(100.0)
+    assert m['rates']['/flap/pose']['rate_hz'] == pytest.approx(100.0)
     assert m['pos_err_max'] is None
     assert np.isfinite(m['psi_rms'])

@@ -81,18 +81,24 @@ def test_steady_state_window_finds_the_settling_time():
     assert 'did not settle' in w2.rule
 
 
-def test_rate_stats_counts_drops():
+def test_periodic_stats_counts_missing_against_the_expected_rate():
+    from flap_tools.analysis.rates import periodic_stats
     t = (np.arange(1000) * 10_000_000).astype(np.int64)
     t = np.delete(t, [100, 101, 500])
-    r = M.rate_stats(t, drop_factor=1.5)
-    assert r['drops'] == 3
-    assert r['median_gap_ms'] == pytest.approx(10.0)
-    assert r['max_gap_ms'] == pytest.approx(30.0)
-    assert r['mean_rate_hz'] == pytest.approx((t.size - 1) / 9.99)
-    # rows logged twice at one stamp are duplicates, not a 0 ms median gap
-    r2 = M.rate_stats(np.sort(np.concatenate([t, t[::2]])), drop_factor=1.5)
-    assert r2['duplicate_stamps'] == t[::2].size
-    assert r2['median_gap_ms'] == pytest.approx(10.0) and r2['drops'] == 3
+    r = periodic_stats(t, 100.0, missing_factor=1.5)
+    assert (r['missing'], r['missing_gaps']) == (3, 2)
+    assert r['largest_gap_ms'] == pytest.approx(30.0)
+    assert r['rate_hz'] == pytest.approx((t.size - 1) / 9.99)
+    # without an expected rate the median stamp gap stands in
+    assert periodic_stats(t, None, missing_factor=1.5)['missing'] == 3
+    # a second publisher per stamp is expected; a third message at a stamp is a duplicate
+    twice = np.sort(np.concatenate([t, t]))
+    assert periodic_stats(twice, 100.0, 1.5, publishers=2)['duplicates'] == 0
+    r2 = periodic_stats(np.sort(np.concatenate([t, t[::2]])), 100.0, 1.5, publishers=1)
+    assert r2['duplicates'] == t[::2].size and r2['missing'] == 3
+    # a rate twice the expected one: every gap half a period, nothing missing, +100 %
+    r3 = periodic_stats(t, 50.0, 1.5)
+    assert r3['missing'] == 0 and r3['rate_error'] == pytest.approx(r3['rate_hz'] / 50.0 - 1)
 
 
 def test_saturation_fractions():
@@ -122,9 +128,9 @@ def test_synthetic_bag_known_metrics_with_given_window(synthetic_bag):
     assert m['psi_rms'] == pytest.approx(1 - math.cos(S.THETA_SS), rel=1e-9)
     assert m['pos_err_max'] == pytest.approx(S.E_P_AMP, rel=1e-3)
     assert m['pos_err_rms'] == pytest.approx(S.E_P_AMP / math.sqrt(2), rel=2e-3)   # 6 whole periods
-    assert m['rates']['/flap/pose']['drops'] == len(S.POSE_DROPPED)
+    assert m['rates']['/flap/pose']['missing'] == len(S.POSE_DROPPED)
     assert m['rates']['/flap/pose']['count'] == int(S.DURATION_S * S.POSE_RATE_HZ) + 1 - len(S.POSE_DROPPED)
-    assert m['rates']['/flap/aero/wrench']['mean_rate_hz'] == pytest.approx(1000.0)
+    assert m['rates']['/flap/aero/wrench']['rate_hz'] == pytest.approx(1000.0)
     # 25 % of the 1001 command samples at +bias_limit; [3, 9] s holds none of them
     assert m['saturation']['wing_bias_left']['total'] == 0.0
     full = M.analyze_bag(synthetic_bag, window=[0.0, 10.0])

@@ -1,12 +1,14 @@
 """PNG plots of a run. Every function returns a matplotlib Figure (object API, no pyplot state), so
 tests can check titles, labels and lines; `save` writes it. Times in s from the bag's first message.
 
-- `plot_attitude`: ZYX Euler angles (roll, pitch, yaw) of R and R_d, and Psi, with the window shaded;
-- `plot_path`: 3D path and top view (x-y) against the desired path;
+- `plot_attitude`: ZYX Euler angles (roll, pitch, yaw) of R and R_d, unwrapped (no jumps at +-180 deg),
+  and Psi, with the window shaded;
+- `plot_path`: 3D path (equal scale on x, y and z) and top view (x-y) against the desired path;
 - `plot_commands`: actuator commands (one axis per joint) with their limits;
 - `plot_wrench`: total aero force and torque over time;
 - `plot_stroke_forces`: the four force components (translational lift, drag, rotational, added mass)
-  summed over all strips, over one stroke cycle, from /flap/aero/elements;
+  summed over all strips, over one stroke cycle sampled by /flap/aero/elements (drawn only when the
+  elements are published several times per stroke cycle);
 - `plot_span_distribution`: the force along the span of each surface at chosen instants.
 """
 from __future__ import annotations
@@ -56,11 +58,22 @@ def euler_series(R: np.ndarray) -> np.ndarray:
     return out
 
 
+def unwrap_angles(a_rad: np.ndarray) -> np.ndarray:
+    """(n, k) angles (rad) unwrapped along n over their finite samples (a jump of more than pi between
+    neighbours becomes continuous); NaN stays NaN."""
+    out = np.array(a_rad, dtype=float)
+    for k in range(out.shape[1]):
+        ok = np.isfinite(out[:, k])
+        if ok.any():
+            out[ok, k] = np.unwrap(out[ok, k])
+    return out
+
+
 def plot_attitude(t_s, R, R_d=None, psi=None, window=None, title='attitude'):
-    """ZYX Euler angles (deg) of R (and R_d, dashed) and Psi over time."""
+    """ZYX Euler angles (deg, unwrapped) of R (and R_d, dashed) and Psi over time."""
     fig, axes = _figure(4, 1, size=(9.0, 8.0), sharex=True)
-    eu = np.degrees(euler_series(R))
-    eud = np.degrees(euler_series(R_d)) if R_d is not None else None
+    eu = np.degrees(unwrap_angles(euler_series(R)))
+    eud = np.degrees(unwrap_angles(euler_series(R_d))) if R_d is not None else None
     for k in range(3):
         ax = axes[k, 0]
         _shade(ax, window)
@@ -101,6 +114,7 @@ def plot_path(t_s, p, p_d=None, window=None, title='path'):
         m = (t_s >= window[0]) & (t_s <= window[1])
         if m.any():
             ax2.plot(p[m, 0], p[m, 1], color='tab:green', lw=1.4, alpha=0.6, label='actual (window)')
+    _equal_3d(ax3, p if p_d is None else np.vstack([p, p_d[np.all(np.isfinite(p_d), axis=1)]]))
     ax3.set_xlabel('x (m)')
     ax3.set_ylabel('y (m)')
     ax3.set_zlabel('z (m)')
@@ -113,6 +127,20 @@ def plot_path(t_s, p, p_d=None, window=None, title='path'):
     ax2.grid(True, alpha=0.3)
     ax2.legend(fontsize=8)
     return fig
+
+
+def _equal_3d(ax, pts: np.ndarray) -> None:
+    """One metre is as long on x, y and z: a cube around the points, drawn as a cube."""
+    pts = np.asarray(pts, dtype=float)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if pts.size == 0:
+        return
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    mid, half = (lo + hi) / 2.0, max(float(np.max(hi - lo)) / 2.0, np.finfo(float).eps)
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_box_aspect((1.0, 1.0, 1.0))
 
 
 def plot_commands(commands: dict, limits: dict | None = None, window=None, title='actuator commands'):

@@ -68,18 +68,10 @@ def build_figures(run: RunData, result: dict) -> dict:
             figs['stroke_forces'] = P.plot_stroke_forces(M.stroke_phase(tt, f_t, f_hz),
                                                          [c[1] for c in clouds], title=label)
         else:
-            # elements published slower than the stroke: fold every message of the window onto one
-            # cycle by its stroke phase (mod 1)
-            inw = (t_el >= win[0]) & (t_el <= win[1])
-            if inw.sum() >= 3:
-                clouds = read_elements(run.path, span_s=(win[0], win[1]), t0_ns=run.t0_ns)
-                tt = np.array([c[0] for c in clouds])
-                ph_f = np.mod(M.stroke_phase(tt, f_t, f_hz), 1.0)
-                order = np.argsort(ph_f)
-                figs['stroke_forces'] = P.plot_stroke_forces(ph_f[order], [clouds[i][1] for i in order],
-                                                             title=f'{label} (phase-folded over {len(clouds)} messages)')
-            else:
-                figs['stroke_forces'] = 'fewer than 3 element messages in the window'
+            rate = (len(t_el) - 1) / (t_el[-1] - t_el[0]) if len(t_el) > 1 and t_el[-1] > t_el[0] else 0.0
+            figs['stroke_forces'] = (f'{C.AERO_ELEMENTS.name} at {rate:.3g} Hz samples no whole stroke cycle '
+                                     f'(flapping about {float(np.median(f_hz)):.3g} Hz); a scenario publishing '
+                                     f'aero_elements at least 10 times the flapping frequency draws it')
     else:
         figs['stroke_forces'] = f_src
     fr = cfg['plots']['span_instants_fraction']
