@@ -34,6 +34,7 @@ PACKAGES = ('flap_msgs_py', 'flap_sim', 'flap_control', 'flap_bridge', 'flap_too
 SUMMARY_KEYS = ('runner', 'source', 'scenario_name', 'description', 'robot', 'task', 'attitude_controller',
                 'trajectory_controller', 'gain_sets', 'parameter_overrides', 'seed', 'pacing', 'duration_s',
                 'graph', 'study', 'flight_log', 'controller', 'git_commit', 'created_utc')
+SUMMARY_VALUE_CHARS = 40     # a longer parameter value is cut in the summary (the bag keeps it whole)
 
 
 def encode(meta: Mapping[str, Any]) -> dict[str, str]:
@@ -134,12 +135,18 @@ def summary_rows(meta: Mapping[str, Any]) -> list[tuple[str, str]]:
         if v in (None, '', {}, []):
             continue
         if isinstance(v, Mapping):
-            v = ', '.join(f'{a}: {b}' for a, b in v.items())
+            v = '; '.join(f'{a}: ' + (', '.join(f'{x}={_short(y)}' for x, y in b.items()) if isinstance(b, Mapping)
+                                      else str(b)) for a, b in v.items())
         rows.append((k, str(v)))
     vers = meta.get('versions')
     if isinstance(vers, Mapping) and vers:
         rows.append(('versions', ', '.join(f'{a} {b}' for a, b in vers.items())))
     return rows
+
+
+def _short(v, width: int = SUMMARY_VALUE_CHARS) -> str:
+    text = str(v)
+    return text if len(text) <= width else text[:width - 3] + '...'
 
 
 def scenario_text(meta: Mapping[str, Any]) -> str:
