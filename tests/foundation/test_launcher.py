@@ -106,10 +106,14 @@ def test_recorder_added_first_and_stopped_last(tmp_path):
     g = load_graph('record_test')
     rec = add_recorder(g, tmp_path / 'bag')
     assert g.nodes[0] is rec and rec.stop_last and rec.executable == 'recorder_node'
-    assert rec.parameters == [{'output_dir': str(tmp_path / 'bag')}]
+    assert [p['output_dir'] for p in rec.parameters] == [str(tmp_path / 'bag')]
+    # the recorder is told what flew: the graph, its arguments and each node's inline parameters
+    meta = yaml.safe_load(rec.parameters[0]['run_metadata'])
+    assert (meta['runner'], meta['graph'], meta['graph_args']) == ('flap launch', 'record_test', g.args)
+    assert meta['parameter_overrides']['chatter']['topic'] == '/chatter'
     # a graph that already has a recorder keeps it (one recorder), pointed at the folder
     again = add_recorder(g, tmp_path / 'other')
-    assert again is rec and len(g.nodes) == 3 and rec.parameters[-1] == {'output_dir': str(tmp_path / 'other')}
+    assert again is rec and len(g.nodes) == 3 and rec.parameters[-1]['output_dir'] == str(tmp_path / 'other')
 
 
 def test_dry_run_prints_every_command(tmp_path, capsys):
