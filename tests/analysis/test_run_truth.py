@@ -154,3 +154,12 @@ def test_plots_unwrap_yaw_and_draw_the_3d_path_to_scale():
     ax3 = P.plot_path(t, p, None, None, title='circle').axes[0]
     spans = [np.diff(lim)[0] for lim in (ax3.get_xlim3d(), ax3.get_ylim3d(), ax3.get_zlim3d())]
     assert spans == pytest.approx([4.0] * 3, rel=1e-3)          # z drawn to the same scale as x and y
+
+
+def test_imported_flight_says_it_is_a_flight_log_and_is_not_held_to_simulator_rates(imported_tau3):
+    from flap_tools.analysis.metrics import analyze_bag
+    m = analyze_bag(imported_tau3)
+    assert (m['run']['runner'], m['run']['source'], m['run']['attitude_controller']) == (
+        'flap import', 'flight log', 'tau3')
+    pose = m['rates'][C.POSE.name]
+    assert pose['expected_rate_hz'] is None and pose['expected_from'].startswith('median stamp gap')
