@@ -87,7 +87,7 @@ def setpoint_from_msg(msg) -> Setpoint:
         a, wd = zero, zero
     t = stamp_ns(msg.header)
     d = pt.time_from_start
-    return Setpoint.from_quaternion(t, p, q, v, w, a, wd, t - (int(d.sec) * NS_PER_S + int(d.nanosec)))
+    return Setpoint.from_quaternion(t, p, q, v, w, a, wd, t - stamp_to_ns(d))
 
 
 # ---------------------------------------------------------------- sensors in
@@ -137,7 +137,7 @@ def vector_to_msg(s: StampedVector):
 
 def clock_ns(msg) -> int:
     """rosgraph_msgs/Clock -> its time in ns (the reference node's tick trigger under sim time)."""
-    return int(msg.clock.sec) * NS_PER_S + int(msg.clock.nanosec)
+    return stamp_to_ns(msg.clock)
 
 
 def command_to_msg(c: ActuatorCommand):
