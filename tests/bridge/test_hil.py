@@ -80,7 +80,14 @@ def test_hil_graph_closes_the_loop_through_the_serial_link(tmp_path, repo_root):
     # bridge latches failsafe (geofence, or stale commands when the controllers stall) and this fails here.
     assert len(armed) >= 10, (f'only {len(armed)} armed frames reached the simulator; bridge failsafes: '
                               f'{[ln for ln in log.splitlines() if "bridge failsafe" in ln]}')
-    assert 'bridge failsafe' not in log, [ln for ln in log.splitlines() if 'bridge failsafe' in ln]
+    # No failsafe while the simulator flew: once sim_node ends, its last pose goes stale on the wall
+    # clock too and the bridge rightly fails safe (pose_timeout_s later) before the graph stops it.
+    last_pose_ns = max(t for _, t, _ in bag.messages(['/mocap/flapper/pose']))
+    in_flight = [(t, m) for _, t, m in bag.messages(['/flap/bridge/status']) if t <= last_pose_ns]
+    failsafe_in_flight = [{kv.key: kv.value for st in m.status for kv in st.values}.get('reason')
+                          for t, m in in_flight
+                          if {kv.key: kv.value for st in m.status for kv in st.values}['state'] == 'failsafe']
+    assert not failsafe_in_flight, (failsafe_in_flight[:3], [ln for ln in log.splitlines() if 'bridge failsafe' in ln])
     # the receiver really decoded frames off the pty: 50 Hz of wall time for the whole run, no byte dropped
     m = re.search(r'RC receiver: (\d+) frames, (\d+) bytes dropped', log)
     assert m is not None, log[-4000:]
