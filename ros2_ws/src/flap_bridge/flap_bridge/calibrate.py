@@ -172,24 +172,10 @@ def bridge_status(timeout_s: float) -> dict[str, str] | None:
     """The next /flap/bridge/status within timeout_s; {'state': 'unknown'} when a node publishes
     that topic but sent nothing in time (a bridge still starting, or a slow discovery); None when
     no bridge is there."""
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-
-    from flap_msgs_py.contract import BRIDGE_STATUS, topic_qos
-    rclpy.init()
-    node = rclpy.create_node('flap_calibrate')
-    got = []
-    try:
-        node.create_subscription(DiagnosticArray, BRIDGE_STATUS.name, got.append, topic_qos(BRIDGE_STATUS))
-        deadline = time.monotonic() + timeout_s
-        while not got and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        publishers = node.count_publishers(BRIDGE_STATUS.name)
-    finally:
-        node.destroy_node()
-        rclpy.shutdown()
-    if got:
-        return {kv.key: kv.value for st in got[0].status for kv in st.values}
+    from .operator_cli import read_status
+    status, publishers = read_status(timeout_s, node_name='flap_calibrate')
+    if status is not None:
+        return status
     return {'state': 'unknown'} if publishers else None
 
 

@@ -60,32 +60,34 @@ def disarm_main(argv=None) -> int:
     return rc
 
 
-def read_status(timeout_s: float) -> dict[str, str] | None:
-    """The next /flap/bridge/status as {key: value} (None when none came within timeout_s)."""
+def read_status(timeout_s: float, node_name: str = 'flap_status_cli') -> tuple[dict[str, str] | None, int]:
+    """(the next /flap/bridge/status as {key: value}, or None when none came within timeout_s; how many
+    publishers the topic had by then)."""
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
 
     from flap_msgs_py.contract import BRIDGE_STATUS, topic_qos
     rclpy.init()
-    node = rclpy.create_node('flap_status_cli')
+    node = rclpy.create_node(node_name)
     got = []
     try:
         node.create_subscription(DiagnosticArray, BRIDGE_STATUS.name, got.append, topic_qos(BRIDGE_STATUS))
         deadline = time.monotonic() + timeout_s
         while not got and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
+        publishers = node.count_publishers(BRIDGE_STATUS.name)
     finally:
         node.destroy_node()
         rclpy.shutdown()
     if not got:
-        return None
-    return {kv.key: kv.value for st in got[0].status for kv in st.values}
+        return None, publishers
+    return {kv.key: kv.value for st in got[0].status for kv in st.values}, publishers
 
 
 def status_main(argv=None) -> int:
     a = _parse('status', argv, 'print the bridge status (state, reason, rates, link)')
     ensure_local_dds()
-    kv = read_status(a.timeout)
+    kv, _ = read_status(a.timeout)
     if kv is None:
         print(f'no bridge status within {a.timeout} s (is bridge_node running?)', file=sys.stderr)
         return 2
