@@ -36,8 +36,16 @@ def test_arm_disarm_status_over_dds(tmp_path):
         r.spin_until(lambda: len(r.port.snapshot()) > 5, 20, 'frames on the pty')
         r.pose_stamp_ns = lambda k: None                         # no mocap: arming must be refused
         r.spin_for(0.3)
-        rc, out = _in_background(r, 'arm', '--timeout', '10')
-        assert rc == 1 and 'arming refused' in out and 'mocap pose' in out, out
+        # Every attempt is refused; on a loaded machine the first may name a command that has not
+        # arrived yet, so retry until the commands flow and the reason is the missing mocap pose.
+        deadline = time.monotonic() + 20
+        while True:
+            rc, out = _in_background(r, 'arm', '--timeout', '10')
+            assert rc == 1 and 'arming refused' in out, out
+            if 'mocap pose' in out or time.monotonic() > deadline:
+                break
+            r.spin_for(0.3)
+        assert 'mocap pose' in out, out
         rc, out = _in_background(r, 'status', '--timeout', '10')
         assert rc == 0 and 'state' in out and 'disarmed' in out, out
         r.pose_stamp_ns = r.cmd_stamp_ns
