@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from flap_msgs_py.config import ConfigError, Field, load_config, robot_file
+from flap_msgs_py.config import Field, check_flight_block, load_config, robot_file
 
 _ANY = Field(object)
 ROBOT_PARAMS_SCHEMA = {
@@ -52,9 +52,7 @@ def load_robot_params(robot: str | Path | RobotParams | None = None) -> RobotPar
     cfg = load_config(path, schema, section='robot')
     lo, hi = cfg['flight']['frequency_band']
     f0 = cfg['flight']['f_hover']
-    if not lo <= f0 <= hi:
-        raise ConfigError(f'{path}: key robot.flight.f_hover: {f0} Hz is outside frequency_band [{lo}, {hi}]. '
-                          f'Fix: rerun `flap study trim` or widen the band')
+    check_flight_block(path, f0, (lo, hi))
     g = math.sqrt(sum(x * x for x in cfg['physics']['gravity']))
     mass = mass_override if mass_override is not None else sum(b['mass'] for b in cfg['multibody']['bodies'])
     return RobotParams(cfg['name'], mass, g, f0, lo, hi)

@@ -334,3 +334,16 @@ def robot_file(name_or_path: str | os.PathLike | None = None) -> Path:
     hint = did_you_mean(name_or_path, known + ([str(default_name)] if default_name else []))
     raise ConfigError(f'robot {name_or_path!r}: no such robot{hint}. Fix: give a YAML path, the default robot\'s '
                       f'name ({default_name!r}), or one of config/robots/: {known}')
+
+
+def check_flight_block(source, f_hover_hz: float, band_hz) -> None:
+    """ConfigError (file, key, value, fix) unless a robot file's flight block makes sense: the
+    frequency_band [low, high] is not inverted and f_hover lies inside it."""
+    lo, hi = (float(x) for x in band_hz)
+    if lo > hi:
+        raise ConfigError(f"{source}: key 'robot.flight.frequency_band': [{lo:g}, {hi:g}] Hz is inverted (low > high). "
+                          f"Fix: write [low, high], e.g. [{hi:g}, {lo:g}]")
+    if not lo <= f_hover_hz <= hi:
+        raise ConfigError(f"{source}: key 'robot.flight.f_hover': {f_hover_hz:g} Hz is outside frequency_band "
+                          f"[{lo:g}, {hi:g}] Hz. Fix: give an f_hover inside the band (rerun `flap study trim`) "
+                          f"or widen the band")

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from flap_msgs_py.config import ConfigError
+
 from .drives import (Drives, apply_drives, new_bias_hinges, new_crank_joints, new_cranks, new_servos,
                      prescribed_accelerations)
 from .kinematics import Wake, surface_kinematics
@@ -15,15 +17,27 @@ from .robot import RobotDescription
 from .scenario import Scenario
 
 
+def check_commands(robot: RobotDescription, sc: Scenario) -> None:
+    """ConfigError (scenario file, key, name, fix with did-you-mean) when the scenario's `commands` or
+    a `command_steps` entry names an actuator command the robot does not listen to."""
+    from flap_msgs_py.errors import did_you_mean
+    known = list(robot.command_names)
+    keyed = [('scenario.commands', sc.raw['commands'])]
+    keyed += [(f'scenario.command_steps[{i}].values', st['values']) for i, st in enumerate(sc.raw['command_steps'])]
+    for key, values in keyed:
+        for name in values:
+            if name not in known:
+                raise ConfigError(f"{sc.source or sc.name}: key '{key}.{name}': {name!r} is not an actuator command "
+                                  f"of robot {robot.name!r} ({robot.source}){did_you_mean(name, known)}. "
+                                  f"Fix: use one of {known}")
+
+
 def initial_commands(robot: RobotDescription, sc: Scenario) -> dict:
-    """{command name: value}: the scenario's `commands`, else hover frequency / the servos' initial values."""
+    """{command name: value}: the scenario's `commands`, else hover frequency / the servos' initial
+    values (names checked by check_commands)."""
     given = sc.raw['commands']
     cmds = {c.command: float(given.get(c.command, robot.f_hover_hz)) for c in robot.cranks}
     cmds.update({s.command: float(given.get(s.command, s.initial)) for s in robot.servos})
-    unknown = set(given) - set(cmds)
-    if unknown:
-        raise ValueError(f'scenario {sc.name}: key scenario.commands: unknown names {sorted(unknown)}. '
-                         f'Fix: use the robot\'s commands {list(robot.command_names)}')
     return cmds
 
 

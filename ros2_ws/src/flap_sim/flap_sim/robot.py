@@ -28,7 +28,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from flap_msgs_py.config import ConfigError, Field, config_dir, config_path, load_config, robot_file
+from flap_msgs_py.config import ConfigError, Field, check_flight_block, config_dir, config_path, load_config, robot_file
 
 MESH_DIR = Path(__file__).resolve().parent / 'meshes'
 INDUCED_ROLES = ('produce', 'receive', 'both', 'none')
@@ -286,6 +286,12 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
                          c['frequency_slew'], c['kp'], c['kv'],
                          tuple(CrankJoint(j['joint'], j['sign'], j['offset']) for j in c['joints']))
                    for c in raw['drives']['cranks'])
+    for i, c in enumerate(cranks):
+        lo, hi = c.frequency_range_hz
+        if lo > hi or hi <= 0.0:
+            why = 'is inverted (low > high)' if lo > hi else 'holds no positive frequency'
+            raise ConfigError(f"{src}: key 'robot.drives.cranks[{i}].frequency_range': [{lo:g}, {hi:g}] Hz {why}. "
+                              f"Fix: write [low, high] with high > 0 Hz, e.g. [{min(lo, hi):g}, {max(lo, hi, 1.0):g}]")
     commands = [c.command for c in cranks] + [s.command for s in servos]
     dup = {c for c in commands if commands.count(c) > 1}
     if dup:
@@ -304,8 +310,13 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
         surfaces.append(Surface(s['name'], s['body'], tuple(s['table']), s['n_strips'], tuple(s['origin']),
                                 tuple(span), tuple(chord), s['induced'], s['distance']))
     band = tuple(raw['flight']['frequency_band'])
-    if band[0] > band[1]:
-        raise ConfigError(f'{src}: key robot.flight.frequency_band: low > high. Fix: write [low, high] in Hz')
+    check_flight_block(src, raw['flight']['f_hover'], band)
+    for i, c in enumerate(cranks):
+        lo, hi = c.frequency_range_hz
+        if not lo <= raw['flight']['f_hover'] <= hi:
+            raise ConfigError(f"{src}: key 'robot.flight.f_hover': {raw['flight']['f_hover']:g} Hz is outside "
+                              f"robot.drives.cranks[{i}].frequency_range [{lo:g}, {hi:g}] Hz (crank {c.name!r} "
+                              f"cannot reach it). Fix: widen that frequency_range or correct f_hover")
     return RobotDescription(raw['name'], Path(path), raw, tuple(surfaces), cranks, servos, hinges,
                             raw['flight']['f_hover'], band, raw['physics']['timestep'])
 

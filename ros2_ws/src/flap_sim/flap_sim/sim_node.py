@@ -30,7 +30,7 @@ import time
 
 from flap_msgs_py import contract
 from flap_msgs_py.env import ensure_local_dds
-from flap_msgs_py.errors import report_errors
+from flap_msgs_py.errors import USER_ERROR_EXIT, one_line, report_errors, user_error_types
 from flap_msgs_py.stop import StopSignals, quiet_on_stop
 
 PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed': -1, 'control_period_s': 0.01,
@@ -161,7 +161,8 @@ class _SimShell:
 
 @quiet_on_stop
 def main(argv: list[str] | None = None) -> int:
-    """The sim_node process; a user error (unknown scenario or robot, bad parameter) is one line, exit 2."""
+    """The sim_node process; a user error (unknown scenario or robot, a config value that makes no
+    sense, bad parameter) is one line (a [FATAL] log line once the node exists), exit 2."""
     return report_errors('sim_node', _run, argv)
 
 
@@ -179,8 +180,12 @@ def _run(argv: list[str] | None) -> int:
     node = Node('sim_node')
     try:
         p = {k: node.declare_parameter(k, v).value for k, v in PARAMS.items()}
-        sc = load_scenario(p['scenario'], duration_s=p['duration_s'] if p['duration_s'] > 0 else None,
-                           seed=p['seed'] if p['seed'] >= 0 else None)
+        try:
+            sc = load_scenario(p['scenario'], duration_s=p['duration_s'] if p['duration_s'] > 0 else None,
+                               seed=p['seed'] if p['seed'] >= 0 else None)
+        except user_error_types() as exc:
+            node.get_logger().fatal(one_line(exc))
+            return USER_ERROR_EXIT
         mode = p['pacing'] or sc.raw['pacing']
         try:
             if mode not in PACING_MODES:
@@ -192,7 +197,11 @@ def _run(argv: list[str] | None) -> int:
         except ValueError as exc:
             node.get_logger().error(str(exc))
             return 2
-        shell = _SimShell(node, p, sc, mode, waits, stop)
+        try:
+            shell = _SimShell(node, p, sc, mode, waits, stop)     # loads the robot, checks the scenario against it
+        except user_error_types() as exc:
+            node.get_logger().fatal(one_line(exc))
+            return USER_ERROR_EXIT
         shell.wait_for_start()
         node.get_logger().info(f'scenario {sc.name}: robot {shell.sim.robot.name}, {sc.duration_s:g} s, '
                                f'seed {shell.sim.seed}, pacing {mode}')

@@ -46,8 +46,8 @@ import numpy as np
 
 from flap_msgs_py.conversions import merge_joint_values, rot_from_euler_zyx
 
-from .build import (build_aero, build_drives, build_surfaces, build_wake, command_schedule, initial_commands,
-                    root_indices, set_initial_state)
+from .build import (build_aero, build_drives, build_surfaces, build_wake, check_commands, command_schedule,
+                    initial_commands, root_indices, set_initial_state)
 from .kinematics import state_check
 from .robot import RobotDescription, build_model, load_robot
 from .scenario import Scenario, check_start_state, load_scenario, load_sim_settings, scenario_from_dict
@@ -123,6 +123,7 @@ class Simulator:
         self.scenario = sc = _scenario(scenario, robot, seed)
         self.seed = sc.seed
         self.robot = robot if isinstance(robot, RobotDescription) else load_robot(robot or sc.raw['robot'])
+        check_commands(self.robot, sc)       # before the model is built: a misspelt name fails at once
         self.settings = settings if settings is not None else load_sim_settings(scenario=sc)
         raw = sc.raw
         self.fixed_body = bool(raw['fixed_body'])

@@ -65,6 +65,7 @@ def make_controller(scenario: Scenario, robot_source, gain_set: str | None = Non
     config/control.yaml for every node that defines it (None: control.yaml's own choice)."""
     from flap_control.params import gain_set_overrides
     from flap_control.stack import ControlStack
+    check_controller_names(scenario)
     raw = scenario.raw
     return ControlStack.from_config(task=raw['task'] or 'hover', attitude_controller=raw['attitude_controller'] or None,
                                     trajectory_controller=raw['trajectory_controller'] or None,
@@ -231,6 +232,22 @@ def scenario_overrides(sc: Scenario, task=None, attitude_controller=None, trajec
     return out
 
 
+def check_controller_names(sc: Scenario) -> None:
+    """ConfigError naming the scenario file, its key (scenario.task, scenario.attitude_controller,
+    scenario.trajectory_controller), the value and the valid names (did you mean) for a name that
+    config/tasks.yaml or config/control.yaml does not know; empty names (open loop, the default) pass."""
+    from flap_msgs_py.config import ConfigError
+    from flap_msgs_py.errors import did_you_mean
+    for key in ('task', 'attitude_controller', 'trajectory_controller'):
+        value = sc.raw[key]
+        if not value:
+            continue
+        known = _known_names(key)
+        if value not in known:
+            raise ConfigError(f"{sc.source or sc.name}: key 'scenario.{key}': unknown {key.replace('_', ' ')} "
+                              f"{value!r}{did_you_mean(value, known)}. Fix: use one of {sorted(known)}")
+
+
 def _known_names(key: str) -> list[str]:
     if key == 'task':
         from flap_control.tasks import load_tasks
@@ -263,6 +280,7 @@ def main(argv: list[str] | None = None) -> int:
     from flap_msgs_py.config import ConfigError, robot_file
     sc = load_scenario(args.scenario, duration_s=args.duration, seed=args.seed)
     sc = scenario_overrides(sc, args.task, args.attitude_controller, args.trajectory_controller, args.wind)
+    check_controller_names(sc)             # the scenario's names a flag did not replace, before the model is built
     try:
         robot_file(sc.raw['robot'])        # an unknown robot fails here, before the model is built
     except ConfigError as exc:
