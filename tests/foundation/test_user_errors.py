@@ -90,6 +90,21 @@ def test_unknown_controller_task_or_gain_set_on_the_command_line(tmp_path, flag,
     assert not (tmp_path / 'out').exists()
 
 
+@pytest.mark.parametrize('key,value,close,valid', [('task', 'hovr', 'hover', "'v_circle'"),
+                                                    ('attitude_controller', 'tau4', 'tau3', "['tau1', 'tau2', 'tau3']"),
+                                                    ('trajectory_controller', 'u_t7', 'u_t3', "'u_t1'")])
+def test_unknown_task_or_controller_in_a_scenario_names_the_scenario_file_and_key(tmp_path, key, value, close, valid):
+    """Blamed on the scenario (not on tasks.yaml or control.yaml, which are right), before the model is built."""
+    data = yaml.safe_load(config_path('hover', 'scenarios').read_text())
+    data['scenario'][key] = value
+    sc = tmp_path / 'misspelt.yaml'
+    sc.write_text(yaml.safe_dump(data))
+    r = _run(FLAP + ['run', str(sc), '--duration', '0.02', '--out', str(tmp_path / 'out'), '--no-progress'])
+    line = _one_user_error(r, sc, f"'scenario.{key}'", repr(value), f"(did you mean {close!r}", valid)
+    assert 'control.yaml' not in line and 'tasks.yaml' not in line
+    assert not (tmp_path / 'out').exists()
+
+
 def test_controller_flags_change_what_flies(tmp_path):
     out = tmp_path / 'tau1'
     r = _run(FLAP + ['run', 'hover', '--duration', '0.05', '--attitude-controller', 'tau1',
