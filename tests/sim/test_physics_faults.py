@@ -58,10 +58,10 @@ def test_a_start_state_beyond_start_limits_is_refused(key, value, limit):
 
 
 def test_flap_run_refuses_such_a_scenario_in_one_line(tmp_path, capsys):
-    from flap_tools.runner import main
+    from flap_tools.cli import main             # `flap run`: a user error is exit 2 and one line
     path = tmp_path / 'spin.yaml'
     path.write_text('scenario:\n  name: spin\n  duration: 0.1\n  start: {angular_velocity: [100000.0, 0.0, 0.0]}\n')
-    assert main([str(path), '--out', str(tmp_path / 'bag'), '--no-progress']) == 2
+    assert main(['run', str(path), '--out', str(tmp_path / 'bag'), '--no-progress']) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1, err
     assert str(path) in err and 'scenario.start.angular_velocity' in err and '100000' in err and 'Fix:' in err

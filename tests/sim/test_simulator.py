@@ -189,14 +189,14 @@ def test_fixed_body_moves_with_the_held_velocity_and_wind_changes_forces():
 
 
 def test_flap_run_cli_exit_codes_and_no_silent_overwrite(tmp_path, capsys):
-    from flap_tools.runner import main
+    from flap_tools.cli import main             # `flap run`: a user error is exit 2 and one line
     out = str(tmp_path / 'drop')
-    assert main(['drop_to_ground', '--out', out, '--no-progress']) == 1          # ended by ground contact
+    assert main(['run', 'drop_to_ground', '--out', out, '--no-progress']) == 1          # ended by ground contact
     assert 'ground_contact' in capsys.readouterr().out
-    assert main(['drop_to_ground', '--out', out, '--no-progress']) == 2          # bag exists: refused
+    assert main(['run', 'drop_to_ground', '--out', out, '--no-progress']) == 2          # bag exists: refused
     assert '--overwrite' in capsys.readouterr().err
-    assert main(['fixed_body_flapping', '--out', out, '--no-progress', '--overwrite', '--duration', '0.05']) == 0
-    assert main(['no_such_scenario']) == 2
+    assert main(['run', 'fixed_body_flapping', '--out', out, '--no-progress', '--overwrite', '--duration', '0.05']) == 0
+    assert main(['run', 'no_such_scenario']) == 2
 
 
 def _arrays(record, prefix=''):
