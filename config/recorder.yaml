@@ -12,4 +12,8 @@ recorder:
     chunk_size_bytes: 1048576   # bytes (uncompressed), a chunk closes at this size
     drain_s: 0.3                # s (wall) spent receiving in-flight messages after SIGINT/SIGTERM
     presubscribe_contract: true # subscribe to the contract's topics at start (their first messages are kept)
+    # Also write /flap/actuators/command_merged: the per-node actuator commands merged by joint name,
+    # one JointState per control tick (flap_msgs_py.command_merge); /flap/actuators/command is kept as sent.
+    merge_commands: true
+    merge_max_open_ticks: 50    # ticks waiting for a missing node's joints before the oldest is written held
     run_metadata: ''            # what flew (YAML mapping or file; `flap launch --record` fills it from the graph)

@@ -16,6 +16,7 @@ graph:
     trajectory_controller: u_t1 # u_t1 | u_t2 | u_t3
     use_rate_filter: true
     robot: default
+    duration_s: 0.0             # s; <= 0: the scenario's duration
 nodes:
   - name: sim_node
     package: flap_sim
@@ -32,7 +33,7 @@ nodes:
       # t = 0 (wait_for_recorder adds the recorder to every count). Then 1.5 s for the control nodes'
       # subscriptions to each other (0.5 s left the attitude node without the t = 0 rates in about
       # 1 run of 7 on a loaded 2-core machine: it answered t = 0 with neutral outputs).
-      - {scenario: $(arg scenario), pacing: $(arg pacing), control_period_s: 0.01,
+      - {scenario: $(arg scenario), pacing: $(arg pacing), duration_s: $(arg duration_s), control_period_s: 0.01,
          lockstep_required: [wing_bias_left, wing_bias_right, rudder, flap_frequency],
          lockstep_timeout_s: 2.0, lockstep_on_timeout: hold, wait_for_subscribers: 1, wait_timeout_s: 20.0,
          wait_for: ['/flap/pose:3', '/flap/imu:1', '/flap/imu/filtered:0', '/flap/control/thrust:1',

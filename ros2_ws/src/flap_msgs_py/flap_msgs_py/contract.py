@@ -3,7 +3,14 @@
 Every node and tool imports names from here instead of spelling strings. Messages are standard
 ROS 2 Jazzy interfaces only, so ros2 bag, Foxglove and PlotJuggler read them with no custom type.
 
-QoS: pose and IMU are sensor data (best effort, keep last); commands and setpoints are reliable.
+QoS: pose and IMU are sensor data (best effort, keep last); commands and setpoints are reliable;
+/robot_description is latched (reliable, transient local, keep last 1: a late subscriber gets it).
+
+Transforms: tf2_msgs is not among the installed interfaces (ros-jazzy-common-interfaces has no
+tf2_msgs, and no tf2_msgs wheel is available to the project), so the frame tree goes out as
+geometry_msgs/TransformStamped, one message per frame and publication, on /flap/tf (not /tf, whose
+type by convention is tf2_msgs/TFMessage). Foxglove's 3D panel reads TransformStamped messages on
+any topic as transforms; RViz needs a relay to tf2_msgs/TFMessage on /tf where tf2_msgs exists.
 The QoS helpers import rclpy lazily so that this module stays importable without ROS.
 """
 from __future__ import annotations
@@ -32,7 +39,7 @@ class Topic:
 
     name: str
     type: str          # 'pkg/msg/Type'
-    qos: str           # 'sensor' | 'reliable' | 'clock'
+    qos: str           # 'sensor' | 'reliable' | 'latched' | 'clock'
     doc: str = ''
 
 
@@ -66,16 +73,28 @@ GROUND_TRUTH = Topic('/flap/ground_truth/odom', 'nav_msgs/msg/Odometry', 'reliab
                      'true state, for analysis only: no controller may subscribe')
 BRIDGE_STATUS = Topic('/flap/bridge/status', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable', 'bridge status')
 BRIDGE_ARM = Topic('/flap/bridge/arm', 'std_msgs/msg/Bool', 'reliable', 'arm (true) / disarm (false)')
+ROBOT_DESCRIPTION = Topic('/robot_description', 'std_msgs/msg/String', 'latched',
+                          'URDF of the robot (flap_sim.urdf), published once by sim_node')
+TF = Topic('/flap/tf', 'geometry_msgs/msg/TransformStamped', 'reliable',
+           'frame tree, one message per frame: world->base_link (sim_node: true pose; bridge: mocap) and '
+           'each URDF joint (sim_node, from the joint angles)')
 
 ALL_TOPICS = (CLOCK, POSE, IMU, IMU_FILTERED, JOINT_STATES, ODOM, ESO_DISTURBANCE, SETPOINT_POSITION,
               SETPOINT_ATTITUDE, TORQUE_COMMAND, THRUST_COMMAND, ACTUATOR_COMMAND, AERO_WRENCH,
               AERO_ELEMENTS, AERO_MARKERS, INDUCED_VELOCITY, SIM_STATUS, GROUND_TRUTH, BRIDGE_STATUS,
-              BRIDGE_ARM)
+              BRIDGE_ARM, ROBOT_DESCRIPTION, TF)
 # health of the control nodes (NaN / stale inputs)
 CONTROL_STATUS = Topic('/flap/control/status', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable',
                        'control nodes: held outputs on NaN or stale inputs')
 ALL_TOPICS = ALL_TOPICS + (CONTROL_STATUS,)
 TOPICS_BY_NAME = {t.name: t for t in ALL_TOPICS}
+
+# Written into bags by the recorder and the embedded runner, never published on the graph
+# (flap_msgs_py.command_merge says why).
+ACTUATOR_COMMAND_MERGED = Topic('/flap/actuators/command_merged', 'sensor_msgs/msg/JointState', 'reliable',
+                                'one JointState per control tick: ACTUATOR_JOINTS in that order, then any '
+                                'other joint; the per-node /flap/actuators/command merged by name')
+BAG_ONLY_TOPICS = (ACTUATOR_COMMAND_MERGED,)
 
 # Topics only the simulator produces; flap_control must never subscribe to them.
 SIM_ONLY_TOPICS = (GROUND_TRUTH.name, AERO_WRENCH.name, AERO_ELEMENTS.name, AERO_MARKERS.name,
@@ -97,10 +116,11 @@ def aero_wrench_topic(surface: str) -> str:
 # ---------------------------------------------------------------- QoS
 SENSOR_QOS_DEPTH = 10
 RELIABLE_QOS_DEPTH = 10
+LATCHED_QOS_DEPTH = 1
 
 
 def qos_profile(kind: str):
-    """rclpy QoSProfile for a contract QoS class ('sensor', 'reliable', 'clock')."""
+    """rclpy QoSProfile for a contract QoS class ('sensor', 'reliable', 'latched', 'clock')."""
     from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
     if kind == 'sensor':
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SENSOR_QOS_DEPTH,
@@ -108,12 +128,15 @@ def qos_profile(kind: str):
     if kind == 'reliable':
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RELIABLE_QOS_DEPTH,
                           reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+    if kind == 'latched':
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=LATCHED_QOS_DEPTH,
+                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     if kind == 'clock':
         # Same as rclpy's clock subscription default: reliable, keep last 1... but the time source
         # subscribes with depth 1 best effort in Jazzy; a reliable publisher serves both.
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                           reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-    raise ValueError(f'unknown QoS class {kind!r}: expected sensor, reliable or clock')
+    raise ValueError(f'unknown QoS class {kind!r}: expected sensor, reliable, latched or clock')
 
 
 def topic_qos(topic: Topic):

@@ -31,8 +31,11 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+from flap_msgs_py.cdr import encoders as cdr
+from flap_msgs_py.command_merge import CommandMerger
 from flap_msgs_py.config import ConfigError, Field, config_path, ros_parameters, validate
-from flap_msgs_py.contract import ALL_TOPICS
+from flap_msgs_py.contract import ACTUATOR_COMMAND, ACTUATOR_COMMAND_MERGED, ALL_TOPICS
+from flap_msgs_py.conversions import joint_state_to_dict, stamp_to_ns
 from flap_msgs_py.env import ensure_local_dds
 from flap_msgs_py.stop import quiet_on_stop
 
@@ -52,6 +55,8 @@ SCHEMA = {
     'drain_s': Field(float, unit='s', range=(0.0, 10.0)),
     'presubscribe_contract': Field(bool),
     'run_metadata': Field(str, default='', doc="what flew (YAML mapping, flap_msgs_py.run_metadata); '' = none"),
+    'merge_commands': Field(bool, default=True, doc='also write /flap/actuators/command_merged'),
+    'merge_max_open_ticks': Field(int, range=(1, 100000), default=50),
 }
 
 
@@ -128,8 +133,10 @@ def run(args: list[str] | None = None) -> int:
             self._subs: dict[str, object] = {}
             self._skipped: set[str] = set()
             self._reliable: dict[str, bool] = {}
+            self._latched: dict[str, bool] = {}
             self._types: dict[str, str] = {}
             self.drain_s = p['drain_s']
+            self.merger = CommandMerger(max_open=p['merge_max_open_ticks']) if p['merge_commands'] else None
             # Wall-clock timers: under use_sim_time a node timer would stand still until /clock runs.
             wall = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(p['discovery_period_s'], self.discover, clock=wall)
@@ -147,7 +154,8 @@ def run(args: list[str] | None = None) -> int:
             """Subscribe to the contract's topics before they are discovered (no first messages lost)."""
             for t in ALL_TOPICS:
                 if self._wanted(t.name) and t.name not in self._subs:
-                    self._subscribe(t.name, t.type, best_effort=t.qos == 'sensor', why='contract topic')
+                    self._subscribe(t.name, t.type, best_effort=t.qos == 'sensor', why='contract topic',
+                                    transient_local=t.qos == 'latched')
 
         def discover(self) -> None:
             for topic, types in self.get_topic_names_and_types():
@@ -157,20 +165,25 @@ def run(args: list[str] | None = None) -> int:
                 if not pubs:
                     continue  # known only from subscribers: wait for a publisher
                 best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in pubs)
+                latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in pubs)
                 if topic in self._subs:
                     if self._types[topic] not in types and topic not in self.writer.topic_counts():
                         self.get_logger().warning(f'{topic} carries {types}, not {self._types[topic]}: resubscribing')
                     elif self._reliable[topic] and best_effort:
                         # a best-effort publisher cannot serve a reliable subscription
                         self.get_logger().info(f'{topic}: a best-effort publisher appeared; resubscribing best effort')
+                    elif self._latched[topic] and not latched:
+                        # nor can a volatile publisher serve a transient-local one
+                        self.get_logger().info(f'{topic}: a volatile publisher appeared; resubscribing volatile')
                     else:
                         continue
                     self.destroy_subscription(self._subs.pop(topic))
                 if len(types) > 1:
                     self.get_logger().warning(f'{topic} carries several types {types}; recording {types[0]}')
-                self._subscribe(topic, types[0], best_effort)
+                self._subscribe(topic, types[0], best_effort, transient_local=latched)
 
-        def _subscribe(self, topic: str, type_name: str, best_effort: bool, why: str = '') -> None:
+        def _subscribe(self, topic: str, type_name: str, best_effort: bool, why: str = '',
+                       transient_local: bool = False) -> None:
             try:
                 cls = message_class(type_name)
                 message_definition(type_name)     # the schema must be buildable before the first message
@@ -180,8 +193,9 @@ def run(args: list[str] | None = None) -> int:
                 return
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self._depth,
                              reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.VOLATILE)
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if transient_local else DurabilityPolicy.VOLATILE)
             self._reliable[topic] = not best_effort
+            self._latched[topic] = transient_local
             self._types[topic] = type_name
             self._subs[topic] = self.create_subscription(cls, topic, self._callback(topic, type_name), qos, raw=True)
             self.get_logger().info(f'recording {topic} [{type_name}] ({"best effort" if best_effort else "reliable"})'
@@ -207,15 +221,35 @@ def run(args: list[str] | None = None) -> int:
         def _callback(self, topic: str, type_name: str):
             write = self.writer.write_serialized
             clock = self.get_clock()
+            merge = self.merger is not None and topic == ACTUATOR_COMMAND.name
             offered: list = []
 
             def on_message(data: bytes, info) -> None:
                 if not offered:   # the publishers' QoS, looked up once, for the channel metadata
                     offered.extend(i.qos_profile for i in self.get_publishers_info_by_topic(topic))
                 source = info.get('source_timestamp') if isinstance(info, dict) else None
-                write(topic, type_name, data, clock.now().nanoseconds, offered_qos=offered or None,
-                      publish_time_ns=source)
+                now = clock.now().nanoseconds
+                write(topic, type_name, data, now, offered_qos=offered or None, publish_time_ns=source)
+                if merge:
+                    self.merge_command(data, now)
             return on_message
+
+        def merge_command(self, data: bytes, t_ns: int) -> None:
+            """Feed one /flap/actuators/command message to the merger; write the ticks it closes."""
+            from rclpy.serialization import deserialize_message
+            from sensor_msgs.msg import JointState
+            msg = deserialize_message(data, JointState)
+            try:
+                values = joint_state_to_dict(msg)
+            except ValueError as exc:
+                self.get_logger().warning(f'{ACTUATOR_COMMAND.name}: not merged: {exc}')
+                return
+            self.write_merged(self.merger.add(stamp_to_ns(msg.header.stamp), values), t_ns)
+
+        def write_merged(self, ticks: list, t_ns: int) -> None:
+            for stamp, names, positions in ticks:
+                enc = cdr.joint_state(stamp, '', names, positions)
+                self.writer.write_serialized(ACTUATOR_COMMAND_MERGED.name, enc.type_name, enc.data, t_ns)
 
     node = None
     code = 0
@@ -236,6 +270,8 @@ def run(args: list[str] | None = None) -> int:
         code = 2
     finally:
         if node is not None:
+            if node.merger is not None:
+                node.write_merged(node.merger.flush(), node.get_clock().now().nanoseconds)
             node.writer.close()
             counts = node.writer.topic_counts()
             print(f'recorder_node: wrote {node.writer.message_count} messages on {len(counts)} topics to '

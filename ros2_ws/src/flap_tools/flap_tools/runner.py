@@ -10,8 +10,10 @@ Each step: Simulator.step(); the messages due (SimOutputs) are written to the ba
 with a controller (the scenario names controllers, or one is passed), IMU and pose samples go to
 controller.on_imu / on_pose, then controller.on_tick(t) runs; whatever they return is written to the
 bag, and /flap/actuators/command (JointState) is merged into the simulator's commands by name (unknown
-names and NaN are rejected with a warning, the last good value kept). Order per step is fixed, so a
-seed fixes the bag's contents.
+names and NaN are rejected with a warning, the last good value kept). The bag also gets
+/flap/actuators/command_merged, one JointState per tick with the joints in the contract's order
+(flap_msgs_py.command_merge; a DDS bag's recorder writes the same topic). Order per step is fixed, so
+a seed fixes the bag's contents.
 """
 from __future__ import annotations
 
@@ -23,10 +25,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from flap_msgs_py import contract
-from flap_msgs_py.conversions import joint_state_to_dict
-
 from flap_msgs_py.cdr.encoders import Serialized
 from flap_msgs_py.cdr.encoders import encode as cdr_encode
+from flap_msgs_py.cdr.encoders import joint_state as cdr_joint_state
+from flap_msgs_py.command_merge import CommandMerger
+from flap_msgs_py.conversions import joint_state_to_dict, stamp_to_ns
 from flap_sim.scenario import Scenario, load_scenario
 
 
@@ -137,6 +140,8 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
         from tqdm import tqdm
         bar = tqdm(total=sim.n_steps, unit='step', desc=sc.name, mininterval=0.5, leave=True)
     cmd_topic, imu_topic, pose_topic = contract.ACTUATOR_COMMAND.name, contract.IMU.name, contract.POSE.name
+    merged_topic = contract.ACTUATOR_COMMAND_MERGED.name
+    merger = CommandMerger()
     n_msgs = 0
     rejected_total = 0
     t0 = time.perf_counter()
@@ -153,6 +158,7 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
             due = outputs.due(True, objects)
             t = sim.time_ns
             produced = []
+            merged = []
             if objects:
                 for topic, msg in outputs.sensor_objects:
                     if topic == imu_topic:
@@ -163,12 +169,15 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
                 for topic, msg in produced:
                     if topic == cmd_topic:
                         try:
-                            rejected = sim.set_commands(joint_state_to_dict(msg))
+                            values = joint_state_to_dict(msg)
+                            merged += merger.add(stamp_to_ns(msg.header.stamp), values)
+                            rejected = sim.set_commands(values)
                         except ValueError as exc:
                             rejected = {'<message>': str(exc)}
                         for name, why in rejected.items():
                             rejected_total += 1
                             warn(f'flap run: command rejected at t = {sim.time_s:.3f} s: {why}')
+                merged += merger.flush()       # every node of the process answered this step: one per tick
             if writer is not None:
                 for topic, tt, msg in due:
                     _write(writer, topic, msg, tt)
@@ -178,7 +187,10 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
                         writer.write(topic, msg, t)
                     else:
                         writer.write_serialized(topic, enc.type_name, enc.data, t)
-            n_msgs += len(due) + len(produced)
+                for stamp, names, positions in merged:
+                    enc = cdr_joint_state(stamp, '', names, positions)
+                    writer.write_serialized(merged_topic, enc.type_name, enc.data, t)
+            n_msgs += len(due) + len(produced) + len(merged)
             if bar is not None and sim.step_count % 100 == 0:
                 bar.update(100)
     finally:

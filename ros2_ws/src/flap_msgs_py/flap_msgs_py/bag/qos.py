@@ -21,7 +21,7 @@ def _policy_name(value: Any) -> str:
 def qos_dict(profile: Any) -> dict:
     """One offered QoS profile as rosbag2 (metadata version 9) writes it.
 
-    profile: an rclpy QoSProfile, a contract QoS class name ('sensor', 'reliable', 'clock') or a dict
+    profile: an rclpy QoSProfile, a contract QoS class name ('sensor', 'reliable', 'latched', 'clock') or a dict
     already in that form. Zero ("default") durations are written as rmw's infinite duration.
     """
     if isinstance(profile, dict):
