@@ -18,6 +18,7 @@ sim:
     induced_velocity: 100 Hz
     ground_truth: 100 Hz
     status: 1 Hz
+    tf: 50 Hz                    # /flap/tf: world->base_link (true pose) and every URDF joint's frame
   # A run ends early (failure) when the state leaves these bounds or becomes non-finite.
   end:
     max_speed: 50 m/s

@@ -17,4 +17,4 @@ scenario:
   start: {position: [0.0, 0.0, 1.5], rpy: [0.0, 0.0, 0.0]}
   commands: {wing_bias_left: 0.0, wing_bias_right: 0.0, rudder: 0.0}
   publish: {clock: 200 Hz, aero_wrench: 0 Hz, aero_elements: 0 Hz, aero_markers: 0 Hz, induced_velocity: 0 Hz,
-            joint_states: 0 Hz}
+            joint_states: 0 Hz, tf: 0 Hz}   # tf: the bridge sends world->base_link from mocap, as in flight

@@ -24,7 +24,8 @@ def _ser(msg):
 
 @pytest.mark.parametrize('frame', ['world', 'imu_link', 'base_link', 'wing_LU', 'x', 'tail_horizontal'])
 def test_encoders_match_rclpy(frame):
-    from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+    from geometry_msgs.msg import TransformStamped, Vector3Stamped, WrenchStamped
+    from std_msgs.msg import String
     from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Imu
@@ -55,6 +56,12 @@ def test_encoders_match_rclpy(frame):
         od.pose.pose = pose.pose
         od.twist.twist.linear, od.twist.twist.angular = np_to_vector3(v), np_to_vector3(w)
         assert cdr.odometry(t, frame, 'base_link', p, qq, v, w).data == _ser(od)
+        tf = TransformStamped()
+        tf.header, tf.child_frame_id = od.header, f'{frame}_child'
+        tf.transform.translation = np_to_vector3(p)
+        tf.transform.rotation = pose.pose.orientation
+        assert cdr.transform_stamped(t, frame, f'{frame}_child', p, qq).data == _ser(tf)
+        assert cdr.string(f'<robot name="{frame}"/>').data == _ser(String(data=f'<robot name="{frame}"/>'))
 
 
 @pytest.mark.parametrize('names', [('a',), ('flap_LU_RD', 'pitch_LU', 'rudder_hinge', 'stroke'), ()])

@@ -8,6 +8,8 @@ In:  /flap/actuators/command (sensor_msgs/JointState, merged by joint name);
      arm / disarm: topic /flap/bridge/arm (std_msgs/Bool) or service /flap/bridge/arm (std_srvs/SetBool).
 Out: /flap/pose (PoseStamped, world), /flap/imu (sensor_msgs/Imu: orientation, body angular velocity
      from successive mocap rotations; linear_acceleration_covariance[0] = -1: not measured),
+     /flap/tf (geometry_msgs/TransformStamped world->base_link, the same mocap pose, for Foxglove's 3D
+     panel with the URDF of /robot_description),
      /flap/bridge/status (diagnostic_msgs/DiagnosticArray: state, measured mocap / command / TX rates,
      last error), and the RC frames on the serial port (TX thread at tx_rate_hz).
 Parameters (empty / 0 = take config/bridge.yaml's value): config, port, protocol, mocap_source,
@@ -72,7 +74,7 @@ def main(args: list[str] | None = None) -> int:
     ensure_local_dds()
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-    from geometry_msgs.msg import PoseStamped
+    from geometry_msgs.msg import PoseStamped, TransformStamped
     from rclpy.clock import Clock as RosClock, ClockType
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.node import Node
@@ -83,7 +85,7 @@ def main(args: list[str] | None = None) -> int:
 
     from flap_msgs_py.config import ConfigError
     from flap_msgs_py.contract import (ACTUATOR_COMMAND, BRIDGE_ARM, BRIDGE_STATUS, FRAME_BODY, FRAME_WORLD, IMU,
-                                       POSE, qos_profile, topic_qos)
+                                       POSE, TF, qos_profile, topic_qos)
     from flap_msgs_py.conversions import (joint_state_to_dict, make_pose_stamped, np_to_vector3, ns_to_stamp,
                                           pose_msg_to_np, rot_to_quaternion_msg, stamp_to_ns)
 
@@ -117,6 +119,7 @@ def main(args: list[str] | None = None) -> int:
     pose_pub = node.create_publisher(PoseStamped, POSE.name, topic_qos(POSE))
     imu_pub = node.create_publisher(Imu, IMU.name, topic_qos(IMU))
     status_pub = node.create_publisher(DiagnosticArray, BRIDGE_STATUS.name, topic_qos(BRIDGE_STATUS))
+    tf_pub = node.create_publisher(TransformStamped, TF.name, topic_qos(TF))
 
     def publish_sample(stamp_ns: int, sample) -> None:
         if sample.dropout:
@@ -125,7 +128,13 @@ def main(args: list[str] | None = None) -> int:
         if not sample.valid:
             return                                   # untracked: nothing to publish, safety already knows
         stamp_ns = max(0, stamp_ns)
-        pose_pub.publish(make_pose_stamped(stamp_ns, FRAME_WORLD, sample.position_m, sample.R))
+        pose = make_pose_stamped(stamp_ns, FRAME_WORLD, sample.position_m, sample.R)
+        pose_pub.publish(pose)
+        tf = TransformStamped(header=pose.header, child_frame_id=FRAME_BODY)
+        p = pose.pose.position
+        tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z = p.x, p.y, p.z
+        tf.transform.rotation = pose.pose.orientation
+        tf_pub.publish(tf)
         if sample.omega_body is None:
             return
         imu = Imu()

@@ -63,7 +63,7 @@ class CommandMerger:
 
     def flush(self) -> list:
         """Close every open tick (end of the recording), oldest first."""
-        return self._close(lambda s: True)
+        return self._close(lambda s: True) if self._open else []
 
     def _close(self, which) -> list:
         out = []

@@ -5,8 +5,11 @@ has passed (/flap/pose, /flap/imu), and at their configured rates (config/sim.ya
 /clock, /flap/joint_states, /flap/aero/wrench (total, body frame, about the root's com) plus one per
 surface (/flap/aero/wrench/<surface>, surface body frame, about the surface origin),
 /flap/aero/elements (PointCloud2, one point per strip), /flap/aero/markers (arrows),
-/flap/induced_velocity, /flap/ground_truth/odom and /flap/sim/status. Nothing is built on steps where
-nothing is due. Frames: world ENU, body FLU (contract FRAME_WORLD / FRAME_BODY).
+/flap/induced_velocity, /flap/ground_truth/odom, /flap/sim/status and /flap/tf (one TransformStamped
+per frame of flap_sim.urdf.FrameTree: world->base_link from the true pose, each joint's child frame
+from the joint angles), and once, at the first call, /robot_description (the URDF of flap_sim.urdf).
+Nothing is built on steps where nothing is due. Frames: world ENU, body FLU (contract FRAME_WORLD /
+FRAME_BODY).
 
 PointCloud2 fields (float32, world frame, per strip): x y z (leading-edge point, m), surface (index),
 alpha (rad), alpha_dot (rad/s), u_w x/y/z (m/s), lift_x/y/z, drag_x/y/z, rot_x/y/z, am_x/y/z (N),
@@ -50,6 +53,8 @@ class SimOutputs:
         self._surface_frames = [s.body for s in sim.robot.surfaces]
         self._wrench_buf = None
         self.sensor_objects: list = []
+        self._description_due = True
+        self._frames = None
 
     def strips_due_next(self) -> bool:
         """True when the coming step must produce per-strip aero outputs."""
@@ -104,6 +109,11 @@ class SimOutputs:
             out.append((contract.GROUND_TRUTH.name, t, self.ground_truth(raw)))
         if (P['status'] and k % P['status'] == 0) or sim.done:
             out.append((contract.SIM_STATUS.name, t, self.status()))
+        if P['tf'] and k % P['tf'] == 0:
+            out.extend((contract.TF.name, t, msg) for msg in self.transforms(t, raw))
+        if self._description_due:
+            self._description_due = False
+            out.append((contract.ROBOT_DESCRIPTION.name, t, self.robot_description(raw)))
         return out
 
     # ------------------------------------------------------------ builders
@@ -314,6 +324,35 @@ class SimOutputs:
         msg.twist.twist.linear = np_to_vector3(st.R.T @ st.velocity_m_s)
         msg.twist.twist.angular = np_to_vector3(st.omega_body_rad_s)
         return msg
+
+    def robot_description(self, raw: bool = False):
+        """std_msgs/String: the robot's URDF (flap_sim.urdf.robot_urdf of the simulator's model)."""
+        from .urdf import robot_urdf
+        text = robot_urdf(self.sim.robot, self.sim.model)
+        if raw:
+            return cdr.string(text)
+        from std_msgs.msg import String
+        return String(data=text)
+
+    def transforms(self, t_ns: int, raw: bool = False) -> list:
+        """geometry_msgs/TransformStamped per frame, stamped t_ns (the state after the step, as ground truth)."""
+        if self._frames is None:
+            from .urdf import FrameTree
+            self._frames = FrameTree(self.sim.model, self.sim.robot)
+        tfs = self._frames.transforms(self.sim.data.qpos)
+        if raw:
+            return [cdr.transform_stamped(t_ns, parent, child, p, q) for parent, child, p, q in tfs]
+        from geometry_msgs.msg import TransformStamped
+        out = []
+        for parent, child, p, q in tfs:
+            m = TransformStamped()
+            m.header.stamp = ns_to_stamp(t_ns)
+            m.header.frame_id, m.child_frame_id = parent, child
+            tr, r = m.transform.translation, m.transform.rotation
+            tr.x, tr.y, tr.z = (float(v) for v in p)
+            r.x, r.y, r.z, r.w = (float(v) for v in q)
+            out.append(m)
+        return out
 
     def status(self):
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue

@@ -22,7 +22,7 @@ from .wind import WIND_SCHEMA
 PACING_MODES = ('realtime', 'lockstep', 'free')
 PUBLISH_SCHEMA = {k: Field(float, unit='Hz', range=(0.0, 100000.0)) for k in (
     'clock', 'joint_states', 'aero_wrench', 'aero_elements', 'aero_markers', 'induced_velocity',
-    'ground_truth', 'status')}
+    'ground_truth', 'status', 'tf')}
 SIM_SCHEMA = {
     'sensors': {'mocap': MOCAP_SCHEMA, 'imu': IMU_SCHEMA},
     'publish': PUBLISH_SCHEMA,

@@ -21,6 +21,7 @@ SUBCOMMANDS = {
     'run': ('flap_tools.runner:main', 'embedded runner: a scenario without DDS, same MCAP layout'),
     'study': ('flap_sim.studies:main', 'aerodynamic studies (passive_rotation, induced_delay, trim, ...)'),
     'geometry': ('flap_sim.geometry:main', 'wing mesh -> strip table'),
+    'urdf': ('flap_sim.urdf:main', "a robot's URDF (robot_description) from its config"),
     'analyze': ('flap_tools.analysis.cli:main', 'MCAP log -> metrics, plots, report'),
     'replay': ('flap_tools.analysis.replay:main', 'feed a log through the controllers open-loop'),
     'render': ('flap_tools.render:main', 'offscreen rendering of a logged flight'),

@@ -7,7 +7,8 @@ header, strings as uint32 length incl. NUL + bytes + NUL) in a few. Each returns
 byte for byte against rclpy's serialize_message (cut to flap_msgs_py.cdr.size.cdr_size).
 
 Types: rosgraph_msgs/Clock, geometry_msgs/PoseStamped, sensor_msgs/Imu (zero covariances),
-geometry_msgs/WrenchStamped, geometry_msgs/Vector3Stamped, nav_msgs/Odometry (zero covariances).
+geometry_msgs/WrenchStamped, geometry_msgs/Vector3Stamped, nav_msgs/Odometry (zero covariances),
+geometry_msgs/TransformStamped, std_msgs/String, sensor_msgs/JointState, sensor_msgs/PointCloud2.
 """
 from __future__ import annotations
 
@@ -95,6 +96,21 @@ def odometry(t_ns: int, frame_id: str, child_frame_id: str, p, q_xyzw, v_body, w
                  float(q_xyzw[3])), _ZERO36,
         _D3.pack(float(v_body[0]), float(v_body[1]), float(v_body[2])),
         _D3.pack(float(w_body[0]), float(w_body[1]), float(w_body[2])), _ZERO36)))
+
+
+def transform_stamped(t_ns: int, frame_id: str, child_frame_id: str, p, q_xyzw) -> Serialized:
+    """geometry_msgs/TransformStamped: child_frame_id's frame in frame_id (translation p, rotation q)."""
+    t_ns = int(t_ns)
+    return Serialized('geometry_msgs/msg/TransformStamped', b''.join((
+        _ENCAP, _TIME.pack(t_ns // _NS, t_ns % _NS), _odom_tail(frame_id, child_frame_id),
+        _D7.pack(float(p[0]), float(p[1]), float(p[2]), float(q_xyzw[0]), float(q_xyzw[1]), float(q_xyzw[2]),
+                 float(q_xyzw[3])))))
+
+
+def string(text: str) -> Serialized:
+    """std_msgs/String."""
+    raw = text.encode() + b'\x00'
+    return Serialized('std_msgs/msg/String', _ENCAP + struct.pack('<I', len(raw)) + raw)
 
 
 @lru_cache(maxsize=16)

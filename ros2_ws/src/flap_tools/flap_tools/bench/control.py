@@ -42,7 +42,7 @@ TRAJECTORY_CONTROLLERS = ('u_t1', 'u_t2', 'u_t3')
 # Publication rates the benchmark turns off: it scores against the simulator's state directly, and
 # building messages nobody reads would be most of the cost.
 QUIET_PUBLISH = {k: 0.0 for k in ('clock', 'joint_states', 'aero_wrench', 'aero_elements', 'aero_markers',
-                                  'induced_velocity', 'ground_truth', 'status')}
+                                  'induced_velocity', 'ground_truth', 'status', 'tf')}
 
 
 @dataclass
