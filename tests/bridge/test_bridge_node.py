@@ -45,7 +45,10 @@ def test_bridge_node_end_to_end(tmp_path):
     from sensor_msgs.msg import Imu, JointState
     from std_srvs.srv import SetBool
 
-    from flap_msgs_py.contract import ACTUATOR_COMMAND, BRIDGE_ARM, BRIDGE_STATUS, IMU, POSE, qos_profile, topic_qos
+    from geometry_msgs.msg import TransformStamped
+
+    from flap_msgs_py.contract import (ACTUATOR_COMMAND, BRIDGE_ARM, BRIDGE_STATUS, FRAME_BODY, FRAME_WORLD, IMU, POSE,
+                                       TF, qos_profile, topic_qos)
     from flap_msgs_py.conversions import make_joint_state, make_pose_stamped, rot_from_euler_zyx
 
     link = str(tmp_path / 'ttyFLAP')
@@ -57,8 +60,9 @@ def test_bridge_node_end_to_end(tmp_path):
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     rclpy.init()
     node = rclpy.create_node('bridge_test')
-    got = {'pose': [], 'imu': [], 'status': []}
+    got = {'pose': [], 'imu': [], 'status': [], 'tf': []}
     node.create_subscription(PoseStamped, POSE.name, lambda m: got['pose'].append(m), topic_qos(POSE))
+    node.create_subscription(TransformStamped, TF.name, lambda m: got['tf'].append(m), topic_qos(TF))
     node.create_subscription(Imu, IMU.name, lambda m: got['imu'].append(m), topic_qos(IMU))
     node.create_subscription(DiagnosticArray, BRIDGE_STATUS.name, lambda m: got['status'].append(m),
                              topic_qos(BRIDGE_STATUS))
@@ -100,7 +104,13 @@ def test_bridge_node_end_to_end(tmp_path):
         spin_until(lambda: len(port.snapshot()) > 5, 20, 'frames on the pty')
         assert all(v == want_fs for _, v in port.snapshot())            # disarmed: failsafe only
         assert arm.wait_for_service(timeout_sec=10)
-        spin_until(lambda: len(got['pose']) > 5 and len(got['imu']) > 5, 10, '/flap/pose and /flap/imu')
+        spin_until(lambda: len(got['pose']) > 5 and len(got['imu']) > 5 and len(got['tf']) > 5, 10,
+                   '/flap/pose, /flap/imu and /flap/tf')
+        poses = {(p.header.stamp.sec, p.header.stamp.nanosec): p for p in got['pose']}
+        tf, pose = next((t, poses[k]) for t in reversed(got['tf'])
+                        if (k := (t.header.stamp.sec, t.header.stamp.nanosec)) in poses)
+        assert (tf.header.frame_id, tf.child_frame_id) == (FRAME_WORLD, FRAME_BODY)     # world->base_link = mocap
+        assert (tf.transform.translation.z, tf.transform.rotation) == (pose.pose.position.z, pose.pose.orientation)
         # Armed -> the commanded frame on the wire, on the first arming (no failsafe may latch after it)
         arm_until_ok(node, arm, spin_until)
         t_armed = time.monotonic()
