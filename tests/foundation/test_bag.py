@@ -275,6 +275,29 @@ def test_recover_bag_makes_a_killed_bag_complete_for_rosbags(tmp_path):
     assert got == [str(i) for i in range(readable)]
 
 
+def test_recovered_bag_keeps_its_run_metadata(tmp_path):
+    """What flew (the flap_run metadata record) survives recovery: in the MCAP, read back with the mcap
+    library's reader, and in metadata.yaml's custom_data."""
+    from mcap.reader import make_reader
+    from std_msgs.msg import String
+    from flap_msgs_py.run_metadata import RECORD_NAME, run_metadata
+    folder = tmp_path / 'killed'
+    w = BagWriter(folder, chunk_size_bytes=1024, run_metadata=run_metadata('test', task='hover', seed=7))
+    for i in range(500):
+        w.write('/c', String(data=str(i)), 1000 + i)
+    w.flush()
+    data = w.path.read_bytes()
+    w.close()
+    (folder / 'metadata.yaml').unlink()
+    w.path.write_bytes(data[:len(data) // 2])
+    recover_bag(folder)
+    with open(folder / 'killed.mcap', 'rb') as f:
+        records = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
+    assert RECORD_NAME in records and records[RECORD_NAME]['task'] == 'hover', records
+    info = yaml.safe_load((folder / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['custom_data']['task'] == 'hover' and info['custom_data']['recovered_from'] == 'killed.mcap.incomplete'
+
+
 def _killed_bag_and_chunks(folder, n=2000):
     """A bag as a killed writer leaves it (chunks, no summary) and its chunks' (offset, length, messages),
     the messages of each chunk counted through the complete file's summary."""

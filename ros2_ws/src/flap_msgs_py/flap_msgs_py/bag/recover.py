@@ -43,7 +43,9 @@ def recover_bag(path: str | os.PathLike) -> Recovery:
     original file is kept beside it as <name>.mcap.incomplete, so nothing is lost. A complete bag is
     left as it is. What was skipped is in the Recovery and in metadata.yaml's custom_data.
     """
-    from mcap.records import Channel, Message, Schema
+    from mcap.records import Channel, Message, Metadata, Schema
+
+    from ..run_metadata import RECORD_NAME
     reader = open_bag(path)
     if reader.complete and (reader.path.parent / METADATA_FILE).is_file():
         return Recovery(reader.path.parent, already_complete=True)
@@ -69,6 +71,8 @@ def recover_bag(path: str | os.PathLike) -> Recovery:
                                     _parse_qos(rec.metadata.get('offered_qos_profiles', '')))
             elif isinstance(rec, Schema):
                 types[rec.id] = rec.name
+            elif isinstance(rec, Metadata) and rec.name == RECORD_NAME:   # what flew: kept as it was
+                out.add_metadata(rec.name, dict(rec.metadata))
         out.custom_data['recovered_messages'] = str(out.message_count)
         out.custom_data['recovered_skipped'] = '; '.join(s.describe() for s in reader.skipped) or 'nothing'
         if reader.lost_messages:

@@ -19,7 +19,6 @@ from __future__ import annotations
 import mmap
 import os
 import struct
-import zlib
 from dataclasses import dataclass
 from io import BytesIO
 from typing import Iterator

@@ -62,9 +62,7 @@ class BagWriter:
         self._writer.start(profile=PROFILE, library=f'{LIBRARY}; mcap {_mcap_version()}')
         if run_metadata:
             from ..run_metadata import RECORD_NAME, encode
-            record = encode(run_metadata)
-            self._writer.add_metadata(RECORD_NAME, record)
-            self.custom_data.update(record)
+            self.add_metadata(RECORD_NAME, encode(run_metadata))
         self._file.flush()
         self._chunk_period_s = float('inf') if chunk_period_s is None else float(chunk_period_s)
         self._chunk_started = None        # monotonic time of the open chunk's first message
@@ -77,7 +75,13 @@ class BagWriter:
         self._serialize = None
         self._exact = None
 
+    def add_metadata(self, name: str, record: dict) -> None:
+        """An MCAP metadata record (str -> str), also copied into metadata.yaml's custom_data."""
+        self._writer.add_metadata(name, {str(k): str(v) for k, v in record.items()})
+        self.custom_data.update({str(k): str(v) for k, v in record.items()})
+
     # -- registration (once per topic)
+
     def _schema_id(self, type_name: str) -> int:
         sid = self._schemas.get(type_name)
         if sid is None:
