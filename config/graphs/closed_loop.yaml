@@ -5,6 +5,9 @@
 # blocks would win over the launcher's inline `/**` overrides.)
 #   flap launch closed_loop task:=v_circle attitude_controller:=tau3 trajectory_controller:=u_t1 \
 #       scenario:=v_circle pacing:=lockstep --record runs/closed_loop
+# layout:=composed runs the five control units in ONE process (flap_control control_node: one node, one
+# executor, the units wired in-process like the embedded runner's ControlStack, every topic still on
+# DDS); layout:=per_node (default) runs each control node as its own process.
 graph:
   name: closed_loop
   use_sim_time: true
@@ -16,10 +19,13 @@ graph:
     trajectory_controller: u_t1 # u_t1 | u_t2 | u_t3
     use_rate_filter: true
     robot: default
+    layout: per_node            # per_node | composed
 nodes:
-  - name: sim_node
+  - &sim_node
+    name: sim_node
     package: flap_sim
     executable: sim_node
+    when: {layout: per_node}
     end_of_run: true            # the run ends when the scenario's duration is over
     parameters:
       # lockstep: each tick waits for every actuator name (attitude node: biases + rudder; reference
@@ -32,7 +38,8 @@ nodes:
       # t = 0 (wait_for_recorder adds the recorder to every count). Then 1.5 s for the control nodes'
       # subscriptions to each other (0.5 s left the attitude node without the t = 0 rates in about
       # 1 run of 7 on a loaded 2-core machine: it answered t = 0 with neutral outputs).
-      - {scenario: $(arg scenario), pacing: $(arg pacing), control_period_s: 0.01,
+      - &sim_params
+        {scenario: $(arg scenario), pacing: $(arg pacing), control_period_s: 0.01,
          lockstep_required: [wing_bias_left, wing_bias_right, rudder, flap_frequency],
          lockstep_timeout_s: 2.0, lockstep_on_timeout: hold, wait_for_subscribers: 1, wait_timeout_s: 20.0,
          wait_for: ['/flap/pose:3', '/flap/imu:1', '/flap/imu/filtered:0', '/flap/control/thrust:1',
@@ -40,23 +47,45 @@ nodes:
                     '/flap/setpoint/attitude:1', '/flap/actuators/command:1', '/flap/control/torque:0',
                     '/flap/control/status:0'],
          wait_for_recorder: true, start_settle_s: 1.5}
+  # composed: the control process subscribes to the sensors once; its outputs have the recorder only
+  - <<: *sim_node
+    when: {layout: composed}
+    parameters:
+      - *sim_params
+      - {wait_for: ['/flap/pose:1', '/flap/imu:1', '/flap/imu/filtered:0', '/flap/control/thrust:0',
+                    '/flap/odom:0', '/flap/eso/disturbance:0', '/flap/setpoint/position:0',
+                    '/flap/setpoint/attitude:0', '/flap/actuators/command:1', '/flap/control/torque:0',
+                    '/flap/control/status:0']}
+  - name: control_node
+    package: flap_control
+    executable: control_node
+    when: {layout: composed}
+    parameters:
+      - {robot: $(arg robot), reference_node: {task: $(arg task)},
+         trajectory_node: {controller: $(arg trajectory_controller)},
+         attitude_node: {controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}}
   - name: filter_node
     package: flap_control
     executable: filter_node
+    when: {layout: per_node}
     parameters: []
   - name: eso_node
     package: flap_control
     executable: eso_node
+    when: {layout: per_node}
     parameters: [{robot: $(arg robot)}]
   - name: reference_node
     package: flap_control
     executable: reference_node
+    when: {layout: per_node}
     parameters: [{task: $(arg task), robot: $(arg robot)}]
   - name: trajectory_node
     package: flap_control
     executable: trajectory_node
+    when: {layout: per_node}
     parameters: [{task: $(arg task), controller: $(arg trajectory_controller), robot: $(arg robot)}]
   - name: attitude_node
     package: flap_control
     executable: attitude_node
+    when: {layout: per_node}
     parameters: [{controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}]

@@ -37,6 +37,7 @@ setup(
             'reference_node = flap_control.nodes.reference_node:main',
             'trajectory_node = flap_control.nodes.trajectory_node:main',
             'attitude_node = flap_control.nodes.attitude_node:main',
+            'control_node = flap_control.nodes.control_node:main',
         ],
     },
 )

@@ -138,6 +138,16 @@ class ControlStack:
         out += self._released(self.reference.observe_pose(rec))
         return out + self._deliver(C.POSE.name, rec)
 
+    def on_time(self, t_ns: int) -> list:
+        """A time mark without a sample (/clock under sim time) -> [(topic, msg)]: releases a tick
+        held past its due pose (ReferenceUnit.observe_time); call on_tick(t_ns) after it."""
+        return self._released(self.reference.observe_time(int(t_ns)))
+
+    def release(self, items: list) -> list:
+        """Records the reference produced outside the calls above (a held tick released on wall time,
+        units.ReferenceTrigger.on_wall) -> [(topic, msg)], published through the graph."""
+        return self._released(items)
+
     def deliver(self, topic: str, msg) -> list:
         """Any other input message (e.g. a logged /flap/setpoint/attitude in replay) -> [(topic, msg)]:
         decoded and handed to the units subscribed to topic."""

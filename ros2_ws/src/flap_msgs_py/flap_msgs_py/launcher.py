@@ -24,6 +24,7 @@ Graph YAML (see config/graphs/record_test.yaml):
         args: []                 # extra command-line arguments before --ros-args
         end_of_run: true         # the run ends (exit 0) when this node exits with 0
         stop_last: false         # stopped after the others (the recorder is)
+        when: {layout: composed} # started only when every named graph argument has this value
 
 Executables are looked up in every prefix of AMENT_PREFIX_PATH (colcon install folders), then in
 this interpreter's prefix (the venv, where `make venv` puts console scripts at lib/<pkg>/<exe>).
@@ -92,6 +93,7 @@ NODE_SCHEMA = {
     'args': Field(list, default=[]),
     'end_of_run': Field(bool, default=False),
     'stop_last': Field(bool, default=False),
+    'when': Field(dict, default={}),
 }
 
 _ARG_RE = re.compile(r'\$\(arg ([A-Za-z_][A-Za-z0-9_]*)\)')
@@ -179,6 +181,17 @@ def _like(default: Any, value: Any, source: str, name: str) -> Any:
     return value
 
 
+def _when_holds(when: dict, args: dict, source: str, key: str) -> bool:
+    """A node's `when: {arg: value}`: every named graph argument has that value."""
+    for name, value in when.items():
+        if name not in args:
+            raise GraphError(f'{source}: key {key + ".when"!r}: unknown graph argument {name!r}. '
+                             f'Fix: declare it under graph.args (known: {sorted(args) or "none"})')
+        if str(args[name]) != str(value):
+            return False
+    return True
+
+
 def parse_arg_overrides(items: list[str]) -> dict:
     """['name:=value', ...] -> {name: YAML-typed value}."""
     out = {}
@@ -241,6 +254,8 @@ def load_graph(graph: str | os.PathLike, args: dict | None = None) -> Graph:
         if not isinstance(raw, dict):
             raise GraphError(f'{source}: key {key!r}: expected a mapping with package and executable')
         spec = _validate(_substitute(raw, gargs, source, key), NODE_SCHEMA, source, key)
+        if not _when_holds(spec['when'], gargs, source, key):
+            continue
         name = spec['name'] or spec['executable']
         if not _NAME_RE.match(name):
             raise GraphError(f'{source}: key {key + ".name"!r}: {name!r} is not a valid ROS node name. '

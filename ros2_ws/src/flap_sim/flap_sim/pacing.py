@@ -2,7 +2,7 @@
 
 The node hands in its clock and a `spin(timeout_s)` callback (one round of its executor); these
 classes decide. Pacing modes (scenario.PACING_MODES): 'free' steps as fast as it can, 'realtime'
-sleeps so that sim time keeps up with wall time, 'lockstep' waits at every control tick until
+waits (spinning, so commands are applied as they come) while sim time is ahead of wall time, 'lockstep' waits at every control tick until
 commands stamped with the tick arrived (for every required name, or any when none is required)
 and applies each command at the step its stamp names, so runs are repeatable.
 """
@@ -86,6 +86,11 @@ class Pacer:
                 return False
             spin(self.SPIN_S)
         return True
+
+    def wait(self, sim_time_s: float, spin: Spin) -> None:
+        """Realtime: spin (commands are taken as they come) until wall time catches up with sim time."""
+        while (left := self.sleep_s(sim_time_s)) > 0.0:
+            spin(left)
 
     def sleep_s(self, sim_time_s: float) -> float:
         """Realtime: how long to sleep after a step so that wall time catches up with sim time (s)."""

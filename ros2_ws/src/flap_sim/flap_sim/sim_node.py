@@ -80,6 +80,8 @@ class _SimShell:
                            p['lockstep_timeout_s'])
         node.create_subscription(JointState, contract.ACTUATOR_COMMAND.name, self.on_command,
                                  contract.topic_qos(contract.ACTUATOR_COMMAND))
+        from flap_msgs_py.executor import make_executor
+        self.executor = make_executor(node)
 
     def apply(self, values: dict) -> None:
         for name, why in self.sim.set_commands(values).items():
@@ -95,8 +97,7 @@ class _SimShell:
             self.apply(values)
 
     def spin(self, timeout_s: float) -> None:
-        import rclpy
-        rclpy.spin_once(self.node, timeout_sec=timeout_s)
+        self.executor.spin_once(timeout_sec=timeout_s)
 
     def subscribers(self, topic: str) -> int:
         """A topic sim_node publishes: its publisher's matched subscriptions; else the graph's count."""
@@ -143,9 +144,7 @@ class _SimShell:
             self.outputs.prepare()
             sim.step()
             self.publish_due()
-            lag = pacer.sleep_s(sim.time_s)
-            if lag > 0.0:
-                time.sleep(lag)
+            pacer.wait(sim.time_s, self.spin)
         # (the state after the last step went out in the loop: publishing due() again at the same step
         # would repeat every periodic sample stamped with the end time)
         self.publisher(contract.SIM_STATUS.name).publish(self.outputs.status())

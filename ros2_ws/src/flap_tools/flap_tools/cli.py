@@ -34,7 +34,7 @@ BENCHES = {
     'aero': 'flap_tools.bench.sim:aero_main',
     'sim': 'flap_tools.bench.sim:sim_main',
     'control': 'flap_tools.bench.control:control_main',
-    'ros': 'flap_tools.bench.control:ros_main',
+    'ros': 'flap_tools.bench.ros:main',
     'sweep': 'flap_tools.bench.sweep:main',
     'bag': 'flap_tools.bench.bag:bag_main',
 }

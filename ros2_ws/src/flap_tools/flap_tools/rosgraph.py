@@ -1,6 +1,7 @@
 """Run the closed-loop ROS graph (config/graphs/closed_loop.yaml) through `flap launch` and time it.
 
-Used by `flap bench ros`, `make demo` and the ROS-vs-embedded test. Every node is its own process,
+Used by `flap bench ros`, `make demo` and the ROS-vs-embedded test. Every node is its own process
+(layout per_node) or the control nodes share one (layout composed),
 DDS on loopback (local_dds_env), the recorder writes the bag. The real-time factor is taken from the
 bag itself: simulated time between the first and the last /clock message over the wall time between
 their publication (the MCAP publish time is the publisher's wall-clock source timestamp), so the
@@ -30,10 +31,10 @@ def flap_executable() -> list[str]:
 
 def launch_command(scenario: str, out_dir: str | os.PathLike, task: str, attitude_controller: str = 'tau3',
                    trajectory_controller: str = 'u_t1', pacing: str = 'lockstep', use_rate_filter: bool = True,
-                   graph: str = GRAPH) -> list[str]:
-    """The `flap launch` command line of the closed loop."""
+                   graph: str = GRAPH, layout: str = 'per_node') -> list[str]:
+    """The `flap launch` command line of the closed loop (layout: per_node | composed)."""
     return flap_executable() + [
-        'launch', graph, f'scenario:={scenario}', f'pacing:={pacing}', f'task:={task}',
+        'launch', graph, f'scenario:={scenario}', f'pacing:={pacing}', f'task:={task}', f'layout:={layout}',
         f'attitude_controller:={attitude_controller}', f'trajectory_controller:={trajectory_controller}',
         f'use_rate_filter:={"true" if use_rate_filter else "false"}', '--record', str(out_dir)]
 
@@ -67,14 +68,15 @@ def write_scenario(scenario: dict, path: str | os.PathLike) -> Path:
 
 def run_graph(scenario, out_dir: str | os.PathLike, task: str = 'hover', attitude_controller: str = 'tau3',
               trajectory_controller: str = 'u_t1', pacing: str = 'lockstep', use_rate_filter: bool = True,
-              timeout_s: float = 300.0, quiet: bool = True) -> dict:
+              timeout_s: float = 300.0, quiet: bool = True, layout: str = 'per_node') -> dict:
     """Launch the graph until the sim node ends the run (or timeout_s, then SIGINT); returns
     {scenario, exit_code, bag, sim_time_s, wall_s, rtf, startup_s, total_wall_s, output}.
     scenario: a name/path for sim_node, or a mapping (written next to the bag folder first)."""
     out = Path(out_dir)
     if isinstance(scenario, dict):
         scenario = str(write_scenario(scenario, out.parent / f'{out.name}_scenario.yaml').resolve())
-    cmd = launch_command(scenario, out, task, attitude_controller, trajectory_controller, pacing, use_rate_filter)
+    cmd = launch_command(scenario, out, task, attitude_controller, trajectory_controller, pacing, use_rate_filter,
+                         layout=layout)
     env = local_dds_env()
     if not env.get('ROS_DOMAIN_ID'):
         # a graph of its own: another graph on this machine (same default domain 0) would cross-talk

@@ -16,6 +16,7 @@ from typing import Callable
 
 from flap_msgs_py import contract as C
 from flap_msgs_py.env import ensure_local_dds
+from flap_msgs_py.executor import spin
 
 from .. import messages as M
 from ..params import build_params, flatten, load_node_params, unflatten, validate_node_params
@@ -55,21 +56,14 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
     node = Node(node_name)
     code = 0
     try:
-        defaults = flatten(load_node_params(node_name))
-        from rcl_interfaces.msg import ParameterDescriptor
-        loose = ParameterDescriptor(dynamic_typing=True)    # types are checked by the schema below
-        for name, value in defaults.items():
-            node.declare_parameter(name, value, loose)
-        for name in extra:
-            node.declare_parameter(name, EXTRA[name], loose)
-        values = {n: node.get_parameter(n).value for n in defaults}
         try:
-            plain = {k: (list(v) if not isinstance(v, (str, bytes, int, float, bool)) and v is not None else v)
-                     for k, v in values.items()}
-            params = validate_node_params(node_name, unflatten(plain), f'{node_name} ROS parameters')
+            params = declare_node_params(node, node_name)
         except ConfigError as exc:
             node.get_logger().fatal(str(exc))
             return 2
+        from rcl_interfaces.msg import ParameterDescriptor
+        for name in extra:
+            node.declare_parameter(name, EXTRA[name], ParameterDescriptor(dynamic_typing=True))
         extras = {n: node.get_parameter(n).value for n in extra}
         try:
             unit = build(build_params(node_name, params), extras)
@@ -79,25 +73,12 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
         bad = sorted(set(unit.inputs()) & set(C.SIM_ONLY_TOPICS))
         if bad:
             raise RuntimeError(f'{node_name} would subscribe to sim-only topics {bad}')
-        pubs = {}
-        for topic in unit.outputs():
-            t = C.TOPICS_BY_NAME[topic]
-            pubs[topic] = node.create_publisher(_msg_class(t.type), topic, C.topic_qos(t))
+        publish_msg = make_publisher(node, unit.outputs())
         log = node.get_logger()
 
         def publish(items):
             for topic, rec in items:
-                msg = M.to_msg(rec)
-                if _has_nan(msg):
-                    log.error(f'dropped a non-finite message on {topic} (bug: units must guard)')
-                    continue
-                if topic == C.CONTROL_STATUS.name:
-                    st = msg.status[0]
-                    if st.level != b'\x00':
-                        log.warning(f'health: {st.message}')
-                    else:
-                        log.info(f'health: {st.message}')
-                pubs[topic].publish(msg)
+                publish_msg(topic, M.to_msg(rec))
 
         def receiver(topic, handler):
             decode = M.DECODERS[topic]
@@ -123,7 +104,7 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
             node.create_timer(period_of(unit), lambda: publish(on_wall(unit, _time.monotonic())),
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info(f'{node_name} up: in {sorted(handlers)} out {unit.outputs()}')
-        rclpy.spin(node)
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -131,6 +112,43 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
         if rclpy.ok():
             rclpy.try_shutdown()
     return code
+
+
+def declare_node_params(node, node_name: str, prefix: str = '') -> dict:
+    """Declare the control node's parameters of config/control.yaml (as `prefix + dotted name`, its
+    values the defaults) on an rclpy node; returns them validated (ConfigError names a bad one)."""
+    from rcl_interfaces.msg import ParameterDescriptor
+    defaults = flatten(load_node_params(node_name))
+    loose = ParameterDescriptor(dynamic_typing=True)    # types are checked by the schema below
+    for name, value in defaults.items():
+        node.declare_parameter(prefix + name, value, loose)
+    values = {n: node.get_parameter(prefix + n).value for n in defaults}
+    plain = {k: (list(v) if not isinstance(v, (str, bytes, int, float, bool)) and v is not None else v)
+             for k, v in values.items()}
+    return validate_node_params(node_name, unflatten(plain), f'{node.get_name()} ROS parameters')
+
+
+def make_publisher(node, topics) -> Callable:
+    """One publisher per contract topic (its QoS); returns publish(topic, msg), which drops a
+    non-finite message with an error and logs health changes of /flap/control/status."""
+    pubs = {}
+    for topic in topics:
+        t = C.TOPICS_BY_NAME[topic]
+        pubs[topic] = node.create_publisher(_msg_class(t.type), topic, C.topic_qos(t))
+    log = node.get_logger()
+
+    def publish(topic, msg):
+        if _has_nan(msg):
+            log.error(f'dropped a non-finite message on {topic} (bug: units must guard)')
+            return
+        if topic == C.CONTROL_STATUS.name:
+            st = msg.status[0]
+            if st.level != b'\x00':
+                log.warning(f'health: {st.message}')
+            else:
+                log.info(f'health: {st.message}')
+        pubs[topic].publish(msg)
+    return publish
 
 
 def _msg_class(type_name: str):

@@ -1,7 +1,6 @@
-"""`flap bench control` and `flap bench ros`: the controller comparison tables and the ROS graph's speed.
+"""`flap bench control`: the controller comparison tables (`flap bench ros`: flap_tools.bench.ros).
 
     flap bench control --out runs/bench_control [--jobs 2] [--no-plots] [--duration-scale 1.0]
-    flap bench ros [--duration 5] [--scenario v_circle]
 
 bench control runs, in the embedded runner (flap_tools.runner.run_scenario, no DDS, no bag), the 6
 attitude tasks x 3 attitude controllers (tau1, tau2, tau3) and the 4 position tasks x 3 trajectory
@@ -15,10 +14,6 @@ DIR/attitude_table.csv and DIR/trajectory_table.csv (task,controller,max,rms,fin
 (every run with its window, end reason, wall time and real-time factor), DIR/filter_comparison.csv,
 DIR/plots/<task>_<controller>.png (ZYX Euler + Psi, or path vs desired + |e_p|) and prints, last,
 `wall_s=<float>`.
-
-bench ros starts config/graphs/closed_loop.yaml with `flap launch` (sim_node in lockstep, every control
-node its own process, the recorder) for a scenario and prints the sim time over the wall time of the
-run as the last line `rtf_ros_lockstep=<float>`.
 """
 from __future__ import annotations
 
@@ -363,47 +358,3 @@ def _plot_star(args):
         plot_run(*args)
     except Exception as exc:  # noqa: BLE001 - a plot failure must not lose the tables
         print(f'plot {args[1]} failed: {exc}', file=sys.stderr)
-
-
-# ---------------------------------------------------------------- ROS graph in lockstep
-def ros_main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog='flap bench ros',
-                                 description='closed-loop ROS graph (every node a process) in lockstep: real-time factor')
-    ap.add_argument('--scenario', default='', help='config/scenarios/<name>.yaml or a path (default: the task '
-                                                   "flown like the benchmark's runs, --duration long)")
-    ap.add_argument('--duration', type=float, default=3.0, help='simulated s (without --scenario)')
-    ap.add_argument('--quiet', action='store_true', help="switch the simulator's analysis-only topics off "
-                                                         '(aero wrench/elements/markers, joint states, induced velocity)')
-    ap.add_argument('--task', default='hover')
-    ap.add_argument('--attitude-controller', default='tau3')
-    ap.add_argument('--trajectory-controller', default='u_t1')
-    ap.add_argument('--out', default='runs/bench_ros', help='bag folder of the run')
-    ap.add_argument('--timeout', type=float, default=300.0, help='s of wall time before the run is stopped')
-    args = ap.parse_args(argv)
-    from flap_tools.rosgraph import run_graph
-    from flap_control.tasks import load_tasks
-    scenario = args.scenario
-    if not scenario:
-        kind = load_tasks()[args.task]['kind']
-        spec = RunSpec(args.task, kind, args.attitude_controller, args.trajectory_controller if kind == 'position' else '',
-                       duration_s=args.duration)
-        scenario = spec.scenario()
-        scenario['name'] = f'bench_ros_{args.task}'
-        scenario['ground'] = {'enabled': False, 'end_on_contact': False}   # time the whole span
-        scenario['publish'] = dict(QUIET_PUBLISH, clock=1000.0, ground_truth=100.0) if args.quiet else {}
-    out = Path(args.out)
-    if out.exists():
-        import shutil
-        shutil.rmtree(out)
-    res = run_graph(scenario, out, task=args.task, attitude_controller=args.attitude_controller,
-                    trajectory_controller=args.trajectory_controller, pacing='lockstep', timeout_s=args.timeout)
-    held_lines = [ln for ln in res['output'].splitlines() if 'holding the last commands' in ln]
-    held = len(held_lines)
-    for ln in held_lines:
-        print(ln.strip())
-    print(f'flap bench ros: {res["scenario"]}: exit {res["exit_code"]}, sim {res["sim_time_s"]:.3f} s in '
-          f'{res["wall_s"]:.2f} s wall (from the first to the last /clock message; graph start-up '
-          f'{res["startup_s"]:.2f} s not counted); {held} lockstep tick(s) timed out; 6 processes + recorder on '
-          f'{os.cpu_count()} cores; bag {res["bag"]}')
-    print(f'rtf_ros_lockstep={res["rtf"]:.4f}')
-    return 0 if res['exit_code'] == 0 else 1
