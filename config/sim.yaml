@@ -10,7 +10,10 @@ sim:
           accel_noise: 0.05 m/s^2, accel_bias_sigma: 0.05 m/s^2, accel_bias_walk: 0.001, orientation_noise: 0.002 rad}
   # Publication rates of the simulator's own topics (sim time). 0 turns a topic off.
   publish:
-    clock: 1000 Hz
+    # /clock: the ROS nodes' time source (logs, timers under sim time); the control nodes tick on the
+    # sensor stamps and take /clock only as the tick's fallback trigger, so one per control tick is
+    # enough (each /clock message costs every sim-time node in the graph a callback).
+    clock: 100 Hz
     joint_states: 100 Hz
     aero_wrench: 100 Hz          # total + one per surface
     aero_elements: 10 Hz         # PointCloud2 of every strip

@@ -5,7 +5,9 @@ event handler of the node at each spin_once, in Python: on the 1 kHz sensor topi
 a control node's CPU. The EventsExecutor queues middleware events in C++ and runs callbacks as they
 come (a ping-pong round trip between two nodes of one process: ~90 us against ~2 ms). Its spin() does
 not run timers in the rclpy wheel used here, so nodes loop on spin_once(timeout), which does (it
-blocks until an event or the timeout: no busy loop).
+blocks until an event or the timeout: no busy loop). It cannot take raw (serialized) subscriptions
+(spin_once fails with 'SystemError: null argument'): the recorder, which subscribes raw and takes
+its messages in batches itself, keeps the SingleThreadedExecutor.
 """
 from __future__ import annotations
 

@@ -70,7 +70,8 @@ def run_graph(scenario, out_dir: str | os.PathLike, task: str = 'hover', attitud
               trajectory_controller: str = 'u_t1', pacing: str = 'lockstep', use_rate_filter: bool = True,
               timeout_s: float = 300.0, quiet: bool = True, layout: str = 'per_node') -> dict:
     """Launch the graph until the sim node ends the run (or timeout_s, then SIGINT); returns
-    {scenario, exit_code, bag, sim_time_s, wall_s, rtf, startup_s, total_wall_s, output}.
+    {scenario, exit_code, bag, sim_time_s, wall_s, rtf, startup_s, total_wall_s, cpu_s (CPU time of
+    the launcher and every node, start-up included), output}.
     scenario: a name/path for sim_node, or a mapping (written next to the bag folder first)."""
     out = Path(out_dir)
     if isinstance(scenario, dict):
@@ -82,6 +83,8 @@ def run_graph(scenario, out_dir: str | os.PathLike, task: str = 'hover', attitud
         # a graph of its own: another graph on this machine (same default domain 0) would cross-talk
         import random
         env['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 101))
+    import resource
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.monotonic()
     proc = subprocess.Popen(cmd, env=env, start_new_session=True, text=True,
                             stdout=subprocess.PIPE if quiet else None, stderr=subprocess.STDOUT if quiet else None)
@@ -95,6 +98,8 @@ def run_graph(scenario, out_dir: str | os.PathLike, task: str = 'hover', attitud
             os.killpg(proc.pid, signal.SIGKILL)
             output, _ = proc.communicate()
     total = time.monotonic() - t0
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)      # the launcher waits for its nodes: theirs too
+    cpu_s = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     sim_s, wall_s = (0.0, 0.0)
     try:
         sim_s, wall_s = clock_timing(out)
@@ -102,4 +107,4 @@ def run_graph(scenario, out_dir: str | os.PathLike, task: str = 'hover', attitud
         pass
     return {'scenario': scenario, 'domain_id': env['ROS_DOMAIN_ID'], 'exit_code': proc.returncode, 'bag': str(out), 'sim_time_s': sim_s,
             'wall_s': wall_s, 'rtf': sim_s / wall_s if wall_s > 0 else 0.0, 'startup_s': max(0.0, total - wall_s),
-            'total_wall_s': total, 'output': output or ''}
+            'total_wall_s': total, 'cpu_s': cpu_s, 'output': output or ''}

@@ -17,6 +17,9 @@ the control nodes in one process), with sim_node, the recorder and the simulator
   wall clock (each /flap/imu sample's publication minus its stamp, less the smallest such offset
   of the run, i.e. relative to the run's most punctual step).
 
+Each run also reports the CPU time of all its processes (start-up included): on a shared machine
+the wall-clock figures depend on the others' load, the CPU time much less.
+
 Prints a table, then key=value lines (per_node unprefixed, composed with `composed_`), the last one
 `rtf_ros_lockstep=<float>` (of the first layout). --duration-scale shortens every run (quick checks).
 """
@@ -99,7 +102,7 @@ def ros_realtime(sc: dict, out: Path, layout: str, window, timeout_s: float) -> 
     from flap_tools.analysis.metrics import analyze_bag
     from flap_tools.rosgraph import run_graph
     res = run_graph(sc, out, task=sc['task'], pacing='realtime', timeout_s=timeout_s, layout=layout)
-    row = {'exit_code': res['exit_code'], 'pos_rms_m': math.nan}
+    row = {'exit_code': res['exit_code'], 'pos_rms_m': math.nan, 'cpu_s': res['cpu_s'], 'sim_s': res['sim_time_s']}
     try:
         row['pos_rms_m'] = analyze_bag(out, window=window).get('pos_err_rms')
         row.update(bag_timing(out))
@@ -116,7 +119,7 @@ def ros_lockstep(duration_s: float, out: Path, layout: str, timeout_s: float) ->
     res = run_graph(sc, out, task='hover', pacing='lockstep', timeout_s=timeout_s, layout=layout)
     held = sum('holding the last commands' in ln for ln in res['output'].splitlines())
     return {'rtf': res['rtf'], 'held': held, 'exit_code': res['exit_code'], 'sim_s': res['sim_time_s'],
-            'wall_s': res['wall_s']}
+            'wall_s': res['wall_s'], 'cpu_s': res['cpu_s']}
 
 
 def _f(v, nd=4) -> str:
@@ -159,15 +162,17 @@ def main(argv: list[str] | None = None) -> int:
             print(f'{layout} realtime {task}: {r[task]}', flush=True)
         results[layout] = r
     print(f'\n{"layout":<10}{"run":<10}{"|e_p| RMS m":>12}{"embedded":>10}{"cmd Hz":>8}{"gap p99":>9}'
-          f'{"lat p99":>9}{"lag p99":>9}   (ms)')
+          f'{"lat p99":>9}{"lag p99":>9}{"CPU s":>8}  (ms; CPU s of all processes, start-up included)')
     for layout, r in results.items():
         for task, _d, _s in runs:
             x = r[task]
             print(f'{layout:<10}{task:<10}{_f(x["pos_rms_m"]):>12}{_f(emb[task]["pos_rms_m"]):>10}'
                   f'{_f(x.get("cmd_rate_hz"), 1):>8}{_f(x.get("cmd_gap_p99_ms"), 1):>9}'
-                  f'{_f(x.get("tick_latency_p99_ms"), 2):>9}{_f(x.get("sim_lag_p99_ms"), 2):>9}')
+                  f'{_f(x.get("tick_latency_p99_ms"), 2):>9}{_f(x.get("sim_lag_p99_ms"), 2):>9}'
+                  f'{_f(x.get("cpu_s"), 1):>8}')
         print(f'{layout:<10}{"lockstep":<10} x{r["lockstep"]["rtf"]:.3f} real time ({r["lockstep"]["sim_s"]:.2f} s '
-              f'simulated in {r["lockstep"]["wall_s"]:.2f} s, {r["lockstep"]["held"]} tick(s) held)')
+              f'simulated in {r["lockstep"]["wall_s"]:.2f} s, {r["lockstep"]["held"]} tick(s) held, '
+              f'{r["lockstep"]["cpu_s"]:.1f} CPU s)')
     load = os.getloadavg()
     print(f'load average at the end: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}')
     lines = []
