@@ -65,8 +65,10 @@ def _first_sample_s(bag, topics) -> float:
     return max(firsts) if firsts else math.inf
 
 
-@pytest.mark.parametrize('task,att,traj,dur', [('hover', 'tau3', 'u_t1', 1.0), ('v_circle', 'tau3', 'u_t1', 3.0)])
-def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur):
+@pytest.mark.parametrize('task,att,traj,dur,layout', [('hover', 'tau3', 'u_t1', 1.0, 'per_node'),
+                                                       ('v_circle', 'tau3', 'u_t1', 3.0, 'per_node'),
+                                                       ('v_circle', 'tau3', 'u_t1', 3.0, 'composed')])
+def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur, layout):
     """Same ground truth (every common sample within 1e-9) and the same metrics within 1 % over the
     span where the ROS bag holds every scored topic: the recorder's subscriptions to the control
     nodes' reliable topics can match late on a loaded machine (seen: the first 0.47 s of /flap/odom
@@ -75,7 +77,8 @@ def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur):
     tick saw the t = 0 samples depends on DDS discovery, so the embedded runner flies both starts
     (with and without that tick) and the graph must equal one of them. A graph run that did not
     connect (ticks held after t = 0) or equals neither (a sample lost or late under load: seen with
-    the machine's two cores busy) is started once more, with the first run's reason printed."""
+    the machine's two cores busy) is started once more, with the first run's reason printed. Both layouts
+    of the graph: every control node a process, and the five composed into one (control_node)."""
     from flap_tools.analysis.metrics import analyze_bag
     from flap_tools.bench.control import RunSpec
     from flap_tools.rosgraph import run_graph
@@ -104,7 +107,7 @@ def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur):
     for attempt in (1, 2):
         out = tmp_path / f'ros{attempt}'
         ros = run_graph(sc, out, task=task, attitude_controller=att, trajectory_controller=traj,
-                        pacing='lockstep', timeout_s=240)
+                        pacing='lockstep', timeout_s=240, layout=layout)
         assert ros['exit_code'] == 0, ros['output'][-3000:]
         held = [ln for ln in ros['output'].splitlines() if 'holding the last commands' in ln]
         missed_start = any('t = 0.000 s' in ln for ln in held)

@@ -176,3 +176,32 @@ def test_missing_executable_fails_before_anything_starts(tmp_path, capsys):
     err = capsys.readouterr()
     assert "executable 'nope' of package 'nopkg' not found" in err.err
     assert 'started' not in err.out
+
+
+def test_closed_loop_layouts_select_their_nodes_with_when():
+    """layout:=per_node starts each control node, layout:=composed the one control_node; the composed
+    sim_node waits for one sensor subscriber (the control process), not three."""
+    per_node = load_graph('closed_loop')
+    composed = load_graph('closed_loop', {'layout': 'composed'})
+    assert [n.name for n in per_node.nodes] == ['sim_node', 'filter_node', 'eso_node', 'reference_node',
+                                                'trajectory_node', 'attitude_node']
+    assert [n.name for n in composed.nodes] == ['sim_node', 'control_node']
+    for g in (per_node, composed):
+        assert all(n.executable in console_scripts(n.package) for n in g.nodes)
+    def waits(g):        # the last parameter mapping naming wait_for wins
+        return [p['wait_for'] for p in g.node('sim_node').parameters if isinstance(p, dict) and 'wait_for' in p][-1]
+    assert '/flap/pose:3' in waits(per_node) and '/flap/pose:1' in waits(composed)
+    ctl = composed.node('control_node').parameters[0]
+    assert ctl['attitude_node']['controller'] == 'tau3' and ctl['reference_node']['task'] == 'v_circle'
+
+
+def test_when_names_a_declared_argument(tmp_path):
+    p = write_graph(tmp_path, 'graph: {args: {mode: a}}\nnodes:\n'
+                              '  - {name: x, package: flap_msgs_py, executable: talker, when: {mode: a}}\n'
+                              '  - {name: y, package: flap_msgs_py, executable: talker, when: {mode: b}}\n')
+    assert [n.name for n in load_graph(p).nodes] == ['x']
+    assert [n.name for n in load_graph(p, {'mode': 'b'}).nodes] == ['y']
+    bad = write_graph(tmp_path, 'nodes:\n  - {name: x, package: flap_msgs_py, executable: talker, when: {nope: a}}\n',
+                      'bad.yaml')
+    with pytest.raises(GraphError, match="unknown graph argument 'nope'"):
+        load_graph(bad)

@@ -57,6 +57,29 @@ def test_free_and_realtime_apply_at_once_and_realtime_sleeps_the_lag():
     assert rt.sleep_s(0.1) == 0.0              # behind: no sleep
 
 
+def test_realtime_waits_by_spinning_until_wall_time_catches_up():
+    """The realtime wait spins (commands are handled while waiting) until sim time is due; behind
+    wall time it spins once without blocking; the step before it does not spin at all."""
+    clock = FakeClock()
+    rt = Pacer('realtime', 10, clock=clock)
+    rt.start()
+    spins = []
+
+    def spin(timeout_s):          # a spin that returns early when an event comes (one per 1 ms)
+        spins.append(timeout_s)
+        clock.t += min(timeout_s, 0.001)
+
+    assert rt.before_step(3, 3_000_000, spin) and spins == []
+    rt.wait(0.004, spin)
+    assert spins[0] == pytest.approx(0.004) and len(spins) == 4
+    assert clock.t - 100.0 == pytest.approx(0.004, abs=rt.MIN_WAIT_S)
+    spins.clear()
+    rt.wait(0.001, spin)                        # behind: one non-blocking spin
+    assert spins == [0.0]
+    Pacer('free', 10, clock=clock).wait(10.0, spin)
+    assert spins == [0.0]                       # free pacing never waits
+
+
 def test_parse_waits_names_a_bad_entry():
     ok = parse_waits('/status', 1, ['/flap/pose:2', ''], lambda t: t.startswith('/flap'))
     assert ok == [SubscriberWait('/status', 1, False), SubscriberWait('/flap/pose', 2, True)]

@@ -22,6 +22,7 @@ class Pacer:
     timeout_s: the longest wait for one tick (wall time); clock: wall clock (s)."""
 
     SPIN_S = 0.001                    # executor round while waiting for a tick (s)
+    MIN_WAIT_S = 0.0001               # realtime: a shorter wait is not spun (s)
 
     def __init__(self, mode: str, tick_steps: int, required=(), timeout_s: float = 5.0,
                  clock: Callable[[], float] = time.monotonic):
@@ -76,9 +77,10 @@ class Pacer:
 
     def before_step(self, step_count: int, t_ns: int, spin: Spin) -> bool:
         """Before each step: at a lockstep tick, spin until it is answered (False: timed out);
-        otherwise one non-blocking spin. True: step on."""
+        otherwise one non-blocking spin (realtime: none, wait() spins after the step). True: step on."""
         if not self.tick_due(step_count):
-            spin(0.0)
+            if self.mode != 'realtime':
+                spin(0.0)
             return True
         deadline = self._clock() + self.timeout_s
         while not self.tick_answered(t_ns):
@@ -88,9 +90,16 @@ class Pacer:
         return True
 
     def wait(self, sim_time_s: float, spin: Spin) -> None:
-        """Realtime: spin (commands are taken as they come) until wall time catches up with sim time."""
-        while (left := self.sleep_s(sim_time_s)) > 0.0:
+        """Realtime: spin (commands are taken as they come) until wall time catches up with sim time;
+        behind it, one non-blocking spin."""
+        if self.mode != 'realtime':
+            return
+        left = self.sleep_s(sim_time_s)
+        if left <= 0.0:
+            spin(0.0)
+        while left >= self.MIN_WAIT_S:
             spin(left)
+            left = self.sleep_s(sim_time_s)
 
     def sleep_s(self, sim_time_s: float) -> float:
         """Realtime: how long to sleep after a step so that wall time catches up with sim time (s)."""
