@@ -10,5 +10,9 @@ recorder:
     queue_depth: 1000           # messages kept per subscription between executor turns
     chunk_period_s: 0.5         # s (wall), longest a chunk stays open: bounds the loss on SIGKILL
     chunk_size_bytes: 1048576   # bytes (uncompressed), a chunk closes at this size
+    # s (wall) the recorder lets messages gather after taking them, before its next executor turn:
+    # one wait-set round per batch instead of one per message (at ~2000 messages/s of the closed
+    # loop, that round was most of its CPU); queue_depth must hold a batch of the fastest topic
+    batch_period_s: 0.01
     drain_s: 0.3                # s (wall) spent receiving in-flight messages after SIGINT/SIGTERM
     presubscribe_contract: true # subscribe to the contract's topics at start (their first messages are kept)

@@ -48,6 +48,7 @@ SCHEMA = {
     'queue_depth': Field(int, range=(1, 100000)),
     'chunk_period_s': Field(float, unit='s', range=(0.01, 60.0)),
     'chunk_size_bytes': Field(int, range=(1024, 1 << 30)),
+    'batch_period_s': Field(float, unit='s', range=(0.0, 1.0)),
     'drain_s': Field(float, unit='s', range=(0.0, 10.0)),
     'presubscribe_contract': Field(bool),
 }
@@ -110,6 +111,7 @@ def run(args: list[str] | None = None) -> int:
             self._reliable: dict[str, bool] = {}
             self._types: dict[str, str] = {}
             self.drain_s = p['drain_s']
+            self.batch_period_s = p['batch_period_s']
             # Wall-clock timers: under use_sim_time a node timer would stand still until /clock runs.
             wall = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(p['discovery_period_s'], self.discover, clock=wall)
@@ -207,6 +209,8 @@ def run(args: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=0.1)      # timers, and wakes up when a message waits
             while node.drain(DRAIN_BATCH) == DRAIN_BATCH and stop['signal'] is None:
                 executor.spin_once(timeout_sec=0.0)  # let the timers run between big batches
+            if node.batch_period_s > 0.0:
+                time.sleep(node.batch_period_s)      # let the next batch gather (config/recorder.yaml)
         deadline = time.monotonic() + node.drain_s
         while time.monotonic() < deadline and rclpy.ok():
             executor.spin_once(timeout_sec=0.02)

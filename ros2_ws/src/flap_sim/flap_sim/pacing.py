@@ -2,8 +2,8 @@
 
 The node hands in its clock and a `spin(timeout_s)` callback (one round of its executor); these
 classes decide. Pacing modes (scenario.PACING_MODES): 'free' steps as fast as it can, 'realtime'
-waits (spinning, so commands are applied as they come) while sim time is ahead of wall time, 'lockstep' waits at every control tick until
-commands stamped with the tick arrived (for every required name, or any when none is required)
+waits (spinning, so commands are applied as they come) while sim time is ahead of wall time,
+'lockstep' waits at every control tick until commands stamped with the tick arrived (for every required name, or any when none is required)
 and applies each command at the step its stamp names, so runs are repeatable.
 """
 from __future__ import annotations
