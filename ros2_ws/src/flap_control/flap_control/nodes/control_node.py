@@ -80,8 +80,15 @@ def main(argv=None) -> int:
         if node.get_parameter('use_sim_time').value:
             node.create_subscription(ClockMsg, C.CLOCK.name, on_clock, C.topic_qos(C.CLOCK))
         trigger = ReferenceTrigger(stack.reference, params['reference_node']['control_period_s'])
-        node.create_timer(trigger.wall_period_s(), lambda: publish(stack.release(trigger.on_wall(time.monotonic()))),
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+        def on_wall():
+            held = stack.reference.pending_ns
+            items = trigger.on_wall(time.monotonic())
+            if items:
+                log.warning(f'tick at t = {held * 1e-9:.3f} s released on wall time without its due pose')
+                publish(stack.release(items))
+
+        node.create_timer(trigger.wall_period_s(), on_wall, clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info(f'control_node up: {stack.describe()}; out {topics}')
         spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
