@@ -36,6 +36,7 @@ NODE_SCHEMA = {
     'end_of_run': Field(bool, default=False),
     'stop_last': Field(bool, default=False),
     'required': Field(bool, default=None),      # None: true for the recorder, false for any other node
+    'when': Field(dict, default={}),             # started only when every named graph argument has this value
 }
 
 _ARG_RE = re.compile(r'\$\(arg ([A-Za-z_][A-Za-z0-9_]*)\)')
@@ -129,6 +130,17 @@ def _like(default: Any, value: Any, source: str, name: str) -> Any:
     return value
 
 
+def _when_holds(when: dict, args: dict, source: str, key: str) -> bool:
+    """A node's `when: {arg: value}`: every named graph argument has that value."""
+    for name, value in when.items():
+        if name not in args:
+            raise GraphError(f'{source}: key {key + ".when"!r}: unknown graph argument {name!r}. '
+                             f'Fix: declare it under graph.args (known: {sorted(args) or "none"})')
+        if str(args[name]) != str(value):
+            return False
+    return True
+
+
 def parse_arg_overrides(items: list[str]) -> dict:
     """['name:=value', ...] -> {name: YAML-typed value}."""
     out = {}
@@ -188,6 +200,8 @@ def load_graph(graph: str | os.PathLike, args: dict | None = None) -> Graph:
         if not isinstance(raw, dict):
             raise GraphError(f'{source}: key {key!r}: expected a mapping with package and executable')
         spec = _validate(_substitute(raw, gargs, source, key), NODE_SCHEMA, source, key)
+        if not _when_holds(spec['when'], gargs, source, key):
+            continue
         name = spec['name'] or spec['executable']
         if not _NAME_RE.match(name):
             raise GraphError(f'{source}: key {key + ".name"!r}: {name!r} is not a valid ROS node name. '

@@ -28,6 +28,7 @@ Graph YAML (see config/graphs/record_test.yaml):
                                  # ends the graph (exit 1). Default: true for the recorder, false otherwise.
                                  # A required node is not restarted: a restarted recorder would begin a
                                  # second bag in the same folder; the run ends instead and says why.
+        when: {layout: composed} # started only when every named graph argument has this value
 
 Executables are looked up in every prefix of AMENT_PREFIX_PATH (colcon install folders), then in
 this interpreter's prefix (the venv, where `make venv` puts console scripts at lib/<pkg>/<exe>).

@@ -42,7 +42,7 @@ BENCHES = {
     'aero': ('flap_tools.bench.sim:aero_main', 'blade-element kernel speed (numba batch against numpy)'),
     'sim': ('flap_tools.bench.sim:sim_main', "embedded runner's real-time factor and per-step cost split"),
     'control': ('flap_tools.bench.control:control_main', 'controller comparison tables (tau1-3, u_t1-3) in closed loop'),
-    'ros': ('flap_tools.bench.control:ros_main', 'closed-loop ROS graph (every node a process): real-time factor'),
+    'ros': ('flap_tools.bench.ros:main', 'closed-loop ROS graph, per-node and composed: lockstep and realtime figures'),
     'sweep': ('flap_tools.bench.sweep:main', 'sweep throughput: local pool against a serial loop, Dask overhead'),
     'bag': ('flap_tools.bench.bag:bag_main', 'bag writer and reader speed against baselines'),
 }

@@ -13,12 +13,13 @@ and a bad value stops the node with a message naming the parameter and the fix.
 """
 from __future__ import annotations
 
+import math
 import sys
 from typing import Callable
 
 from flap_msgs_py.stop import quiet_on_stop
 
-__all__ = ['quiet_on_stop', 'run_unit_node']
+__all__ = ['declare_node_params', 'make_publisher', 'quiet_on_stop', 'run_unit_node']
 
 EXTRA = {'robot': 'xwing', 'task': 'hover'}   # node-level parameters outside control.yaml's schemas
 
@@ -36,6 +37,7 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
     """
     from flap_msgs_py import contract as C
     from flap_msgs_py.env import ensure_local_dds
+    from flap_msgs_py.executor import spin
 
     from .. import messages as M
     from ..limits import first_non_finite, load_input_limits
@@ -118,7 +120,7 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
             node.create_timer(period_of(unit), lambda: publish(on_wall(unit, _time.monotonic())),
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info(f'{node_name} up: in {sorted(handlers)} out {unit.outputs()}')
-        rclpy.spin(node)
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -126,6 +128,56 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
         if rclpy.ok():
             rclpy.try_shutdown()
     return code
+
+
+def declare_node_params(node, node_name: str, prefix: str = '') -> dict:
+    """Declare the control node's parameters of config/control.yaml (as `prefix + dotted name`, its
+    values the defaults) on an rclpy node; returns them validated (ConfigError names a bad one)."""
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    from ..params import flatten, load_node_params, unflatten, validate_node_params
+    defaults = flatten(load_node_params(node_name))
+    loose = ParameterDescriptor(dynamic_typing=True)    # types are checked by the schema below
+    for name, value in defaults.items():
+        node.declare_parameter(prefix + name, value, loose)
+    values = {n: node.get_parameter(prefix + n).value for n in defaults}
+    plain = {k: (list(v) if not isinstance(v, (str, bytes, int, float, bool)) and v is not None else v)
+             for k, v in values.items()}
+    return validate_node_params(node_name, unflatten(plain), f'{node.get_name()} ROS parameters')
+
+
+def make_publisher(node, topics) -> Callable:
+    """One publisher per contract topic (its QoS); returns publish(topic, msg), which drops a
+    non-finite message with an error and logs health changes of /flap/control/status."""
+    from flap_msgs_py import contract as C
+    pubs = {}
+    for topic in topics:
+        t = C.TOPICS_BY_NAME[topic]
+        pubs[topic] = node.create_publisher(_msg_class(t.type), topic, C.topic_qos(t))
+    log = node.get_logger()
+
+    def publish(topic, msg):
+        if _has_nan(msg):
+            log.error(f'dropped a non-finite message on {topic} (bug: units must guard)')
+            return
+        if topic == C.CONTROL_STATUS.name:
+            st = msg.status[0]
+            if st.level != b'\x00':
+                log.warning(f'health: {st.message}')
+            else:
+                log.info(f'health: {st.message}')
+        pubs[topic].publish(msg)
+    return publish
+
+
+def _has_nan(msg) -> bool:
+    pos = getattr(msg, 'position', None)
+    if pos is not None and not all(math.isfinite(v) for v in pos):
+        return True
+    vec = getattr(msg, 'vector', None)
+    if vec is not None and not (math.isfinite(vec.x) and math.isfinite(vec.y) and math.isfinite(vec.z)):
+        return True
+    return False
 
 
 def _msg_class(type_name: str):
