@@ -50,6 +50,9 @@ analysis:
     # reported as a count with the diagnostic levels seen.
     events: ['/flap/sim/status', '/flap/control/status', '/flap/bridge/status', '/flap/bridge/arm',
              '/flap/study/cases', '/rosout', '/parameter_events', '/diagnostics']
+    # Topics that carry several messages per sample time by design (one TransformStamped per frame):
+    # their rate counts stamps, and messages sharing a stamp are not duplicates.
+    several_per_stamp: ['/flap/tf']
   saturation:
     # A command counts as saturated within this fraction of its range from a limit.
     tolerance_fraction: 0.01

@@ -62,7 +62,10 @@ def test_embedded_bag_has_no_missing_messages_and_the_configured_rates(embedded_
     from flap_tools.analysis.metrics import analyze_bag
     m = analyze_bag(embedded_bag)
     _assert_truthful_rates(m)
-    assert m['rates'][C.CLOCK.name]['expected_rate_hz'] == pytest.approx(1000.0)
+    from flap_msgs_py.config import config_path, load_config
+    from flap_sim.scenario import SIM_SCHEMA
+    clock_hz = load_config(config_path('sim.yaml'), SIM_SCHEMA, section='sim')['publish']['clock']
+    assert m['rates'][C.CLOCK.name]['expected_rate_hz'] == pytest.approx(clock_hz)
     assert m['run']['runner'] == 'flap run' and m['run']['task'] == 'v_circle'
 
 
@@ -89,7 +92,7 @@ def test_messages_taken_out_are_reported_missing_exactly(embedded_bag, tmp_path)
 
     from flap_tools.analysis.metrics import analyze_bag
     reader = open_bag(embedded_bag)
-    drop = {C.POSE.name: {50, 51, 52, 120}, C.IMU.name: {700}, C.CLOCK.name: {1000, 1001}}
+    drop = {C.POSE.name: {50, 51, 52, 120}, C.IMU.name: {700}, C.CLOCK.name: {100, 101}}
     seen: dict = {}
     out = tmp_path / 'holes'
     with BagWriter(out, run_metadata=reader.run_metadata()) as w:

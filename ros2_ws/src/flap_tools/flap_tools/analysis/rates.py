@@ -187,7 +187,9 @@ def topic_rates(run, cfg: dict) -> dict:
             continue
         st = run.stamps_ns[topic] - run.t0_ns
         hz, source = expected_rate(topic, meta, cfg['expected'], cache)
-        r = periodic_stats(st, hz, cfg['missing_factor'], run.publishers.get(topic, 1))
+        several = any(fnmatch.fnmatchcase(topic, p) for p in cfg.get('several_per_stamp', ()))
+        per_stamp = int(np.max(np.unique(st, return_counts=True)[1])) if several and st.size else 1
+        r = periodic_stats(st, hz, cfg['missing_factor'], max(per_stamp, run.publishers.get(topic, 1)))
         r['expected_from'] = source
         out[topic] = r
     return out

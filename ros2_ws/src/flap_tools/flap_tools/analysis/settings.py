@@ -18,7 +18,8 @@ SCHEMA = {
     },
     'rates': {'missing_factor': Field(float, range=(1.0, None)),
               'expected': Field(dict, item=Field(str)),
-              'events': Field(list, item=Field(str))},
+              'events': Field(list, item=Field(str)),
+              'several_per_stamp': Field(list, item=Field(str), default=[])},
     'saturation': {'tolerance_fraction': Field(float, range=(0.0, 0.5))},
     'airborne': {
         'min_altitude_m': Field(float, unit='m'),
