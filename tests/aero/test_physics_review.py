@@ -8,7 +8,8 @@ Each test guards a bug found in review (see flap_sim/aero/blade_element.py's doc
 - the added-mass force kept only the normal part of the added momentum's derivative and rectified
   (a cycle mean of 29 % of the weight at 11 Hz); as -dP/dt of a periodic P its cycle mean is zero;
 - with the authors' strip velocity (wing_com_plus_offset) the hinge's pitch acceleration entered every
-  strip through the com offset and the coupled simulation blew up (5.47 N mean thrust at 14 Hz).
+  strip through the com offset and the coupled simulation blew up (5.47 N mean thrust at 14 Hz); left
+  out of the rate alone, the added-mass force rectified (its flow and its rate must leave out the same).
 """
 import math
 
@@ -66,6 +67,34 @@ def test_added_mass_has_zero_cycle_mean_for_periodic_motion():
     n = res.normal_axis[:, 0][:, None, :]
     normal_only = (np.einsum('bmk,bmk->bm', am, np.broadcast_to(n, am.shape))[..., None] * n).sum(axis=1)
     assert np.abs(normal_only.mean(axis=0)).max() > 1e-2 * peak    # the normal-only form rectifies
+
+
+@pytest.mark.parametrize('backend', ['numpy', 'numba'])
+def test_authors_convention_added_mass_has_zero_cycle_mean(backend):
+    """wing_com_plus_offset, the same stroke plus pitch, the com 0.02 m aft of the hinge and 0.04 m out
+    along the span: the added momentum leaves out the offset's rotation about the hinge in its flow
+    as well as in its rate, so the force is still the derivative of a periodic momentum (zero mean).
+    With the rotation left out of the rate only, the turning term rectified (the mean's size here)."""
+    system = AeroSystem([rectangle(0.03, 0.10, 10, root_m=0.01)], AeroParams(strip_velocity='wing_com_plus_offset'),
+                        backend=backend)
+    f, n_samp = 12.0, 400
+    g = system.geometry
+    e_surface = 0.04 * g.span_axis[0] + 0.02 * g.chord_axis[0]    # 0.04 m out, 0.02 m aft of the leading edge
+    kin = batch([flap_and_pitch(k / (n_samp * f), f, math.radians(120), math.radians(50), 0.4, 0.01)
+                 for k in range(n_samp)])
+    e = np.einsum('bsij,j->bsi', kin.R, e_surface)
+    kin = kin._replace(com=kin.origin + e, v_com=kin.v + np.cross(kin.omega, e))
+    res = system.evaluate(kin)
+    total = res.added_mass.sum(axis=1)
+    peak = np.abs(total).max()
+    assert peak > 1e-3
+    assert np.abs(total.mean(axis=0)).max() < 1e-6 * peak
+    # the turning term with the full normal flow (the hinge rotation of the offset kept in it, its
+    # rate without it) rectifies: m_a q1 omega_S (omega x n) summed over the strips has a mean
+    omega_s = np.einsum('bk,bk->b', kin.omega[:, 0], res.span_axis[:, 0])
+    m_a = (math.pi * AeroParams().rho_kg_m3 / 4 * g.chord ** 2 * g.width).sum()
+    turning = m_a * 0.02 * omega_s[:, None] * np.cross(kin.omega[:, 0], res.normal_axis[:, 0])
+    assert np.abs(turning.mean(axis=0)).max() > 1e-2 * peak
 
 
 def random_kinematics(rng, n):
@@ -131,16 +160,26 @@ def _passive_run(strip_velocity, freq_hz, settle_s, average_s):
 def test_authors_convention_does_not_blow_up_at_14_hz():
     """The X-wing, body fixed, zero bias, 14 Hz, wing_com_plus_offset: before the review the passive
     pitch ran through its stoppers and the simulation went non-finite at 0.33 s (or, with the old
-    rotational rate, 5.47 N mean thrust). Bounded now: thrust within 2 weights, the pitch within the
-    stoppers' reach, no term's peak above 3 N (the blow-up had 14 N of added mass)."""
+    rotational rate, 5.47 N mean thrust, 21 weights). Bounded now: thrust within 4 weights (this
+    convention's ~3x sum(c r^2) lifts 2.3 weights at 14 Hz), the pitch within the stoppers' reach, no
+    term's peak above 3 N (the blow-up had 14 N of added mass).
+
+    The added-mass force averages to zero over the whole cycles here too: |mean| below 2 % of its peak.
+    With the offset's hinge rotation left out of the momentum's rate but kept in its turning term it
+    averaged -0.245 N, 32 % of its 0.76 N peak; what remains (0.2 % here, 0.1 % with strip_point at
+    19 Hz) is the explicit time stepping's (accelerations one substep old) and the settling's."""
     from flap_sim.robot import robot_file
     from flap_sim.studies.harness import robot_facts
     r = _passive_run('wing_com_plus_offset', 14.0, 0.45, round(3 / 14.0, 3))
     weight = robot_facts(str(robot_file('xwing'))).weight_N
     assert np.all(np.isfinite(r.force_N))
-    assert 0.0 < r.force_N[:, 2].mean() < 2 * weight
+    assert 0.0 < r.force_N[:, 2].mean() < 4 * weight
     assert max(np.abs(p).max() for p in r.pitch_dev_rad.values()) < math.pi / 4 + 0.1
     assert max(np.abs(v).max() for v in r.components_N.values()) < 3.0
+    am = r.components_N['added_mass']
+    peak = np.abs(am).max()
+    print(f'added mass at 14 Hz: mean {am.mean(axis=0)} N, peak {peak:.3f} N')
+    assert np.abs(am.mean(axis=0)).max() < 0.02 * peak
 
 
 @pytest.mark.parametrize('strip_velocity', ['strip_point', 'wing_com_plus_offset'])

@@ -19,8 +19,11 @@ r_i = o + R p_i:
   back from the simulator's one-step-old accelerations: an explicit added-mass loop near its
   stability limit (gain 0.89; 3.3 with the old rotational-force rate), which the stopper impacts
   drove into a blow-up (5.47 N at 14 Hz). With the strip point convention omega_dot's span part never
-  enters (the strips lie on the hinge axis). Cost: in this reproduction convention the added-mass
-  force is not an exact momentum derivative and keeps a cycle mean (about -0.1 N at 11 Hz).
+  enters (the strips lie on the hinge axis). The added momentum leaves out the same rotation: its
+  normal flow is y + (omega_S n_S x e) . n (y as below), the flow whose exact rate the acceleration
+  above gives, so the added-mass force stays the derivative of a periodic momentum (zero cycle mean);
+  the part left out, a derivative itself, is the added pitch inertia. (With the rotation left out of
+  the rate only, the turning term m_a y omega x n rectified: -0.07 / -0.25 / -0.57 N at 10 / 14 / 19 Hz.)
 - Relative flow u_r = U_inf - v_i (free flow steady: du_r/dt = -a_i); spanwise part removed:
   u_w = u_r - n_S (n_S . u_r).
 - alpha = arccos(u_w . c_hat / |u_w|) in [0, pi], evaluated as atan2(|u_w x c_hat|, u_w . c_hat)
@@ -136,7 +139,10 @@ def reference_evaluate(geo, prm, kin, flow_surface, flow_strip, point):
     sin_a, cos_a = np.sin(alpha), np.cos(alpha)
     am_scale = np.pi * prm.rho * c ** 2 / 4.0 * dr
     am_moving = (_dot(u_w, du_w) / safe * sin_a + speed * alpha_dot_flow * cos_a) * sgn
-    am = am_scale[..., None] * (np.where(moving, am_moving, y_dot)[..., None] * n + y[..., None] * _cross(w, n))
+    # the normal flow of the added momentum: y without the offset's rotation about the hinge (zero
+    # for strip_point), the flow whose exact rate y_dot is (acc leaves out the same rotation)
+    y_am = y + _dot(_cross(n_s * omega_s[..., None], e), n)
+    am = am_scale[..., None] * (np.where(moving, am_moving, y_dot)[..., None] * n + y_am[..., None] * _cross(w, n))
 
     d_t = alpha / np.pi
     if prm.cop_mirror_angle:

@@ -89,7 +89,7 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
     @numba.njit(error_model='numpy', fastmath={'reassoc', 'contract'})
     def surface_strips(lo, hi, pbT, chord, width, fm, mirror_angle, o, loc, sc, co):
         (U0, U1, U2, w0, w1, w2, a1, a2, K10, K11, K12, K20, K21, K22, sx, sy, sz, cx, cy, cz,
-         nx, ny, nz, ox, oy, oz, rho, c_r, cop_r, cop_a, min2, l0, l1, l2, l3, d0, d1, d2, d3) = sc
+         nx, ny, nz, ox, oy, oz, rho, c_r, cop_r, cop_a, min2, l0, l1, l2, l3, d0, d1, d2, d3, yo) = sc
         tfc = 0.0; tfn = 0.0; tfs = 0.0; tlc = 0.0; tln = 0.0
         tm0 = 0.0; tm1 = 0.0; tm2 = 0.0
         for c0 in range(lo, hi, CHUNK):
@@ -169,8 +169,10 @@ def _make_surface_strips(has_strip_flow, per_strip, lee_form):
                 frn = rho * c * c * c_r * u * td * dr * fmv
                 am = 0.25 * _PI * rho * c * c * dr * yd
                 # the added momentum's direction turns with the plate: d n/dt = omega x n = w1 n_S - w0 c_hat
-                amc = -0.25 * _PI * rho * c * c * dr * y * w0
-                ams = 0.25 * _PI * rho * c * c * dr * y * w1
+                # (yo: the authors' convention's hinge-rotation part of y, left out of the momentum)
+                ya = y + yo
+                amc = -0.25 * _PI * rho * c * c * dr * ya * w0
+                ams = 0.25 * _PI * rho * c * c * dr * ya * w1
                 alpha = alpha if moving else 0.0
                 td = td if moving else 0.0
                 ad = sg * td
@@ -292,11 +294,17 @@ def blade_elements(pbT, chord, width, start, par, flags, kin, flow_m, out_strip,
                 q0 = ex * sx + ey * sy + ez * sz; q1 = ex * cx + ey * cy + ez * cz; q2 = ex * nx + ey * ny + ez * nz
                 a1 += K10 * q0 + K11 * q1 + (w1 * w2) * q2
                 a2 += K20 * q0 + (w2 * w1) * q1 + K22 * q2
+                # the normal flow the added momentum carries leaves out the same hinge rotation of the
+                # offset (w0 q1): its rate above is then that flow's exact derivative, so the added-mass
+                # force is the derivative of a periodic momentum (zero cycle mean)
+                yo = w0 * q1
+            else:
+                yo = 0.0
             lo = start[s]
             hi = start[s + 1]
             # (a tuple: CPython passes calls with more than 30 arguments as *args, which numba cannot inline)
             sc = (U0, U1, U2, w0, w1, w2, a1, a2, K10, K11, K12, K20, K21, K22, sx, sy, sz, cx, cy, cz,
-                  nx, ny, nz, ox, oy, oz, rho, c_r, cop_r, cop_a, min2, l0, l1, l2, l3, d0, d1, d2, d3)
+                  nx, ny, nz, ox, oy, oz, rho, c_r, cop_r, cop_a, min2, l0, l1, l2, l3, d0, d1, d2, d3, yo)
             # one specialised loop per case
             if lee_form:
                 if per_strip:
