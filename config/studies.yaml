@@ -9,21 +9,38 @@ studies:
   settle_min_s: 0.6                # s: and at least this long (the wake delay needs its history)
   average_cycles: 6                # 1: whole cycles averaged
   record_cycles: 2                 # 1: last cycles of each case written to the study's MCAP
+  # Wake delay (docs/model.md section 3): config/aero.yaml's 1 s history holds delays down to ~5.5 Hz
+  # (the X-wing's delay is 1.10 s at 5 Hz, the sweeps' lowest frequency), so each case keeps a longer
+  # one, and settling goes on (whole cycles) until the wake has reached the tails.
+  wake_history_s: 3.0              # s: each case's wake history (the longer of this and aero.yaml's)
+  wake_settle_cycles: 1            # 1: cycles the wake must have reached the tails before averaging
   # Frequency sweeps: the paper's band and the robot's own band (f_hover - 2 .. f_hover + 4 Hz).
   sweep_min_hz: 5.0                # Hz: paper's sweeps start at 5 Hz
   sweep_max_hz: 19.0               # Hz: paper's sweeps end at 19 Hz; extended to cover the robot's band
   passive_rotation:
-    # The paper's cases (k = 0.025 N m/rad): 10 Hz, 15 Hz, 15 Hz with 3 m/s wind along world z;
-    # the same are repeated at the robot's hover frequency when `at_hover` is true.
+    # The paper's cases (k = 0.025 N m/rad): 10 Hz, 15 Hz, 15 Hz with a 3 m/s side wind (world +Y,
+    # in the stroke plane: the stroke axis is world Z); the same are repeated at the robot's hover
+    # frequency when `at_hover` is true. paper_pitch_max / _min: the paper's pitch extremes, printed
+    # beside ours (pitch minus bias of the left upper wing, pitch_LU).
     spring_stiffness: 0.025        # N m/rad: the paper's k; the study checks the robot carries it
     cases:
-      - {freq_hz: 10.0, wind_z_mps: 0.0}
-      - {freq_hz: 15.0, wind_z_mps: 0.0}
-      - {freq_hz: 15.0, wind_z_mps: 3.0}
+      - {freq_hz: 10.0, wind_mps: [0.0, 0.0, 0.0]}
+      - {freq_hz: 15.0, wind_mps: [0.0, 0.0, 0.0]}
+      - {freq_hz: 15.0, wind_mps: [0.0, 3.0, 0.0], paper_pitch_max: 0.776 rad, paper_pitch_min: -0.492 rad}
     at_hover: true
     cycles_shown: 3                # 1: cycles plotted per case
+  wing_forces:
+    # The paper's per-wing force time series (translational, rotational, added mass) in the same
+    # cases as passive_rotation; paper_*: the paper's figures, printed beside ours.
+    cases:
+      - {freq_hz: 10.0, wind_mps: [0.0, 0.0, 0.0], paper_added_mass_peak: 0.08 N}
+      - {freq_hz: 15.0, wind_mps: [0.0, 0.0, 0.0]}
+      - {freq_hz: 15.0, wind_mps: [0.0, 3.0, 0.0]}
+    paper_stopper_fraction_min: 0.25   # 1: the paper's wings sit at the stopper > 25 % of the period
+    cycles_shown: 2                # 1: cycles in the CSV and the plot per case
   induced_delay:
     freq_step_hz: 1.0              # Hz
+    paper_delay_exponent: 2.0      # 1: the paper plots the delay against 1/f^2 (T_d ~ f^-2)
   averaged_wrench:
     freq_step_hz: 2.0              # Hz
     pitch_commands: ["-22.5 deg", 0.0, "22.5 deg"]   # rad: pi/8 steps (docs/model.md 4.7 cases a..i)

@@ -18,7 +18,8 @@ def test_config_loads_and_has_paper_cases():
     assert p['strip_velocity'] in P.STRIP_VELOCITY_CHOICES
     freqs = [c['freq_hz'] for c in p['passive_rotation']['cases']]
     assert freqs == [10.0, 15.0, 15.0]
-    assert p['passive_rotation']['cases'][2]['wind_z_mps'] == 3.0
+    side = p['passive_rotation']['cases'][2]['wind_mps']
+    assert side[2] == 0.0 and math.hypot(side[0], side[1]) > 0.0   # in the stroke plane (stroke axis: world Z)
     assert len(p['averaged_wrench']['pitch_commands']) * len(p['averaged_wrench']['yaw_commands']) == 9
     assert len(p['rudder_wrench']['roll_commands']) == 7
     assert p['rudder_wrench']['roll_commands'][0] == pytest.approx(-3 * math.pi / 8)

@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import induced_delay, passive_rotation, trim, wrench
+from . import induced_delay, passive_rotation, trim, wing_forces, wrench
 from .context import StudyContext
 from .core import CaseFailure, default_jobs, run_cases
 from .output import write_csv, write_study_bag
@@ -20,7 +20,7 @@ class StudyError(UserError, RuntimeError):
     """A study produced no result."""
 
 
-STUDIES = ('passive_rotation', 'induced_delay', 'averaged_wrench', 'rudder_wrench', 'free_flow', 'trim')
+STUDIES = ('passive_rotation', 'wing_forces', 'induced_delay', 'averaged_wrench', 'rudder_wrench', 'free_flow', 'trim')
 
 
 @dataclass
@@ -75,6 +75,8 @@ def run_study(ctx: StudyContext, write_config: bool = False, bag: bool = True) -
     summary: dict = {}
     if name == 'passive_rotation':
         specs = passive_rotation.build(ctx)
+    elif name == 'wing_forces':
+        specs = wing_forces.build(ctx)
     elif name == 'induced_delay':
         specs = induced_delay.build(ctx)
     elif name == 'averaged_wrench':
@@ -106,9 +108,22 @@ def run_study(ctx: StudyContext, write_config: bool = False, bag: bool = True) -
         for r in srows:
             by_case.setdefault(r['case'], {}).update({f"{r['wing']}_{k}": v for k, v in r.items()
                                                       if k not in ('case', 'wing')})
+    elif name == 'wing_forces':
+        cols, rows, srows = wing_forces.reduce(ctx, results)
+        write_csv(ctx.out_dir / f'{name}_summary.csv', wing_forces.SUMMARY_COLUMNS, srows)
+        wing_forces.plot(ctx, results, srows, png_path)
+        summary['wings'] = srows
+        by_case = {}
+        for r in srows:
+            by_case.setdefault(r['case'], {}).update({f"{r['wing']}_{k}": v for k, v in r.items()
+                                                      if k not in ('case', 'wing')})
     elif name == 'induced_delay':
         cols, rows = induced_delay.reduce(ctx, results)
-        induced_delay.plot(ctx, rows, png_path)
+        fit_rows, fit = induced_delay.inverse_square_table(rows)
+        write_csv(ctx.out_dir / f'{name}_summary.csv', induced_delay.SUMMARY_COLUMNS, fit_rows)
+        induced_delay.plot(ctx, rows, png_path, fit)
+        summary['fit'] = fit
+        summary['table'] = fit_rows
         by_case = {r.spec.label: row for r, row in zip(results, rows)}
     elif name == 'trim':
         cols, rows = trim.reduce(ctx, results)
@@ -177,8 +192,20 @@ def _main(args) -> int:
                     print(f"  stored in {out.summary['trim_file']}")
             else:
                 print('  thrust never crosses the weight on this grid: no hover frequency')
+        if name == 'wing_forces':
+            for r in out.summary['wings']:
+                paper = (f" (paper {r['paper_added_mass_peak_N']:g})" if r['paper_added_mass_peak_N'] is not None else '')
+                print(f"  {r['case']:>22} {r['wing']:>8}: peak |F| translational {r['translational_peak_N']:.4f}, "
+                      f"rotational {r['rotational_peak_N']:.4f}, added mass {r['added_mass_peak_N']:.4f} N{paper}; "
+                      f"at stopper {100 * r['stopper_fraction']:4.1f} % (paper > {100 * r['paper_stopper_fraction_min']:g} %)")
+        if name == 'induced_delay':
+            print(induced_delay.format_table(out.summary['table'], out.summary['fit'],
+                                             ctx.params['induced_delay']['paper_delay_exponent']))
         if name == 'passive_rotation':
             for r in out.summary['pitch']:
-                print(f"  {r['case']:>22} {r['wing']:>8}: pitch amplitude {r['pitch_amplitude_deg']:6.1f} deg, "
+                paper = (f" (paper {r['paper_pitch_max_rad']:+.3f} / {r['paper_pitch_min_rad']:+.3f})"
+                         if r['paper_pitch_max_rad'] is not None else '')
+                print(f"  {r['case']:>22} {r['wing']:>8}: pitch max/min {r['pitch_max_rad']:+.3f} / "
+                      f"{r['pitch_min_rad']:+.3f} rad{paper}, at stopper {100 * r['stopper_fraction']:4.1f} %, "
                       f"lag {r['pitch_lag_deg']:6.1f} deg ({1e3 * r['pitch_lag_s']:.2f} ms)")
     return 0

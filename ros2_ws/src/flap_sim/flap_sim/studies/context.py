@@ -54,7 +54,9 @@ class StudyContext:
         timing = case_timing(self.params, freq_hz, kw.pop('settle_cycles', None), kw.pop('average_cycles', None))
         return CaseSpec(study=self.name, index=index, label=label, robot=self.robot.config_path,
                         strip_velocity=self.strip_velocity, freq_hz=float(freq_hz),
-                        settle_s=timing.settle_s, average_s=timing.average_s, record_s=timing.record_s, **kw)
+                        settle_s=timing.settle_s, average_s=timing.average_s, record_s=timing.record_s,
+                        wake_history_s=self.params['wake_history_s'],
+                        wake_settle_cycles=self.params['wake_settle_cycles'], **kw)
 
 
 def bias_from_commands(pitch_cmd_rad: float, yaw_cmd_rad: float, limit_rad: float = math.pi / 4) -> tuple[float, float]:

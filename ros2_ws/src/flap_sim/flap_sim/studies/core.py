@@ -26,7 +26,10 @@ class CaseSpec:
     positive = dorsal). rudder_rad: rudder angle (rad; None = leave at its default). wind_world_mps:
     free flow in world frame (m/s; the body is held upright at the identity attitude, so world and
     body axes coincide). settle_s: discarded; average_s: whole cycles averaged; record_s: last part
-    kept for the MCAP. strip_velocity: 'strip_point' | 'wing_com_plus_offset'.
+    kept for the MCAP. strip_velocity: 'strip_point' | 'wing_com_plus_offset'. wake_history_s: the
+    wake-delay history of the case (s; the longer of this and config/aero.yaml's); wake_settle_cycles:
+    settling goes on, in whole cycles, until the wake has reached the tails this many cycles before
+    the averaging window (0: no such wait; never longer than wake_history_s).
     """
 
     study: str
@@ -44,6 +47,8 @@ class CaseSpec:
     wind_world_mps: tuple = (0.0, 0.0, 0.0)
     params: dict = field(default_factory=dict)  # extra case values echoed into the CSV row
     components: bool = False                    # also record the force split by blade-element term
+    wake_history_s: float = 0.0
+    wake_settle_cycles: int = 0
 
 
 @dataclass
@@ -57,6 +62,10 @@ class CaseResult:
     to the tails (nan where the robot has none). record: {name: (m,) or (m, k)} last record_s at
     the step rate for the MCAP (keys t_s, joints {name: (m,)}, force_N, torque_Nm, induced_mps).
     pitch_drive: {hinge joint: crank} that drives each pitching wing; tails: receiving surfaces.
+    at_stop: {hinge joint: (n,) bool} the hinge at or past a stopper (outside its joint range, where
+    MuJoCo's limit acts); stop_rad: {hinge joint: stopper half-range about the bias, rad}.
+    surface_components_N: {surface: {translational|rotational|added_mass: (n, 3)}} body frame (with
+    components). settle_s: the settling actually run (spec.settle_s or longer, see wake_settle_cycles).
     """
 
     spec: CaseSpec
@@ -75,6 +84,11 @@ class CaseResult:
     tails: tuple = ()                                # names of the induced-flow receivers
     pitch_sign: dict = field(default_factory=dict)  # {hinge joint: +-1}, see harness.pitch_signs
     components_N: dict = field(default_factory=dict)  # {translational|rotational|added_mass: (n, 3)} body
+    at_stop: dict = field(default_factory=dict)
+    stop_rad: dict = field(default_factory=dict)
+    surface_components_N: dict = field(default_factory=dict)
+    settle_s: float = 0.0
+    surface_hinge: dict = field(default_factory=dict)   # {surface: its body's passive hinge joint}
 
 
 def default_jobs() -> int:

@@ -143,7 +143,8 @@ def case_scenario(spec: CaseSpec, robot: RobotDescription) -> dict:
         cmds[JOINT_RUDDER] = float(spec.rudder_rad)
     return {
         'name': f'study_{spec.study}_{spec.label}', 'robot': str(robot.source),
-        'duration': spec.settle_s + spec.average_s + 2 * robot.timestep_s,
+        'duration': spec.settle_s + spec.average_s + 2 * robot.timestep_s
+        + (spec.wake_history_s if spec.wake_settle_cycles else 0.0),   # room to wait for the wake
         'fixed_body': True, 'sensor_noise': False, 'ground': {'enabled': False, 'end_on_contact': False},
         'wind': {'constant': [float(w) for w in spec.wind_world_mps]},
         'commands': cmds, 'strip_velocity': spec.strip_velocity,
@@ -151,13 +152,37 @@ def case_scenario(spec: CaseSpec, robot: RobotDescription) -> dict:
     }
 
 
+def _wait_for_wake(sim, spec: CaseSpec, robot: RobotDescription, n_done: int) -> float:
+    """Settle on in whole cycles until the wake delay T_d plus spec.wake_settle_cycles cycles has
+    passed (the tails then see a settled induced flow), at most spec.wake_history_s longer; returns
+    the settling time run (s)."""
+    settle_s = spec.settle_s
+    if not spec.wake_settle_cycles or spec.freq_hz <= 0 or not any(s.receives for s in robot.surfaces):
+        return settle_s
+    period = 1.0 / spec.freq_hz
+    while not sim.done:
+        need = sim.wake_delay_s + spec.wake_settle_cycles * period
+        if not math.isfinite(need) or need <= settle_s + 1e-9 or settle_s + period > spec.settle_s + spec.wake_history_s:
+            break
+        settle_s += math.ceil((need - settle_s) / period - 1e-9) * period
+        n = int(round(settle_s / sim.dt_s))
+        sim.run(n - n_done)
+        n_done = n
+    return settle_s
+
+
 def simulate_case(spec: CaseSpec) -> CaseResult:
     """Run one case in the simulator's fixed-body mode and record its averaging window."""
     from ..simulator import Simulator
 
+    from ..aero import load_aero_params
+
     t_wall = time.perf_counter()
     robot = _robot(spec.robot)
-    sim = Simulator(robot, case_scenario(spec, robot))
+    aero = load_aero_params()
+    if spec.wake_history_s > aero.history_capacity_s:
+        aero = aero.with_(history_capacity_s=spec.wake_history_s)
+    sim = Simulator(robot, case_scenario(spec, robot), aero_params=aero)
     sim.record_strips = bool(spec.components)   # per-strip force terms (slower) only when asked
     m, d = sim.model, sim.data
     dt = sim.dt_s
@@ -165,6 +190,7 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
     n_avg = int(round(spec.average_s / dt))
     n_rec = int(round(spec.record_s / dt))
     sim.run(n_settle)
+    settle_s = _wait_for_wake(sim, spec, robot, n_settle)
     if sim.done and not sim.success:
         raise CaseError(f'study case {spec.label}: simulation ended during settling: {sim.end_detail}')
 
@@ -182,6 +208,10 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
     induced = np.empty((n_avg, 3))
     delay = np.empty(n_avg)
     comp = {k: np.empty((n_avg, 3)) for k in COMPONENTS} if spec.components else {}
+    scomp = {k: np.empty((S, n_avg, 3)) for k in COMPONENTS} if spec.components else {}
+    strip_start = sim.aero_system.geometry.start[:-1]
+    at_stop = np.zeros((len(hinges), n_avg), dtype=bool)
+    jids = [m.joint(h.joint).id for h in robot.passive_hinges]
     jnames, _, _ = sim.joint_positions()
     jq = np.empty((len(jnames), n_avg))
     R = np.zeros(9)
@@ -196,6 +226,8 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
             stroke[i, k] = phis[c]
         for i, (j, qa) in enumerate(hinges):
             pitch[i, k] = d.qpos[qa] - m.qpos_spring[qa]
+            lo, hi = m.jnt_range[jids[i]]
+            at_stop[i, k] = not (lo < d.qpos[qa] < hi)
         mujoco.mju_quat2Mat(R, d.qpos[sim.root.qadr + 3:sim.root.qadr + 7])
         Rb = R.reshape(3, 3)
         com = d.subtree_com[root]
@@ -210,9 +242,11 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
         jq[:, k] = d.qpos[sim.root.joint_qadr]
         if comp and res.lift is not None:
             for name, terms in COMPONENTS.items():
-                comp[name][k] = Rb.T @ sum(getattr(res, a)[0].sum(axis=0) for a in terms)
+                per_surface = sum(np.add.reduceat(getattr(res, a)[0], strip_start, axis=0) for a in terms)
+                scomp[name][:, k, :] = per_surface @ Rb
+                comp[name][k] = per_surface.sum(axis=0) @ Rb
         elif comp:   # the simulator gave no per-strip terms this step: no split for this case
-            comp = {}
+            comp, scomp = {}, {}
     t_rel = t - t[0] + dt
     rec_sl = slice(n_avg - n_rec, n_avg)
     record = {'t_s': t[rec_sl].copy(), 'joints': {n: jq[i, rec_sl].copy() for i, n in enumerate(jnames)},
@@ -229,4 +263,16 @@ def simulate_case(spec: CaseSpec) -> CaseResult:
         induced_mps=induced, delay_s=delay, record=record,
         wall_s=time.perf_counter() - t_wall,
         pitch_drive=drive_of, components_N=comp, pitch_sign=signs, tails=tuple(robot.surfaces[i].name for i in tails),
+        at_stop={j: at_stop[i] for i, (j, _) in enumerate(hinges)},
+        stop_rad={h.joint: h.stop_rad for h in robot.passive_hinges},
+        surface_components_N={n: {c: v[i] for c, v in scomp.items()} for i, n in enumerate(sim.surface_names)}
+        if scomp else {},
+        settle_s=settle_s, surface_hinge=_surface_hinge(robot),
     )
+
+
+def _surface_hinge(robot: RobotDescription) -> dict:
+    """{surface: passive hinge joint of its body} for the surfaces on a pitching wing."""
+    hinges = {h.joint for h in robot.passive_hinges}
+    joint_of = {b['name']: (b.get('joint') or {}).get('name') for b in robot.raw['multibody']['bodies']}
+    return {s.name: joint_of.get(s.body) for s in robot.surfaces if joint_of.get(s.body) in hinges}

@@ -19,6 +19,7 @@ FREE_FLOW_DIRECTIONS = {'+X': (1.0, 0.0, 0.0), '-X': (-1.0, 0.0, 0.0), '+Y': (0.
 _FREQ = Field(float, unit='Hz', range=(0.5, 200.0))
 _STEP = Field(float, unit='Hz', range=(0.05, 50.0))
 _ANGLE = Field(float, unit='rad', range=(-math.pi, math.pi))
+_WIND = Field(list, item=Field(float, unit='m/s', range=(-50.0, 50.0)), length=3, doc='free flow in world (m/s)')
 
 SCHEMA = {
     'robot': Field(str, doc='robot name (config/robots/<name>.yaml) or a path'),
@@ -27,15 +28,29 @@ SCHEMA = {
     'settle_min_s': Field(float, unit='s', range=(0.0, 60.0), doc='settle at least this long'),
     'average_cycles': Field(int, unit='1', range=(1, 1000), doc='whole cycles averaged'),
     'record_cycles': Field(int, unit='1', range=(0, 1000), doc='last cycles of each case written to the MCAP'),
+    'wake_history_s': Field(float, unit='s', range=(0.0, 60.0),
+                            doc="each case's wake-delay history (longer of this and config/aero.yaml's)"),
+    'wake_settle_cycles': Field(int, unit='1', range=(0, 1000),
+                                doc='whole cycles the wake must have reached the tails before averaging'),
     'sweep_min_hz': _FREQ,
     'sweep_max_hz': _FREQ,
     'passive_rotation': {
         'spring_stiffness': Field(float, unit='N m/rad', range=(0.0, 10.0)),
-        'cases': Field(list, item={'freq_hz': _FREQ, 'wind_z_mps': Field(float, unit='m/s', range=(-50, 50))}),
+        'cases': Field(list, item={'freq_hz': _FREQ, 'wind_mps': _WIND,
+                                   'paper_pitch_max': Field(float, unit='rad', range=(-math.pi, math.pi), default=None),
+                                   'paper_pitch_min': Field(float, unit='rad', range=(-math.pi, math.pi), default=None)}),
         'at_hover': Field(bool, default=True),
         'cycles_shown': Field(int, unit='1', range=(1, 100)),
     },
-    'induced_delay': {'freq_step_hz': _STEP},
+    'wing_forces': {
+        'cases': Field(list, item={'freq_hz': _FREQ, 'wind_mps': _WIND,
+                                   'paper_added_mass_peak': Field(float, unit='N', range=(0.0, 100.0), default=None)}),
+        'paper_stopper_fraction_min': Field(float, unit='1', range=(0.0, 1.0)),
+        'cycles_shown': Field(int, unit='1', range=(1, 100)),
+    },
+    'induced_delay': {'freq_step_hz': _STEP,
+                      'paper_delay_exponent': Field(float, unit='1', range=(0.0, 10.0),
+                                                    doc="the paper's T_d ~ f^-n, printed beside ours")},
     'averaged_wrench': {
         'freq_step_hz': _STEP,
         'pitch_commands': Field(list, item=_ANGLE),
