@@ -8,4 +8,4 @@ trim:
   weight: 0.264723
   strip_velocity: strip_point
   found_by: flap study trim --robot xwing --strip-velocity strip_point
-  date_utc: 2026-12-13T16:32Z
+  date_utc: 2026-12-18T11:19Z

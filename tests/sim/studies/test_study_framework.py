@@ -124,3 +124,14 @@ def test_cli_bad_robot_names_the_fix(capsys):
     assert main(['trim', '--robot', 'no_such_robot', '--quiet']) == 2
     err = capsys.readouterr().err
     assert 'no_such_robot' in err and 'Fix' in err
+
+
+def test_delay_against_inverse_square_recovers_the_law():
+    from flap_sim.studies.induced_delay import inverse_square_table
+    f = np.array([5.0, 8.0, 12.0, 19.0])
+    rows = [{'freq_hz': fi, 'delay_s': 27.0 / fi ** 2} for fi in f] + [{'freq_hz': 30.0, 'delay_s': float('nan')}]
+    table, fit = inverse_square_table(rows)
+    assert fit['n'] == 4 and fit['k_s_hz2'] == pytest.approx(27.0) and fit['exponent'] == pytest.approx(2.0)
+    assert fit['r2'] == pytest.approx(1.0) and max(abs(r['residual_rel']) for r in table) < 1e-12
+    _, fit1 = inverse_square_table([{'freq_hz': fi, 'delay_s': 5.0 / fi} for fi in f])
+    assert fit1['exponent'] == pytest.approx(1.0) and fit1['r2'] < 0.99
