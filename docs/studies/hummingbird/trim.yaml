@@ -8,4 +8,4 @@ trim:
   weight: 0.11772
   strip_velocity: strip_point
   found_by: flap study trim --robot hummingbird --strip-velocity strip_point
-  date_utc: 2026-12-13T15:34Z
+  date_utc: 2026-12-18T11:42Z
