@@ -1,4 +1,10 @@
-"""The executor every flap node spins: rclpy's EventsExecutor (rclpy.experimental).
+"""The executor every flap node spins: rclpy's SingleThreadedExecutor, or its EventsExecutor
+(rclpy.experimental) when FLAP_EXECUTOR=events.
+
+Why the choice: the EventsExecutor is the faster of the two, but with it the hardware-in-the-loop
+graph (tests/bridge/test_hil.py) sends the simulator servo commands that match none of the last
+commands the controllers published (median mismatch 0.064 rad against < 0.01 with the
+SingleThreadedExecutor), so it is opt-in until that is understood.
 
 rclpy's SingleThreadedExecutor rebuilds its wait set from every subscription, timer, service and QoS
 event handler of the node at each spin_once, in Python: on the 1 kHz sensor topics that was most of
@@ -11,13 +17,31 @@ its messages in batches itself, keeps the SingleThreadedExecutor.
 """
 from __future__ import annotations
 
+import os
+
 SPIN_TIMEOUT_S = 0.1      # s, longest spin_once wait (shutdown is noticed within it)
+EXECUTOR_ENV = 'FLAP_EXECUTOR'
+EXECUTORS = ('single', 'events')
+
+
+def executor_kind() -> str:
+    """'single' (default) or 'events', from the FLAP_EXECUTOR environment variable."""
+    kind = os.environ.get(EXECUTOR_ENV, 'single') or 'single'
+    if kind not in EXECUTORS:
+        from .errors import UserError
+        raise UserError(f'environment variable {EXECUTOR_ENV}={kind!r}: not one of {EXECUTORS}. '
+                        f'Fix: unset it (single) or set it to events')
+    return kind
 
 
 def make_executor(*nodes):
-    """An EventsExecutor with the nodes added."""
-    from rclpy.experimental import EventsExecutor
-    executor = EventsExecutor()
+    """The chosen executor (executor_kind) with the nodes added."""
+    if executor_kind() == 'events':
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+    else:
+        from rclpy.executors import SingleThreadedExecutor
+        executor = SingleThreadedExecutor()
     for n in nodes:
         executor.add_node(n)
     return executor
