@@ -13,8 +13,8 @@ DURATION_S = 2.0
 
 
 def _scenario() -> dict:
-    from flap_tools.bench.control import RunSpec
-    sc = RunSpec('v_circle', 'position', 'tau3', 'u_t1', duration_s=DURATION_S).scenario()
+    from flap_tools.bench.control import BenchRun
+    sc = BenchRun('v_circle', 'position', 'tau3', 'u_t1', duration_s=DURATION_S).scenario()
     sc['name'] = 'truth_v_circle'
     sc['publish'] = {}                                      # the simulator's full topic set
     sc['ground'] = {'enabled': False, 'end_on_contact': False}

@@ -26,8 +26,8 @@ def _warm_jit_caches():
     """Compile (and cache on disk) the simulator's and controllers' numba kernels once in this process,
     so the graph's node processes load them instead of compiling while the real-time-paced run is
     already going: in a fresh clone the first compile took most of the 3 s window (6-15 armed frames)."""
-    from flap_tools.bench.control import RunSpec, run_one
-    run_one(RunSpec('hover', 'position', 'tau1', 'u_t2', duration_s=0.05))
+    from flap_tools.bench.control import BenchRun, run_one
+    run_one(BenchRun('hover', 'position', 'tau1', 'u_t2', duration_s=0.05))
 
 
 def _run_hil(tmp_path, repo_root, attempt: int):

@@ -87,9 +87,9 @@ def test_allocation_signs_in_simulation():
 def test_embedded_closed_loop_runs_every_controller_and_reports_loss():
     """The bench's run function flies each trajectory controller (tau3 inside) in the embedded runner
     and says whether the robot was kept: the run either lasts its duration or names its end."""
-    from flap_tools.bench.control import RunSpec, run_one
+    from flap_tools.bench.control import BenchRun, run_one
     for ctl in ('u_t1', 'u_t2', 'u_t3'):
-        o = run_one(RunSpec('hover', 'position', 'tau3', ctl, duration_s=1.0))
+        o = run_one(BenchRun('hover', 'position', 'tau3', ctl, duration_s=1.0))
         assert not o.error, o.error
         assert o.end_reason in ('duration', 'ground_contact', 'runaway', 'nan_state'), o.end_reason
         assert o.finished == (o.end_reason == 'duration')
@@ -104,8 +104,8 @@ def test_embedded_closed_loop_hovers_at_start_point(attitude, trajectory, rms_bo
     0.3 m after settling (t > 4 s), with the default gains (set 'xwing_sim'). Measured, seeds 1-3: the
     proposed tau3 + u_t1 |e_p| RMS 0.0087-0.0096 m, max 0.019-0.021 m; tau1 + u_t2 (no disturbance
     feed-forward, so it sags under the thrust-to-frequency model error) RMS 0.248 m, max 0.26 m."""
-    from flap_tools.bench.control import RunSpec, run_one
-    o = run_one(RunSpec('hover', 'position', attitude, trajectory, duration_s=10.0))
+    from flap_tools.bench.control import BenchRun, run_one
+    o = run_one(BenchRun('hover', 'position', attitude, trajectory, duration_s=10.0))
     assert o.finished, o.end_detail
     t, err = o.series['t_s'], o.series['err']
     settled = err[t > 4.0]
@@ -117,13 +117,13 @@ def test_paper_allocation_runs_a_bias_limit_cycle_the_default_does_not():
     """Why the default gain set scales the allocation (config/control.yaml attitude_node): with the
     paper's allocation gains the wing biases swing bang-bang at 5-7 Hz while tau1 + u_t2 hovers
     (measured bias std 0.57 rad over t > 1 s), with 'xwing_sim' they stay nearly still (0.03-0.07)."""
-    from flap_tools.bench.control import RunSpec, TickRecorder
+    from flap_tools.bench.control import BenchRun, TickRecorder
     from flap_control.stack import ControlStack
     from flap_tools.runner import run_scenario
     from flap_sim.simulator import Simulator
     std = {}
     for name in ('paper', 'xwing_sim'):
-        spec = RunSpec('hover', 'position', 'tau1', 'u_t2', duration_s=3.0)
+        spec = BenchRun('hover', 'position', 'tau1', 'u_t2', duration_s=3.0)
         sim = Simulator(scenario=spec.scenario())
         stack = ControlStack.from_config(task='hover', attitude_controller='tau1', trajectory_controller='u_t2',
                                          robot=sim.robot.source, overrides={'attitude_node': {'gain_set': name}})

@@ -77,9 +77,9 @@ def test_ros_lockstep_matches_embedded(tmp_path, task, att, traj, dur, layout):
     the machine's two cores busy) is started once more, with the first run's reason printed. Both layouts
     of the graph: every control node a process, and the five composed into one (control_node)."""
     from flap_tools.analysis.metrics import analyze_bag
-    from flap_tools.bench.control import RunSpec
+    from flap_tools.bench.control import BenchRun
     from flap_tools.rosgraph import run_graph
-    spec = RunSpec(task, 'position', att, traj, duration_s=dur)
+    spec = BenchRun(task, 'position', att, traj, duration_s=dur)
     sc = spec.scenario()
     sc['publish'] = {'ground_truth': 100.0, 'clock': 1000.0, 'status': 1.0}   # what the metrics need
     sc['ground'] = {'enabled': False, 'end_on_contact': False}                 # score the whole span

@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--timeout', type=float, default=1800.0, help='s of wall time before the run is stopped')
     args = ap.parse_args(argv)
 
-    from flap_tools.bench.control import RunSpec
+    from flap_tools.bench.control import BenchRun
     from flap_tools.rosgraph import run_graph
     from flap_control.tasks import load_tasks
 
@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     kind = tasks[args.task]['kind']
     out = Path(args.out or f'runs/demo_{datetime.now(timezone.utc).strftime("%Y_%m_%d-%H_%M_%S")}').resolve()
-    spec = RunSpec(args.task, kind, args.attitude_controller,
+    spec = BenchRun(args.task, kind, args.attitude_controller,
                    args.trajectory_controller if kind == 'position' else '', duration_s=args.duration)
     scenario = spec.scenario()
     scenario['name'] = f'demo_{args.task}'

@@ -41,7 +41,7 @@ QUIET_PUBLISH = {k: 0.0 for k in ('clock', 'joint_states', 'aero_wrench', 'aero_
 
 
 @dataclass
-class RunSpec:
+class BenchRun:
     """One benchmark run: a task, its controllers, the rate filter switch and the scenario keys."""
 
     task: str
@@ -71,7 +71,7 @@ class RunSpec:
 
 @dataclass
 class RunOutcome:
-    spec: RunSpec
+    spec: BenchRun
     end_reason: str = ''
     end_detail: str = ''
     finished: bool = False
@@ -139,7 +139,7 @@ class TickRecorder:
                 'tau': np.array(tau, dtype=float), 'cmd': np.array(cmd, dtype=float)}
 
 
-def run_one(spec: RunSpec) -> RunOutcome:
+def run_one(spec: BenchRun) -> RunOutcome:
     """Run one spec in this process (worker entry point)."""
     from flap_tools.runner import run_scenario
     from flap_sim.simulator import Simulator
@@ -228,19 +228,19 @@ def plot_run(o: RunOutcome, path: Path) -> None:
     plt.close(fig)
 
 
-def bench_specs(duration_scale: float = 1.0) -> list[RunSpec]:
+def bench_specs(duration_scale: float = 1.0) -> list[BenchRun]:
     """Every run of `flap bench control` (durations from config/tasks.yaml, times duration_scale)."""
     from flap_control.tasks import ATTITUDE_TASKS, POSITION_TASKS, load_tasks
     tasks = load_tasks()
     specs = []
     for task in ATTITUDE_TASKS:
         for ctl in ATTITUDE_CONTROLLERS:
-            specs.append(RunSpec(task, 'attitude', ctl, duration_s=tasks[task]['duration_s'] * duration_scale))
+            specs.append(BenchRun(task, 'attitude', ctl, duration_s=tasks[task]['duration_s'] * duration_scale))
     for task in POSITION_TASKS:
         for ctl in TRAJECTORY_CONTROLLERS:
-            specs.append(RunSpec(task, 'position', 'tau3', ctl, duration_s=tasks[task]['duration_s'] * duration_scale))
+            specs.append(BenchRun(task, 'position', 'tau3', ctl, duration_s=tasks[task]['duration_s'] * duration_scale))
     # task (a) with tau3 without the rate filter (with it: the table's a/tau3 run, same seed)
-    specs.append(RunSpec('a', 'attitude', 'tau3', use_rate_filter=False, group='filter',
+    specs.append(BenchRun('a', 'attitude', 'tau3', use_rate_filter=False, group='filter',
                          duration_s=tasks['a']['duration_s'] * duration_scale))
     return specs
 

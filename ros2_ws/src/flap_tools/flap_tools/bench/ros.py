@@ -41,8 +41,8 @@ REALTIME_RUNS = (('hover', 20.0, 1), ('v_circle', 30.0, 2))     # task, simulate
 
 
 def _scenario(task: str, duration_s: float, seed: int, name: str) -> dict:
-    from .control import RunSpec
-    sc = RunSpec(task, 'position', 'tau3', 'u_t1', duration_s=duration_s, seed=seed).scenario()
+    from .control import BenchRun
+    sc = BenchRun(task, 'position', 'tau3', 'u_t1', duration_s=duration_s, seed=seed).scenario()
     sc['name'] = name
     sc['ground'] = {'enabled': False, 'end_on_contact': False}    # score the whole span
     sc['publish'] = {}                                              # the simulator's own rates
