@@ -41,7 +41,7 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
 
     from .. import messages as M
     from ..limits import first_non_finite, load_input_limits
-    from ..params import build_params, flatten, load_node_params, unflatten, validate_node_params
+    from ..params import build_params
 
     ensure_local_dds()
     import rclpy
@@ -54,21 +54,14 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
     node = Node(node_name)
     code = 0
     try:
-        defaults = flatten(load_node_params(node_name))
-        from rcl_interfaces.msg import ParameterDescriptor
-        loose = ParameterDescriptor(dynamic_typing=True)    # types are checked by the schema below
-        for name, value in defaults.items():
-            node.declare_parameter(name, value, loose)
-        for name in extra:
-            node.declare_parameter(name, EXTRA[name], loose)
-        values = {n: node.get_parameter(n).value for n in defaults}
         try:
-            plain = {k: (list(v) if not isinstance(v, (str, bytes, int, float, bool)) and v is not None else v)
-                     for k, v in values.items()}
-            params = validate_node_params(node_name, unflatten(plain), f'{node_name} ROS parameters')
+            params = declare_node_params(node, node_name)
         except ConfigError as exc:
             node.get_logger().fatal(str(exc))
             return 2
+        from rcl_interfaces.msg import ParameterDescriptor
+        for name in extra:
+            node.declare_parameter(name, EXTRA[name], ParameterDescriptor(dynamic_typing=True))
         extras = {n: node.get_parameter(n).value for n in extra}
         try:
             limits = load_input_limits()
@@ -77,10 +70,7 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
             node.get_logger().fatal(str(exc))
             return 2
         C.check_no_sim_only(node_name, unit.inputs())
-        pubs = {}
-        for topic in unit.outputs():
-            t = C.TOPICS_BY_NAME[topic]
-            pubs[topic] = node.create_publisher(_msg_class(t.type), topic, C.topic_qos(t))
+        publish_msg = make_publisher(node, unit.outputs())
         log = node.get_logger()
 
         def publish(items):
@@ -89,14 +79,7 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
                 if bad is not None:
                     log.error(f'dropped a message on {topic} with a non-finite {bad} (bug: units must guard)')
                     continue
-                msg = M.to_msg(rec)
-                if topic == C.CONTROL_STATUS.name:
-                    st = msg.status[0]
-                    if st.level != b'\x00':
-                        log.warning(f'health: {st.message}')
-                    else:
-                        log.info(f'health: {st.message}')
-                pubs[topic].publish(msg)
+                publish_msg(topic, M.to_msg(rec))
 
         def receiver(topic, handler):
             def cb(msg):
