@@ -83,8 +83,9 @@ ALL_TOPICS = (CLOCK, POSE, IMU, IMU_FILTERED, JOINT_STATES, ODOM, ESO_DISTURBANC
               SETPOINT_ATTITUDE, TORQUE_COMMAND, THRUST_COMMAND, ACTUATOR_COMMAND, AERO_WRENCH,
               AERO_ELEMENTS, AERO_MARKERS, INDUCED_VELOCITY, SIM_STATUS, GROUND_TRUTH, BRIDGE_STATUS,
               BRIDGE_ARM, ROBOT_DESCRIPTION, TF)
-# health of the control nodes (NaN / stale inputs)
-CONTROL_STATUS = Topic('/flap/control/status', 'diagnostic_msgs/msg/DiagnosticArray', 'reliable',
+# health of the control nodes (NaN / stale inputs). Published on change only, so latched: a late
+# subscriber (flap preflight, a recorder started later) still gets each node's newest health.
+CONTROL_STATUS = Topic('/flap/control/status', 'diagnostic_msgs/msg/DiagnosticArray', 'latched',
                        'control nodes: held outputs on NaN or stale inputs')
 ALL_TOPICS = ALL_TOPICS + (CONTROL_STATUS,)
 TOPICS_BY_NAME = {t.name: t for t in ALL_TOPICS}
