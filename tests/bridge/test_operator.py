@@ -31,7 +31,10 @@ def _in_background(rig, *args):
 def test_arm_disarm_status_over_dds(tmp_path):
     rc, out = flap('arm', '--timeout', '1')
     assert rc == 2 and 'not available' in out, out               # no bridge yet
-    r = Rig(tmp_path)
+    # The inputs come from this test process, which also starts each `flap` command: on a loaded
+    # machine that can pause its publishing past the real 0.1 s pose timeout (a correct failsafe,
+    # not what this test is about), so the timeouts here are 0.5 s.
+    r = Rig(tmp_path, extra_params=['pose_timeout_s:=0.5', 'command_timeout_s:=0.5'])
     try:
         r.spin_until(lambda: len(r.port.snapshot()) > 5, 20, 'frames on the pty')
         r.pose_stamp_ns = lambda k: None                         # no mocap: arming must be refused
