@@ -146,7 +146,7 @@ def metric_rows(result: dict) -> list[tuple[str, str]]:
     return rows
 
 
-PSI_TEXT = ('Psi is the attitude error of MODEL.md 4.2: Psi(R, R_d) = 1/2 tr(G (I - R_d^T R)) with G = I, '
+PSI_TEXT = ('Psi is the attitude error of docs/model.md section 4.2: Psi(R, R_d) = 1/2 tr(G (I - R_d^T R)) with G = I, '
             'i.e. 1 - cos(theta) for a rotation error of angle theta between the attitude R and the desired R_d '
             '(0 when they agree, 2 when upside down; Psi = 0.01 is about 8.1 deg, 0.1 about 25.8 deg). '
             'MAX and RMS are taken over the steady-state window.')
