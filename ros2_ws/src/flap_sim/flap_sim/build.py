@@ -178,7 +178,14 @@ def set_initial_state(sim) -> None:
                 d.qpos[m.jnt_qposadr[m.joint(h.joint).id]] = h.bias_sign * value
     if sim.fixed_body:
         m.dof_armature[sim.root.vadr:sim.root.vadr + 6] += sim.settings['fixed_body_armature']
+    refresh_accelerations(sim)
+
+
+def refresh_accelerations(sim) -> None:
+    """mj_forward on the state as it is, then the accelerations the next step's aerodynamics read
+    (the drives' prescribed ones, mj_rnePostConstraint, the surfaces' acceleration pass)."""
+    m, d = sim.model, sim.data
     mujoco.mj_forward(m, d)
-    prescribed_accelerations(dr, d.qacc)
+    prescribed_accelerations(sim.drives, d.qacc)
     mujoco.mj_rnePostConstraint(m, d)
     surface_kinematics(*sim.surfaces.mj_views, *sim.surfaces.acc_out, True)

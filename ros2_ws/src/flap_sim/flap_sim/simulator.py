@@ -47,7 +47,7 @@ import numpy as np
 from flap_msgs_py.conversions import merge_joint_values, rot_from_euler_zyx
 
 from .build import (build_aero, build_drives, build_surfaces, build_wake, check_commands, command_schedule,
-                    initial_commands, root_indices, set_initial_state)
+                    initial_commands, refresh_accelerations, root_indices, set_initial_state)
 from .kinematics import state_check
 from .robot import RobotDescription, build_model, load_robot
 from .scenario import Scenario, check_start_state, load_scenario, load_sim_settings, scenario_from_dict
@@ -395,6 +395,36 @@ class Simulator:
         return TrueState(self.time_ns, d.qpos[qa:qa + 3].copy(), R.reshape(3, 3), d.qvel[va:va + 3].copy(),
                          d.qvel[va + 3:va + 6].copy(), d.qacc[va:va + 3].copy(), d.qacc[va + 3:va + 6].copy())
 
+    def snapshot(self) -> dict:
+        """A copy of the whole state (MuJoCo data, drives, wake, commands, step count) for restore()."""
+        snap = mujoco.MjData(self.model)
+        mujoco.mj_copyData(snap, self.model, self.data)
+        return {'data': snap, 'drives': _copy_arrays(self.drives), 'wake': _copy_arrays(self.wake),
+                'commands': dict(self.commands), 'step_count': self.step_count, 'wind': self.wind.copy()}
+
+    def restore(self, snap: dict) -> None:
+        """Put the state of snapshot() back in place (the compiled step keeps its views) and resume the run."""
+        mujoco.mj_copyData(self.data, self.model, snap['data'])
+        _put_arrays(self.drives, snap['drives'])
+        _put_arrays(self.wake, snap['wake'])
+        self.commands = dict(snap['commands'])
+        self.step_count = snap['step_count']
+        self.wind[:] = snap['wind']
+        self.end_reason, self.end_detail = None, ''
+
+    def set_root_state(self, position_m, R, velocity_m_s, omega_body_rad_s) -> None:
+        """Move the root to a pose (world-from-body R) with a velocity (world) and body rate, keeping
+        every other joint's state (the wings' phase and pitch); the runaway distance counts from here."""
+        d, qa, va = self.data, self.root.qadr, self.root.vadr
+        q = np.zeros(4)
+        mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).reshape(9))
+        d.qpos[qa:qa + 3] = position_m
+        d.qpos[qa + 3:qa + 7] = q
+        d.qvel[va:va + 3] = velocity_m_s
+        d.qvel[va + 3:va + 6] = omega_body_rad_s
+        self._p0 = np.asarray(position_m, dtype=float).copy()
+        refresh_accelerations(self)
+
     def joint_positions(self) -> tuple[list, np.ndarray, np.ndarray]:
         """(names, positions rad, velocities rad/s) of every joint but the root's."""
         return self.joint_names, self.data.qpos[self.root.joint_qadr].copy(), self.data.qvel[self.root.joint_vadr].copy()
@@ -409,3 +439,18 @@ class Simulator:
             j = self.model.joint(n).id
             q[self.model.jnt_qposadr[j]] = v
         return q
+
+
+def _copy_arrays(state):
+    """Copies of a NamedTuple state's arrays (nested NamedTuples too; scalars as they are)."""
+    return type(state)(*(_copy_arrays(v) if hasattr(v, '_fields') else (v.copy() if isinstance(v, np.ndarray) else v)
+                         for v in state))
+
+
+def _put_arrays(state, saved) -> None:
+    """Write _copy_arrays' copies back into the state's own arrays (in place)."""
+    for v, s in zip(state, saved):
+        if hasattr(v, '_fields'):
+            _put_arrays(v, s)
+        elif isinstance(v, np.ndarray):
+            v[...] = s

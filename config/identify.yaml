@@ -1,0 +1,20 @@
+# Sim-to-real: `flap predict` and `flap identify flight` (flap_tools/identify, docs/sim_to_real.md).
+# Read by flap_tools.identify.settings (schema there). Units as written.
+identify:
+  data:
+    max_gap_s: 0.1 s               # a gap between distinct mocap samples longer than this splits a segment
+    rate_smoothing_samples: 5      # centred moving average (distinct samples) after the SO(3) central difference
+  predict:
+    horizons: [0.1, 0.25, 0.5]     # s: prediction horizons tabulated
+    horizon: 0.25 s                # the horizon of the top-level JSON figures (--horizon)
+    window_spacing: 0.1 s          # a window starts at every logged state this far apart
+    warmup: 0.5 s                  # flapping at f_hover before the snapshot the windows start from
+  fit:
+    thrust_frequencies: [0.8, 1.0, 1.2]   # x f_hover: frequencies at which the simulator's thrust is measured
+    moment_step: 0.15              # rad: command step used for the simulator's moment sensitivities
+    sensitivity_cycles: 3          # wingbeats averaged per sensitivity measurement
+    delays: [0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.12]   # s: candidate command delays (grid)
+    accel_smoothing_samples: 9     # moving average (distinct samples) of the accelerations fitted
+    bootstrap: 200                 # bootstrap resamples over 1 s blocks
+    block: 1.0 s                   # bootstrap block length
+    fit_fraction: 1.0              # fraction of each fit flight's airborne time used (1: all of it)

@@ -1,0 +1,32 @@
+"""The sim-to-real settings of config/identify.yaml, checked against their schema."""
+from __future__ import annotations
+
+from flap_msgs_py.config import Field, config_path, load_config
+
+SCHEMA = {
+    'data': {
+        'max_gap_s': Field(float, unit='s', range=(1e-3, None)),
+        'rate_smoothing_samples': Field(int, range=(1, 101)),
+    },
+    'predict': {
+        'horizons': Field(list, item=Field(float, range=(1e-3, 10.0))),
+        'horizon': Field(float, unit='s', range=(1e-3, 10.0)),
+        'window_spacing': Field(float, unit='s', range=(1e-3, None)),
+        'warmup': Field(float, unit='s', range=(0.0, 10.0)),
+    },
+    'fit': {
+        'thrust_frequencies': Field(list, item=Field(float, range=(0.1, 3.0))),
+        'moment_step': Field(float, range=(1e-3, 1.0), doc='rad'),
+        'sensitivity_cycles': Field(int, range=(1, 50)),
+        'delays': Field(list, item=Field(float, range=(0.0, 1.0))),
+        'accel_smoothing_samples': Field(int, range=(1, 101)),
+        'bootstrap': Field(int, range=(0, 10000)),
+        'block': Field(float, unit='s', range=(0.01, None)),
+        'fit_fraction': Field(float, range=(0.01, 1.0)),
+    },
+}
+
+
+def identify_config(path=None) -> dict:
+    """config/identify.yaml (or path), validated."""
+    return load_config(config_path(path or 'identify.yaml'), SCHEMA, section='identify')
