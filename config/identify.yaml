@@ -17,4 +17,5 @@ identify:
     accel_smoothing_samples: 9     # moving average (distinct samples) of the accelerations fitted
     bootstrap: 200                 # bootstrap resamples over 1 s blocks
     block: 1.0 s                   # bootstrap block length
+    min_gain: 0.02                 # smallest channel gain (real / simulated authority) written to bridge.yaml
     fit_fraction: 1.0              # fraction of each fit flight's airborne time used (1: all of it)

@@ -149,6 +149,29 @@ def fit_thrust(samples, cmap, joint, alpha_poly, delays_grid) -> dict:
             'stop_us': float(stop), 'x_us': x, 'alpha': A}
 
 
+def channel_gains(M, B) -> np.ndarray:
+    """Per servo channel k_j = (B_j . M_j) / (B_j . B_j): real over simulated angular acceleration per
+    commanded unit, one scale per channel (the columns of M against those of B)."""
+    return np.array([float(B[:, j] @ M[:, j] / (B[:, j] @ B[:, j])) for j in range(B.shape[1])])
+
+
+def hover_offset(samples, cmap, joint, alpha_poly, us_per_hz: float, delay_s: float) -> float:
+    """f0 (Hz) of f = f0 + (stop_us - pwm) / us_per_hz such that the simulator's mean thrust acceleration
+    over the logged PWM equals the logged mean (steady hover: thrust = weight on average)."""
+    from scipy.optimize import brentq
+    spec = cmap.specs[joint]
+    x = np.concatenate([spec.failsafe_us - s['fd'].pwm_at(s['t'] - delay_s)[:, spec.channel] for s in samples])
+    target = float(np.mean(np.concatenate([s['alpha'] for s in samples])))
+    fun = lambda f0: float(np.mean(np.polyval(alpha_poly, f0 + x / us_per_hz))) - target
+    lo, hi = -30.0, 30.0
+    grid = np.linspace(lo, hi, 121)
+    vals = [fun(v) for v in grid]
+    for a, b, va, vb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
+        if va <= 0.0 <= vb:
+            return float(brentq(fun, a, b))
+    return float(grid[int(np.argmin(np.abs(vals)))])
+
+
 def bootstrap_rotation(rot, B, t_all, block_s: float, n: int, seed: int = 0) -> dict:
     """Std of g and u0 over block-bootstrap resamples of the rotation fit (delays held)."""
     if n <= 0:
@@ -157,7 +180,7 @@ def bootstrap_rotation(rot, B, t_all, block_s: float, n: int, seed: int = 0) -> 
     blocks = np.floor((t_all - t_all.min()) / block_s).astype(int)
     ids = np.unique(blocks)
     idx_of = {b: np.nonzero(blocks == b)[0] for b in ids}
-    gs, us = [], []
+    gs, us, ks = [], [], []
     S = rot['U'].shape[1]
     for _ in range(n):
         pick = np.concatenate([idx_of[b] for b in rng.choice(ids, len(ids))])
@@ -165,4 +188,5 @@ def bootstrap_rotation(rot, B, t_all, block_s: float, n: int, seed: int = 0) -> 
         g, u0 = authority_and_trim(theta[:S].T, theta[-1], B)
         gs.append(g)
         us.append(u0)
-    return {'g_std': np.std(gs, axis=0), 'u0_std': np.std(us, axis=0)}
+        ks.append(channel_gains(theta[:S].T, B))
+    return {'g_std': np.std(gs, axis=0), 'u0_std': np.std(us, axis=0), 'k_std': np.std(ks, axis=0)}

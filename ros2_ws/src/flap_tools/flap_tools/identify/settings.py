@@ -22,6 +22,7 @@ SCHEMA = {
         'accel_smoothing_samples': Field(int, range=(1, 101)),
         'bootstrap': Field(int, range=(0, 10000)),
         'block': Field(float, unit='s', range=(0.01, None)),
+        'min_gain': Field(float, range=(1e-4, 10.0)),
         'fit_fraction': Field(float, range=(0.01, 1.0)),
     },
 }
