@@ -4,7 +4,9 @@ robot the project takes as is and report the fit.
 Outputs in DIR:
 - robot.yaml: the base robot (`--robot`), renamed; bridge.yaml: config/bridge.yaml with the fitted
   PWM maps (motor: us_per_unit nominal, neutral_us from the hover offset; servos: us_per_unit =
-  nominal / k_j, neutral_us at the fitted trim). `flap predict DIR/robot.yaml FLIGHT` picks up
+  nominal / k_j, neutral_us at the fitted trim: the real robot's zero-moment PWM is the simulator's
+  zero command; the simulator's own moment at zero command, sim_omega_dot_zero_command in
+  identify.json, is not removed: no robot-config key holds a trim moment). `flap predict DIR/robot.yaml FLIGHT` picks up
   bridge.yaml and the delays of identify.json beside it; the bridge flies with `--bridge`/its config path.
 - identify.json (figures, uncertainties, data issues), report.md, prediction plots and JSON.
 Fit flights: all but the last given (one flight: fit and evaluation on the same log); --eval names
@@ -34,11 +36,12 @@ def fitted_bridge(cmap_raw: dict, names, k, u0, u_sim0, motor: dict, band) -> di
         c = ch['joints'][name]
         s = -1.0 if c['inverted'] else 1.0
         kk = max(float(k[j]), motor['min_gain'])
-        c['us_per_unit'] = round(float(c['us_per_unit']) / kk, 4)
-        c['neutral_us'] = round(float(c['neutral_us']) + s * float(c['us_per_unit']) * kk * (u0[j] - u_sim0[j] / kk), 3)
+        c['us_per_unit'] = float(round(float(c['us_per_unit']) / kk, 4))
+        c['neutral_us'] = float(round(min(max(float(c['neutral_us']) + s * float(c['us_per_unit']) * kk * float(u0[j]),
+                                               c['min_us']), c['max_us']), 3))
     m = ch['joints'][motor['joint']]
-    m['neutral_us'] = round(float(m.get('failsafe_us', m['neutral_us'])) + motor['us_per_hz'] * motor['f0_hz'], 3)
-    m['us_per_unit'] = round(motor['us_per_hz'], 4)
+    m['neutral_us'] = float(round(float(m.get('failsafe_us', m['neutral_us'])) + float(motor['us_per_hz'] * motor['f0_hz']), 3))
+    m['us_per_unit'] = float(round(float(motor['us_per_hz']), 4))
     m['value_min'], m['value_max'] = float(band[0]), float(band[1])
     return out
 
@@ -87,7 +90,7 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
         f0 = F.hover_offset(samples, cmap, 'flap_frequency', sens['alpha_poly'], nominal_upu, thr['delay_s'])
         motor = {'joint': 'flap_frequency', 'us_per_hz': nominal_upu, 'f0_hz': f0, 'min_gain': fc['min_gain']}
         rd = wsim.robot
-        br = fitted_bridge(bridge_raw['bridge'], names, k, u0, u_sim0, motor, rd.band_hz)
+        br = fitted_bridge(bridge_raw['bridge'], names, k, u0, u_sim0, motor, rd.frequency_band_hz)
         conv_dir = out_dir if conv == conventions[0] else out_dir / conv
         conv_dir.mkdir(parents=True, exist_ok=True)
         robot_out = copy.deepcopy(base_raw)
