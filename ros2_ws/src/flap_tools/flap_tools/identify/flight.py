@@ -88,6 +88,7 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
         thr = F.fit_thrust(samples, cmap, 'flap_frequency', sens['alpha_poly'], fc['delays'])
         nominal_upu = cmap.specs['flap_frequency'].us_per_unit
         f0 = F.hover_offset(samples, cmap, 'flap_frequency', sens['alpha_poly'], nominal_upu, thr['delay_s'])
+        f0_boot = _bootstrap_f0(samples, cmap, sens['alpha_poly'], nominal_upu, thr['delay_s'], fc)
         motor = {'joint': 'flap_frequency', 'us_per_hz': nominal_upu, 'f0_hz': f0, 'min_gain': fc['min_gain']}
         rd = wsim.robot
         br = fitted_bridge(bridge_raw['bridge'], names, k, u0, u_sim0, motor, rd.frequency_band_hz)
@@ -120,7 +121,7 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
             'trim_rad': {n: {'value': float(u0[j]), 'std': float(boot.get('u0_std', [math.nan] * 3)[j])}
                          for j, n in enumerate(names)},
             'delays_s': {n: {'value': v} for n, v in delays.items()},
-            'motor_map': {'us_per_hz': nominal_upu, 'f0_hz': f0,
+            'motor_map': {'us_per_hz': nominal_upu, 'f0_hz': f0, 'f0_std_hz': f0_boot,
                           'free_fit': {'f0_hz': thr['f0_hz'], 'us_per_hz': thr['us_per_hz'],
                                        'std': np.sqrt(np.abs(np.diag(thr['cov']))).tolist(),
                                        'rms_m_s2': thr['rms_m_s2'], 'alpha_std_m_s2': thr['alpha_std_m_s2']},
@@ -132,7 +133,7 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
         for fd in eval_fds:
             name = Path(fd.source).stem
             spacing = max(pc['window_spacing'], _spacing_for(fd, eval_windows, max(horizons)))
-            log(f'[{conv}] predicting {name} (windows {spacing:g} s apart) ...')
+            log(f'[{conv}] predicting {name} (windows {spacing:.2f} s apart) ...')
             res = predict_flight(None, fd, fitted_map, horizons, spacing, delays, wsim=fitted)
             summ = summarize(res, pc['horizon'])
             plot_prediction(res, conv_dir / f'predict_{name}.png', f'{name} (fitted, {conv})', pc['horizon'])
@@ -156,6 +157,20 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
     from .report import write_report
     write_report(result, out_dir)
     return result
+
+
+def _bootstrap_f0(samples, cmap, alpha_poly, us_per_hz, delay_s, fc) -> float:
+    """Std (Hz) of the hover offset f0 over block-bootstrap resamples of the fit samples."""
+    from .fit import hover_offset
+    rng = np.random.default_rng(0)
+    blocks = []
+    for s in samples:
+        b = np.floor((s['t'] - s['t'].min()) / fc['block']).astype(int)
+        blocks += [{'t': s['t'][b == i], 'alpha': s['alpha'][b == i], 'fd': s['fd']} for i in np.unique(b)]
+    n = min(fc['bootstrap'], 50)        # each resample solves a root over all samples
+    vals = [hover_offset([blocks[i] for i in rng.integers(0, len(blocks), len(blocks))], cmap, 'flap_frequency',
+                         alpha_poly, us_per_hz, delay_s) for _ in range(n)]
+    return float(np.std(vals)) if vals else math.nan
 
 
 def _bridge_path():

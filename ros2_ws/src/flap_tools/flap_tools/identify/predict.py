@@ -138,6 +138,12 @@ def predict_flight(robot, fd: FlightData, cmap=None, horizons=(0.1, 0.25, 0.5), 
     cmap = cmap or channel_map()
     delays = delays or {}
     wsim = wsim or WindowSimulator(robot, strip_velocity, warmup_s)
+    missing = [c for c in wsim.robot.command_names if c not in cmap.specs]
+    if missing:
+        from flap_msgs_py.errors import UserError
+        raise UserError(f'robot {wsim.robot.name!r} ({wsim.robot.source}) listens to {missing}, which no channel of '
+                        f'the bridge map drives (its joints: {sorted(cmap.specs)}). Fix: give a robot flown through '
+                        f'that map (the flight logs are the X-wing\'s) or --bridge with a map for its commands')
     dt = wsim.sim.dt_s
     if average_s is None:
         average_s = fd.issues['rate_smoothing_samples'] * fd.issues['median_sample_interval_s']
@@ -173,7 +179,8 @@ def _rms(x: np.ndarray) -> float:
 
 
 def summarize(res: dict, horizon: float) -> dict:
-    """The JSON figures: top-level at `horizon`, plus a table per horizon (RMS over windows)."""
+    """The JSON figures: top-level at `horizon`, plus a table per horizon (RMS over windows; per body
+    axis: rate_bias_* = mean predicted - measured rate, rate_rmse_axes_*)."""
     hs = res['horizons']
     table = []
     for j, h in enumerate(hs):
@@ -184,6 +191,10 @@ def summarize(res: dict, horizon: float) -> dict:
             row[f'att_rmse_{m}'] = _rms(e[:, 1])
             row[f'pos_rmse_{m}'] = _rms(e[:, 2])
             row[f'failed_{m}'] = int(np.sum(~np.isfinite(e[:, 0])))
+            d = res['rates'][m][:, j] - res['rates']['measured'][:, j]
+            ok = np.all(np.isfinite(d), axis=1)
+            row[f'rate_bias_{m}'] = d[ok].mean(axis=0).tolist() if ok.any() else [math.nan] * 3
+            row[f'rate_rmse_axes_{m}'] = np.sqrt((d[ok] ** 2).mean(axis=0)).tolist() if ok.any() else [math.nan] * 3
         table.append(row)
     j = int(np.argmin([abs(h - horizon) for h in hs]))
     top = table[j]

@@ -30,7 +30,7 @@ def write_report(result: dict, out_dir: Path) -> Path:
                      f"{e['delays_s'][n]['value']:.3f} |")
         mm = e['motor_map']
         ff = mm['free_fit']
-        L += ['', f"Motor: f = {mm['f0_hz']:.2f} Hz + (2100 us - PWM) / {mm['us_per_hz']:g} us/Hz (slope nominal, "
+        L += ['', f"Motor: f = {mm['f0_hz']:.2f} +- {mm.get('f0_std_hz', float('nan')):.2f} Hz + (2100 us - PWM) / {mm['us_per_hz']:g} us/Hz (slope nominal, "
                   f"offset from thrust = weight on average); PWM 900/1200/1500 us -> "
                   + ' / '.join(f'{v:.2f}' for v in mm['pwm_to_hz'].values()) + ' Hz. '
                   f"A free fit of offset and slope gives {ff['f0_hz']:.2f} +- {ff['std'][0]:.2f} Hz and "
@@ -47,6 +47,10 @@ def write_report(result: dict, out_dir: Path) -> Path:
                              f"{row['rate_rmse_constant']:.3f} / {row['rate_rmse_zero_command']:.3f} | "
                              f"{row['att_rmse_model']:.4f} / {row['att_rmse_constant']:.4f} / "
                              f"{row['att_rmse_zero_command']:.4f} | {s['n_windows']} |")
+                r = next(x for x in s['per_horizon'] if x['horizon_s'] == s['horizon_s'])
+                L.append(f"| | | mean rate error x y z at {s['horizon_s']:g} s | "
+                         + ' / '.join(f"{v:+.2f}" for v in r['rate_bias_model']) + ' (model) | '
+                         + ' / '.join(f"{v:+.2f}" for v in r['rate_bias_constant']) + ' (constant) | |')
                 if which == 'fitted' and (best is None or s['rate_rmse_model'] < best[1]):
                     best = (conv, s['rate_rmse_model'])
         sub = '' if conv == next(iter(result['conventions'])) else f'{conv}/'
