@@ -1,7 +1,9 @@
 """What the real logs can identify, fitted cheaply against the simulator's own sensitivities.
 
 1. Simulator sensitivities (sim_sensitivities): from the periodic flapping snapshot, upright and at
-   rest, a few whole wingbeats with one command changed: the cycle-mean body angular acceleration per
+   rest (plus the rocking of the snapshot's phase), a few whole wingbeats with one command changed:
+   the change of the wingbeat-mean body rate and velocity from the first wingbeat to the last over
+   the time between them, i.e. the cycle-mean body angular acceleration per
    unit of each servo command (B, rad/s^2 per rad, central difference of +-fit.moment_step) and the
    cycle-mean thrust acceleration T/m along body z at fit.thrust_frequencies x f_hover (a parabola in f).
 2. Rotation (fit_rotation): omega_dot (body, the central difference of the mocap rates, smoothed) =
@@ -34,11 +36,15 @@ def sim_sensitivities(wsim, cfg: dict) -> dict:
     base.update({s.command: 0.0 for s in robot.servos})
 
     def response(cmds: dict, f: float) -> tuple:
-        n = int(round(cycles / f / sim.dt_s))
-        out = wsim.run((np.zeros(3) + [0.0, 0.0, 1.5], np.eye(3), np.zeros(3), np.zeros(3)), lambda k: cmds, [n])
-        ts = sim.true_state()
-        T = n * sim.dt_s
-        return out[0][2] / T, (ts.velocity_m_s[2] / T - sim.gravity[2]) / max(ts.R[2, 2], 0.5)
+        # wingbeat means of the body rate and velocity around the first and the last of `cycles`
+        # wingbeats: their difference over the time between them is the cycle-mean acceleration
+        half = int(round(0.5 / f / sim.dt_s))
+        h1, h2 = half, int(round(cycles / f / sim.dt_s)) - half
+        out = wsim.run((np.zeros(3) + [0.0, 0.0, 1.5], np.eye(3), np.zeros(3), np.zeros(3)), lambda k: cmds,
+                       [h1, h2], half)
+        T = (h2 - h1) * sim.dt_s
+        zz = max(sim.true_state().R[2, 2], 0.5)
+        return (out[1][2] - out[0][2]) / T, ((wsim.v_mean[1][2] - wsim.v_mean[0][2]) / T - sim.gravity[2]) / zz
     step = cfg['moment_step']
     names = [s.command for s in robot.servos]
     B = np.zeros((3, len(names)))

@@ -6,7 +6,9 @@ airborne segments (flightdata.load_flight), as long as the longest horizon fits 
 Each window restores one snapshot of the simulator taken after `warmup` of flapping at the robot's
 f_hover (so the wings are on their periodic orbit; the phase is the snapshot's: the logs carry no
 stroke phase), sets the crank frequency and servo outputs to the window's first commands, and moves
-the root to the logged pose, velocity and body rate (Simulator.set_root_state). Commands: the PWM
+the root to the logged pose, velocity and body rate (Simulator.set_root_state) plus the body's
+rocking at the snapshot's phase (its rate and body-frame velocity over the last warm-up wingbeat
+minus their mean): the logged state is a wingbeat mean, the simulator's a point on the orbit. Commands: the PWM
 rows in force (each delayed by its channel's delay) through the channel map's inverse
 (flap_bridge ChannelMap.from_us of the bridge config).
 
@@ -14,9 +16,9 @@ Predictions at each horizon h, against the logged state at t0 + h:
 - model: the simulator with the logged commands;
 - constant rate: omega(t0 + h) = omega(t0), R = R(t0) exp(h omega(t0)), p = p(t0) + h v(t0);
 - zero command effect: the simulator with the commands frozen at the window's start.
-The simulated body rate is averaged over the span the mocap rates were smoothed over (the moving
-average of flightdata: data.rate_smoothing_samples distinct samples), so the wingbeat's rocking,
-which 50 Hz mocap cannot resolve, is left out of both.
+The simulated body rate is averaged over the whole number of wingbeats (at the window's commanded
+frequency) closest to the span the mocap rates were smoothed over (data.rate_smoothing_samples
+distinct samples), so the wingbeat's rocking, which 50 Hz mocap cannot resolve, is left out of both.
 Errors: rate |omega_pred - omega| (rad/s), attitude angle of R_pred^T R (rad), position |p_pred - p| (m);
 each RMS over windows.
 """
@@ -46,16 +48,29 @@ class WindowSimulator:
         sc = {'name': 'predict', 'robot': str(rd.source), 'duration': 1.0e5, 'ground': {'enabled': False},
               'sensor_noise': False, 'strip_velocity': strip_velocity}
         self.sim = sim = Simulator(robot=rd, scenario=sc, aero_params=aero_params)
-        sim.run(int(round(warmup_s / sim.dt_s)))
+        cycle = int(round(1.0 / (rd.f_hover_hz * sim.dt_s))) if rd.f_hover_hz > 0 else 1
+        sim.run(max(int(round(warmup_s / sim.dt_s)) - cycle, 0))
+        w, v = [], []
+        for _ in range(cycle):          # the last wingbeat: the body's rocking about its cycle mean
+            sim.step()
+            ts = sim.true_state()
+            w.append(ts.omega_body_rad_s)
+            v.append(ts.R.T @ ts.velocity_m_s)
         if sim.done:
             raise RuntimeError(f'robot {rd.name}: the warm-up hover ended: {sim.end_detail}')
         self.snap = sim.snapshot()
+        # the rocking at the snapshot's phase (body rate, body-frame velocity) minus the wingbeat's mean:
+        # added to a logged (cycle-mean) state so the body starts on its periodic orbit too
+        self.omega_osc = w[-1] - np.mean(w, axis=0)
+        self.v_osc_body = v[-1] - np.mean(v, axis=0)
         self.robot = rd
 
     def run(self, state0, commands, horizons_steps, average_steps: int = 0) -> list:
         """From state0 = (p, R, v, omega) with commands(k) -> {name: value} at step k: the state
-        (p, R, omega_body) at each step count of horizons_steps, omega averaged over the steps
-        k - average_steps .. k + average_steps (the smoothing the mocap rates had; NaN after the run ended)."""
+        (p, R, omega_body) at each step count k of horizons_steps, omega averaged over the steps
+        k - average_steps .. k + average_steps - 1 (whole wingbeats: the smoothing the mocap rates had,
+        without the rocking; average_steps 0: the state at k). NaN after the run ended. The world
+        velocity averaged the same way is left in self.v_mean."""
         sim, dr = self.sim, self.sim.drives
         sim.restore(self.snap)
         c0 = commands(0)
@@ -65,13 +80,16 @@ class WindowSimulator:
         for i, s in enumerate(self.robot.servos):
             dr.servos.out.value[i] = dr.servos.command[i] = min(max(c0[s.command], s.range[0]), s.range[1])
         p, R, v, w = state0
-        sim.set_root_state(p, R, v, w)
+        sim.set_root_state(p, R, v + R @ self.v_osc_body, w + self.omega_osc)
         sim.set_commands(c0)
         last = max(horizons_steps) + average_steps
         omega = np.full((last + 1, 3), np.nan)
-        omega[0] = w
+        vel = np.full((last + 1, 3), np.nan)
+        omega[0] = w + self.omega_osc
+        vel[0] = v + R @ self.v_osc_body
         poses = {}
         qv = sim.data.qvel[sim.root.vadr + 3:sim.root.vadr + 6]
+        qlin = sim.data.qvel[sim.root.vadr:sim.root.vadr + 3]
         want = set(horizons_steps)
         for k in range(1, last + 1):
             sim.set_commands(commands(k - 1))
@@ -79,16 +97,32 @@ class WindowSimulator:
             if sim.done:
                 break
             omega[k] = qv
+            vel[k] = qlin
             if k in want:
                 ts = sim.true_state()
                 poses[k] = (ts.position_m, ts.R)
         nan3 = np.full(3, np.nan)
-        out = []
+        out, self.v_mean = [], []
         for h in horizons_steps:
             p_h, R_h = poses.get(h, (nan3, np.full((3, 3), np.nan)))
-            seg = omega[max(h - average_steps, 0):h + average_steps + 1]
+            lo, hi = max(h - average_steps, 0), h + average_steps + (0 if average_steps else 1)
+            seg = omega[lo:hi]
             out.append((p_h, R_h, seg.mean(axis=0) if np.all(np.isfinite(seg)) else nan3))
+            vs = vel[lo:hi]
+            self.v_mean.append(vs.mean(axis=0) if np.all(np.isfinite(vs)) else nan3)
         return out
+
+
+def wingbeat_half_steps(f_cmd_hz: float, crank, span_s: float, dt_s: float) -> int:
+    """Half the steps of the whole number of wingbeats (at least one) closest to span_s, at the
+    commanded frequency limited to the crank's range (0 without a crank or a positive frequency)."""
+    if crank is None:
+        return 0
+    f = min(max(f_cmd_hz, crank.frequency_range_hz[0]), crank.frequency_range_hz[1])
+    if f <= 0.0:
+        return 0
+    n = max(1, int(round(span_s * f)))
+    return max(1, int(round(n / f / dt_s / 2.0)))
 
 
 def window_starts(fd: FlightData, spacing_s: float, longest_s: float) -> np.ndarray:
@@ -147,19 +181,21 @@ def predict_flight(robot, fd: FlightData, cmap=None, horizons=(0.1, 0.25, 0.5), 
     dt = wsim.sim.dt_s
     if average_s is None:
         average_s = fd.issues['rate_smoothing_samples'] * fd.issues['median_sample_interval_s']
+    crank = wsim.robot.cranks[0] if wsim.robot.cranks else None
     hs = [int(round(h / dt)) for h in horizons]
     starts = window_starts(fd, spacing_s, max(horizons))
     if max_windows is not None:
         starts = starts[:max_windows]
     W, H = len(starts), len(hs)
-    avg = int(round(average_s / 2.0 / dt))
     err = {m: np.full((W, H, 3), np.nan) for m in METHODS}
     rates = {m: np.full((W, H, 3), np.nan) for m in METHODS + ('measured',)}
     for w, t0 in enumerate(starts):
         s0 = fd.state_at(t0)
         meas = [fd.state_at(t0 + k * dt) for k in hs]
         meas3 = [(m[0], m[1], m[3]) for m in meas]
-        model = wsim.run(s0, command_function(fd, cmap, t0, dt, delays), hs, avg)
+        cmds = command_function(fd, cmap, t0, dt, delays)
+        avg = wingbeat_half_steps(cmds(0)[crank.command] if crank else 0.0, crank, average_s, dt)
+        model = wsim.run(s0, cmds, hs, avg)
         zero = wsim.run(s0, command_function(fd, cmap, t0, dt, delays, frozen=True), hs, avg)
         const = [(s0[0] + k * dt * s0[2], s0[1] @ Rotation.from_rotvec(k * dt * s0[3]).as_matrix(), s0[3]) for k in hs]
         for name, pred in (('model', model), ('constant', const), ('zero_command', zero)):
