@@ -396,10 +396,12 @@ class Simulator:
                          d.qvel[va + 3:va + 6].copy(), d.qacc[va:va + 3].copy(), d.qacc[va + 3:va + 6].copy())
 
     def snapshot(self) -> dict:
-        """A copy of the whole state (MuJoCo data, drives, wake, commands, step count) for restore()."""
+        """A copy of the whole state (MuJoCo data, drives, wake, the aero input with its one-step-old
+        accelerations, commands, step count) for restore()."""
         snap = mujoco.MjData(self.model)
         mujoco.mj_copyData(snap, self.model, self.data)
         return {'data': snap, 'drives': _copy_arrays(self.drives), 'wake': _copy_arrays(self.wake),
+                'kinematics': _copy_arrays(self.kinematics),
                 'commands': dict(self.commands), 'step_count': self.step_count, 'wind': self.wind.copy()}
 
     def restore(self, snap: dict) -> None:
@@ -407,6 +409,7 @@ class Simulator:
         mujoco.mj_copyData(self.data, self.model, snap['data'])
         _put_arrays(self.drives, snap['drives'])
         _put_arrays(self.wake, snap['wake'])
+        _put_arrays(self.kinematics, snap['kinematics'])
         self.commands = dict(snap['commands'])
         self.step_count = snap['step_count']
         self.wind[:] = snap['wind']
