@@ -10,7 +10,7 @@ identify:
     window_spacing: 0.1 s          # a window starts at every logged state this far apart
     warmup: 0.5 s                  # flapping at f_hover before the snapshot the windows start from
   fit:
-    thrust_frequencies: [0.8, 1.0, 1.2]   # x f_hover: frequencies at which the simulator's thrust is measured
+    thrust_frequencies: [0.7, 0.85, 1.0, 1.15, 1.3, 1.45, 1.6, 1.75]   # x f_hover: the simulator's thrust table
     moment_step: 0.15              # rad: command step used for the simulator's moment sensitivities
     sensitivity_cycles: 3          # wingbeats averaged per sensitivity measurement
     delays: [0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.12]   # s: candidate command delays (grid)

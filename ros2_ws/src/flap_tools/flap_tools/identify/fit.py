@@ -1,11 +1,13 @@
 """What the real logs can identify, fitted cheaply against the simulator's own sensitivities.
 
-1. Simulator sensitivities (sim_sensitivities): from the periodic flapping snapshot, upright and at
-   rest (plus the rocking of the snapshot's phase), a few whole wingbeats with one command changed:
-   the change of the wingbeat-mean body rate and velocity from the first wingbeat to the last over
-   the time between them, i.e. the cycle-mean body angular acceleration per
-   unit of each servo command (B, rad/s^2 per rad, central difference of +-fit.moment_step) and the
-   cycle-mean thrust acceleration T/m along body z at fit.thrust_frequencies x f_hover (a parabola in f).
+1. Simulator sensitivities (servo_sensitivities, thrust_table): the robot held upright at rest (the
+   studies' fixed-body case, flap_sim.studies.harness), fit.sensitivity_cycles wingbeats of settling,
+   then the cycle-mean aerodynamic torque and force over as many: the body angular acceleration per
+   unit of each servo command (B = I^-1 dtau/du, rad/s^2 per rad, central difference of
+   +-fit.moment_step; I the whole robot's inertia about its com) and the thrust acceleration T/m at
+   fit.thrust_frequencies x f_hover (a table, piecewise linear in f). Held, not free: over a few
+   wingbeats the free body's response is dominated by its rocking and the pitch mode it excites
+   (its sign flipped with the step size and the window length).
 2. Rotation (fit_rotation): omega_dot (body, the central difference of the mocap rates, smoothed) =
    M u(t - tau) + D omega + c, with u the servo commands through the nominal channel map (PWM limits
    included: a saturated channel gives the value its pulse stands for). Linear least squares for
@@ -27,38 +29,78 @@ import numpy as np
 from .flightdata import FlightData, _smooth
 
 
-def sim_sensitivities(wsim, cfg: dict) -> dict:
-    """B (3 x S) body angular acceleration per servo command, alpha(f) thrust acceleration polynomial."""
-    robot, sim = wsim.robot, wsim.sim
-    f_h = robot.f_hover_hz
-    cycles = cfg['sensitivity_cycles']
-    base = {c.command: f_h for c in robot.cranks}
-    base.update({s.command: 0.0 for s in robot.servos})
+def robot_inertia(sim) -> np.ndarray:
+    """The whole robot's inertia (kg m^2) about its centre of mass, in the root's frame, now."""
+    m, d = sim.model, sim.data
+    root = sim.root.body
+    com = d.subtree_com[root]
+    I = np.zeros((3, 3))
+    for b in range(1, m.nbody):
+        if m.body_rootid[b] != m.body_rootid[root]:
+            continue
+        X = d.ximat[b].reshape(3, 3)
+        r = d.xipos[b] - com
+        I += X @ np.diag(m.body_inertia[b]) @ X.T + m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
+    R0 = d.xmat[root].reshape(3, 3)
+    return R0.T @ I @ R0
 
-    def response(cmds: dict, f: float) -> tuple:
-        # wingbeat means of the body rate and velocity around the first and the last of `cycles`
-        # wingbeats: their difference over the time between them is the cycle-mean acceleration
-        half = int(round(0.5 / f / sim.dt_s))
-        h1, h2 = half, int(round(cycles / f / sim.dt_s)) - half
-        out = wsim.run((np.zeros(3) + [0.0, 0.0, 1.5], np.eye(3), np.zeros(3), np.zeros(3)), lambda k: cmds,
-                       [h1, h2], half)
-        T = (h2 - h1) * sim.dt_s
-        zz = max(sim.true_state().R[2, 2], 0.5)
-        return (out[1][2] - out[0][2]) / T, ((wsim.v_mean[1][2] - wsim.v_mean[0][2]) / T - sim.gravity[2]) / zz
+
+def _held_wrench(robot_path, strip_velocity: str, f_hz: float, cfg: dict, **commands) -> tuple:
+    """Cycle-mean aerodynamic (force N, torque N m) on the robot held upright at rest (body frame,
+    about its com: the studies' fixed-body case), after cfg sensitivity_cycles of settling, averaged
+    over as many wingbeats."""
+    from flap_sim.studies.core import CaseSpec
+    from flap_sim.studies.harness import simulate_case
+    n = cfg['sensitivity_cycles'] / f_hz
+    res = simulate_case(CaseSpec(study='identify', index=0, label='sensitivity', robot=str(robot_path),
+                                 strip_velocity=strip_velocity or 'strip_point', freq_hz=f_hz, settle_s=n,
+                                 average_s=n, **commands))
+    return res.force_N.mean(axis=0), res.torque_Nm.mean(axis=0)
+
+
+SERVO_CASE_KEYS = {'wing_bias_left': 'bias_left_rad', 'wing_bias_right': 'bias_right_rad', 'rudder': 'rudder_rad'}
+
+
+def servo_sensitivities(wsim, cfg: dict, f_hz: float, strip_velocity: str = '') -> dict:
+    """B (3 x S): body angular acceleration per servo command (rad/s^2 per rad) at f_hz, from the
+    cycle-mean torque on the held robot (central differences of +-moment_step about zero) over the
+    robot's inertia; and that acceleration at zero command (the simulator's untrimmed moment)."""
+    robot = wsim.robot
+    sim = wsim.sim
+    sim.restore(wsim.snap)
+    sim.set_root_state(np.array([0.0, 0.0, 1.5]), np.eye(3), np.zeros(3), np.zeros(3))
+    I_inv = np.linalg.inv(robot_inertia(sim))
     step = cfg['moment_step']
-    names = [s.command for s in robot.servos]
+    names = [s.command for s in robot.servos if s.command in SERVO_CASE_KEYS]
     B = np.zeros((3, len(names)))
     for j, name in enumerate(names):
-        up = response(dict(base, **{name: step}), f_h)[0]
-        dn = response(dict(base, **{name: -step}), f_h)[0]
-        B[:, j] = (up - dn) / (2 * step)
-    fs = [r * f_h for r in cfg['thrust_frequencies']]
-    alphas = []
-    for f in fs:
-        alphas.append(response(dict(base, **{c.command: f for c in robot.cranks}), f)[1])
-    poly = np.polyfit(fs, alphas, 2)
-    return {'servo_commands': names, 'B': B, 'thrust_f_hz': fs, 'thrust_alpha_m_s2': alphas, 'alpha_poly': poly,
-            'omega_dot_zero': response(base, f_h)[0]}
+        up = _held_wrench(robot.source, strip_velocity, f_hz, cfg, **{SERVO_CASE_KEYS[name]: step})[1]
+        dn = _held_wrench(robot.source, strip_velocity, f_hz, cfg, **{SERVO_CASE_KEYS[name]: -step})[1]
+        B[:, j] = I_inv @ (up - dn) / (2 * step)
+    zero = I_inv @ _held_wrench(robot.source, strip_velocity, f_hz, cfg)[1]
+    return {'servo_commands': names, 'B': B, 'f_hz': f_hz, 'omega_dot_zero': zero}
+
+
+def thrust_table(wsim, cfg: dict, strip_velocity: str = '') -> dict:
+    """Thrust acceleration (m/s^2, cycle-mean body-z force on the held robot over its mass) at
+    thrust_frequencies x f_hover, zero servo commands."""
+    robot = wsim.robot
+    mass = float(np.sum(wsim.sim.model.body_mass))
+    fs = [r * robot.f_hover_hz for r in cfg['thrust_frequencies']]
+    alphas = [float(_held_wrench(robot.source, strip_velocity, f, cfg)[0][2] / mass) for f in fs]
+    return {'thrust_f_hz': fs, 'thrust_alpha_m_s2': alphas, 'alpha_curve': (np.array(fs), np.array(alphas))}
+
+
+def alpha_of(curve, f):
+    """Thrust acceleration (m/s^2) at frequencies f from the measured table: piecewise linear,
+    extended linearly beyond its ends."""
+    fs, al = curve
+    f = np.asarray(f, dtype=float)
+    out = np.interp(f, fs, al)
+    lo, hi = f < fs[0], f > fs[-1]
+    out[lo] = al[0] + (f[lo] - fs[0]) * (al[1] - al[0]) / (fs[1] - fs[0])
+    out[hi] = al[-1] + (f[hi] - fs[-1]) * (al[-1] - al[-2]) / (fs[-1] - fs[-2])
+    return out
 
 
 def fit_samples(fds: list[FlightData], smoothing: int, fraction: float = 1.0) -> list[dict]:
@@ -126,7 +168,7 @@ def authority_and_trim(M, c, B) -> tuple:
     return g, u0
 
 
-def fit_thrust(samples, cmap, joint, alpha_poly, delays_grid) -> dict:
+def fit_thrust(samples, cmap, joint, alpha_curve, delays_grid) -> dict:
     """(f0, s, delay) of f = f0 + (stop_us - pwm) / s fitted to the thrust accelerations."""
     from scipy.optimize import least_squares
     spec = cmap.specs[joint]
@@ -138,7 +180,7 @@ def fit_thrust(samples, cmap, joint, alpha_poly, delays_grid) -> dict:
         x = stop - us
 
         def res(p):
-            return np.polyval(alpha_poly, p[0] + x / p[1]) - A
+            return alpha_of(alpha_curve, p[0] + x / p[1]) - A
         r = least_squares(res, [0.0, spec.us_per_unit], bounds=([-50.0, 1.0], [50.0, 1e4]))
         if best is None or r.cost < best[0]:
             best = (r.cost, tau, r, x)
@@ -161,14 +203,14 @@ def channel_gains(M, B) -> np.ndarray:
     return np.array([float(B[:, j] @ M[:, j] / (B[:, j] @ B[:, j])) for j in range(B.shape[1])])
 
 
-def hover_offset(samples, cmap, joint, alpha_poly, us_per_hz: float, delay_s: float) -> float:
+def hover_offset(samples, cmap, joint, alpha_curve, us_per_hz: float, delay_s: float) -> float:
     """f0 (Hz) of f = f0 + (stop_us - pwm) / us_per_hz such that the simulator's mean thrust acceleration
     over the logged PWM equals the logged mean (steady hover: thrust = weight on average)."""
     from scipy.optimize import brentq
     spec = cmap.specs[joint]
     x = np.concatenate([spec.failsafe_us - s['fd'].pwm_at(s['t'] - delay_s)[:, spec.channel] for s in samples])
     target = float(np.mean(np.concatenate([s['alpha'] for s in samples])))
-    fun = lambda f0: float(np.mean(np.polyval(alpha_poly, f0 + x / us_per_hz))) - target
+    fun = lambda f0: float(np.mean(alpha_of(alpha_curve, f0 + x / us_per_hz))) - target
     lo, hi = -30.0, 30.0
     grid = np.linspace(lo, hi, 121)
     vals = [fun(v) for v in grid]

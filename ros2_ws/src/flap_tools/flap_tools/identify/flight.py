@@ -77,7 +77,17 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
     for conv in conventions:
         log(f'[{conv}] simulator sensitivities ...')
         wsim = WindowSimulator(rpath, conv, pc['warmup'])
-        sens = F.sim_sensitivities(wsim, fc)
+        sens = F.thrust_table(wsim, fc, conv)
+        thr = F.fit_thrust(samples, cmap, 'flap_frequency', sens['alpha_curve'], fc['delays'])
+        nominal_upu = cmap.specs['flap_frequency'].us_per_unit
+        f0 = F.hover_offset(samples, cmap, 'flap_frequency', sens['alpha_curve'], nominal_upu, thr['delay_s'])
+        f_typ = f0 + float(np.median(np.concatenate([x['fd'].pwm_at(x['t'])[:, cmap.specs['flap_frequency'].channel]
+                                                      for x in samples]) * -1 + thr['stop_us'])) / nominal_upu
+        lo, hi = wsim.robot.cranks[0].frequency_range_hz
+        f_typ = min(max(f_typ, lo), hi)
+        # servo sensitivities and the fitted model's windows: from a snapshot at the fitted model's median frequency
+        fitted = WindowSimulator(rpath, conv, pc['warmup'], warmup_hz=f_typ)
+        sens.update(F.servo_sensitivities(fitted, fc, f_typ, conv))
         names, B = sens['servo_commands'], sens['B']
         rot = F.fit_rotation(samples, cmap, names, B, fc['delays'])
         g, u0 = F.authority_and_trim(rot['M'], rot['c'], B)
@@ -85,10 +95,7 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
         boot = F.bootstrap_rotation(rot, B, np.concatenate([s['t_boot'] for s in samples]), fc['block'],
                                     fc['bootstrap'])
         u_sim0 = -np.linalg.pinv(B) @ sens['omega_dot_zero']
-        thr = F.fit_thrust(samples, cmap, 'flap_frequency', sens['alpha_poly'], fc['delays'])
-        nominal_upu = cmap.specs['flap_frequency'].us_per_unit
-        f0 = F.hover_offset(samples, cmap, 'flap_frequency', sens['alpha_poly'], nominal_upu, thr['delay_s'])
-        f0_boot = _bootstrap_f0(samples, cmap, sens['alpha_poly'], nominal_upu, thr['delay_s'], fc)
+        f0_boot = _bootstrap_f0(samples, cmap, sens['alpha_curve'], nominal_upu, thr['delay_s'], fc)
         motor = {'joint': 'flap_frequency', 'us_per_hz': nominal_upu, 'f0_hz': f0, 'min_gain': fc['min_gain']}
         rd = wsim.robot
         br = fitted_bridge(bridge_raw['bridge'], names, k, u0, u_sim0, motor, rd.frequency_band_hz)
@@ -109,6 +116,8 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
         entry = {
             'strip_velocity': conv,
             'sim_sensitivity_rad_s2_per_rad': {n: B[:, j].tolist() for j, n in enumerate(names)},
+            'sim_sensitivity_at_hz': sens['f_hz'],
+            'sim_trim_rad': dict(zip(names, u_sim0.tolist())),
             'sim_omega_dot_zero_command_rad_s2': sens['omega_dot_zero'].tolist(),
             'sim_thrust_accel_m_s2': dict(zip([f'{f:.3f}' for f in sens['thrust_f_hz']],
                                               [float(a) for a in sens['thrust_alpha_m_s2']])),
@@ -129,7 +138,6 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
             'prediction': {},
         }
         (conv_dir / 'identify.json').write_text(json.dumps(entry, indent=2) + '\n')
-        fitted = WindowSimulator(conv_dir / 'robot.yaml', conv, pc['warmup'])
         for fd in eval_fds:
             name = Path(fd.source).stem
             spacing = max(pc['window_spacing'], _spacing_for(fd, eval_windows, max(horizons)))
@@ -159,7 +167,7 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
     return result
 
 
-def _bootstrap_f0(samples, cmap, alpha_poly, us_per_hz, delay_s, fc) -> float:
+def _bootstrap_f0(samples, cmap, alpha_curve, us_per_hz, delay_s, fc) -> float:
     """Std (Hz) of the hover offset f0 over block-bootstrap resamples of the fit samples."""
     from .fit import hover_offset
     rng = np.random.default_rng(0)
@@ -169,7 +177,7 @@ def _bootstrap_f0(samples, cmap, alpha_poly, us_per_hz, delay_s, fc) -> float:
         blocks += [{'t': s['t'][b == i], 'alpha': s['alpha'][b == i], 'fd': s['fd']} for i in np.unique(b)]
     n = min(fc['bootstrap'], 50)        # each resample solves a root over all samples
     vals = [hover_offset([blocks[i] for i in rng.integers(0, len(blocks), len(blocks))], cmap, 'flap_frequency',
-                         alpha_poly, us_per_hz, delay_s) for _ in range(n)]
+                         alpha_curve, us_per_hz, delay_s) for _ in range(n)]
     return float(np.std(vals)) if vals else math.nan
 
 

@@ -39,16 +39,20 @@ METHODS = ('model', 'constant', 'zero_command')
 
 
 class WindowSimulator:
-    """A Simulator of `robot` that starts each window from one periodic flapping snapshot."""
+    """A Simulator of `robot` that starts each window from one periodic flapping snapshot, taken after
+    warmup_s of flapping at warmup_hz (default the robot's f_hover) with zero servo commands."""
 
-    def __init__(self, robot, strip_velocity: str = '', warmup_s: float = 0.5, aero_params=None):
+    def __init__(self, robot, strip_velocity: str = '', warmup_s: float = 0.5, aero_params=None,
+                 warmup_hz: float | None = None):
         from flap_sim.robot import RobotDescription, load_robot
         from flap_sim.simulator import Simulator
         rd = robot if isinstance(robot, RobotDescription) else load_robot(robot)
+        f_w = rd.f_hover_hz if warmup_hz is None else float(warmup_hz)
         sc = {'name': 'predict', 'robot': str(rd.source), 'duration': 1.0e5, 'ground': {'enabled': False},
-              'sensor_noise': False, 'strip_velocity': strip_velocity}
+              'sensor_noise': False, 'strip_velocity': strip_velocity,
+              'commands': {c.command: f_w for c in rd.cranks}}
         self.sim = sim = Simulator(robot=rd, scenario=sc, aero_params=aero_params)
-        cycle = int(round(1.0 / (rd.f_hover_hz * sim.dt_s))) if rd.f_hover_hz > 0 else 1
+        cycle = int(round(1.0 / (f_w * sim.dt_s))) if f_w > 0 else 1
         sim.run(max(int(round(warmup_s / sim.dt_s)) - cycle, 0))
         w, v = [], []
         for _ in range(cycle):          # the last wingbeat: the body's rocking about its cycle mean
