@@ -51,9 +51,15 @@ def test_predict_slice_gives_finite_figures_and_keys(tau3, tmp_path):
 def test_identify_writes_a_robot_the_simulator_flies(tau3, tmp_path):
     from flap_sim.robot import load_robot
     from flap_sim.simulator import Simulator
+    import yaml
+    from flap_msgs_py.config import config_path, read_yaml
+    cfg = read_yaml(config_path('identify.yaml'))
+    cfg['identify']['fit'].update(thrust_frequencies=[0.9, 1.1, 1.3], sensitivity_cycles=1, bootstrap=5,
+                                  delays=[0.0, 0.04])                  # a cheap fit: the files, not the figures
+    (tmp_path / 'identify.yaml').write_text(yaml.safe_dump(cfg))
     out = tmp_path / 'fit'
     rc = identify_flight.main([str(tau3), '--out', str(out), '--eval-windows', '2', '--strip-velocity',
-                               'strip_point', '--no-closed-loop'])
+                               'strip_point', '--no-closed-loop', '--config', str(tmp_path / 'identify.yaml')])
     assert rc == 0
     rep = json.loads((out / 'identify.json').read_text())
     for n, g in rep['channel_gain'].items():

@@ -208,6 +208,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--strip-velocity', default='both', choices=('both',) + CONVENTIONS,
                     help="which strip-velocity conventions (config/aero.yaml) to fit and compare")
     ap.add_argument('--no-closed-loop', action='store_true', help='skip the closed-loop replay')
+    ap.add_argument('--config', default=None, help='settings file in the form of config/identify.yaml (default: it)')
     args = ap.parse_args(argv)
 
     def run():
@@ -215,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
         fit_paths = fl[:-1] if len(fl) > 1 and args.eval is None else fl
         eval_paths = [Path(f) for f in args.eval] if args.eval is not None else fl[-1:]
         conv = CONVENTIONS if args.strip_velocity == 'both' else (args.strip_velocity,)
-        res = identify(fit_paths, eval_paths, args.robot, Path(args.out), identify_config(), args.eval_windows, conv,
+        res = identify(fit_paths, eval_paths, args.robot, Path(args.out), identify_config(args.config), args.eval_windows, conv,
                        closed_loop=not args.no_closed_loop)
         print(f'wrote {args.out}/robot.yaml, bridge.yaml, identify.json, report.md')
         return 0 if res else 2
