@@ -69,6 +69,11 @@ def identify(fit_paths, eval_paths, robot, out_dir: Path, cfg: dict, eval_window
               'eval_flights': [str(p) for p in eval_paths], 'conventions': {}, 'data_issues':
               {Path(p).name: fd.issues for p, fd in fds.items()}}
     samples = F.fit_samples([fds[p] for p in fit_paths], fc['accel_smoothing_samples'], fc['fit_fraction'])
+    n_fit = sum(len(s['t']) for s in samples)
+    if n_fit < 50:
+        from flap_msgs_py.errors import UserError
+        raise UserError(f"fit flights {[Path(p).name for p in fit_paths]}: {n_fit} airborne mocap samples away from "
+                        f"gaps and segment ends; at least 50 are needed. Fix: give flight logs with airborne stretches")
     for i, s in enumerate(samples):
         s['t_boot'] = s['t'] + 1.0e4 * i
     eval_fds = [fds[p] for p in eval_paths]
