@@ -257,16 +257,7 @@ class Simulator:
             return self.end_reason
         T = self.timing
         t0 = time.perf_counter() if T is not None else 0.0
-        while self._next_scheduled < len(self._schedule) and self._schedule[self._next_scheduled][0] <= self.step_count:
-            self.set_commands(self._schedule[self._next_scheduled][1])
-            self._next_scheduled += 1
-        if not self.wind_model.steady:
-            self.wind = self.wind_model.wind(self.time_s)
-        cmds, dr = self.commands, self.drives
-        for i, c in enumerate(self.robot.cranks):
-            dr.cranks.command[i] = cmds[c.command]
-        for i, s in enumerate(self.robot.servos):
-            dr.servos.command[i] = cmds[s.command]
+        self._begin_step()
         t1 = time.perf_counter() if T is not None else 0.0
         if self._compiled is not None:
             n = self.substeps
@@ -274,11 +265,7 @@ class Simulator:
         else:
             self.aero = reference_step(self, self._want_strips, T)
         t2 = time.perf_counter() if T is not None else 0.0
-        self.step_count += 1
-        if self.fixed_body:
-            self.hold_root(self.time_s)          # the held state exactly, for sensors and ground truth
-        self._sample_sensors()
-        self._check_end()
+        self._end_step()
         if T is not None:
             t3 = time.perf_counter()
             if self._compiled is not None:
@@ -309,6 +296,28 @@ class Simulator:
             self.end_reason, self.end_detail = EndReason.ABORTED, reason or 'aborted'
 
     # ------------------------------------------------------------ internals
+    def _begin_step(self) -> None:
+        """The step's part before the physics: scheduled commands, wind, commands into the drives
+        (batch.BatchSimulator calls it too, around its own compiled call)."""
+        while self._next_scheduled < len(self._schedule) and self._schedule[self._next_scheduled][0] <= self.step_count:
+            self.set_commands(self._schedule[self._next_scheduled][1])
+            self._next_scheduled += 1
+        if not self.wind_model.steady:
+            self.wind = self.wind_model.wind(self.time_s)
+        cmds, dr = self.commands, self.drives
+        for i, c in enumerate(self.robot.cranks):
+            dr.cranks.command[i] = cmds[c.command]
+        for i, s in enumerate(self.robot.servos):
+            dr.servos.command[i] = cmds[s.command]
+
+    def _end_step(self) -> None:
+        """The step's part after the physics: time, the fixed-body hold, sensors, end checks."""
+        self.step_count += 1
+        if self.fixed_body:
+            self.hold_root(self.time_s)          # the held state exactly, for sensors and ground truth
+        self._sample_sensors()
+        self._check_end()
+
     def hold_root(self, t_s: float) -> None:
         """Fixed-body mode: the root on the start pose moved with the start velocity to time t_s."""
         d, qa, va = self.data, self.root.qadr, self.root.vadr

@@ -4,7 +4,8 @@ The simulator's kinematics and blade-element kernels and the controllers' tracke
 numba's `cache=True`: the machine code is cached beside the sources (__pycache__) on first use. A fresh
 checkout pays that compile (tens of seconds) before its first step; `make` runs this command when it sets
 up .venv, so `make demo`, `flap run` and the nodes start from the cache. It flies the closed-loop hover
-scenario for a few control ticks in the embedded runner (no bag), which calls every compiled function.
+scenario for a few control ticks in the embedded runner (no bag), which calls every compiled function,
+then steps a batch of two robots (flap_sim.batch, the compiled loop over robots).
 
     flap warmup [--scenario hover] [--duration 0.05]
 """
@@ -25,6 +26,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     from flap_tools.runner import run_scenario
     run_scenario(args.scenario, out_dir=None, seed=1, duration_s=args.duration)
+    from flap_sim.batch import BatchSimulator
+    BatchSimulator.from_scenario(args.scenario, n=2).run(2)
     print(f'flap warmup: ready ({time.perf_counter() - t0:.1f} s)', flush=True)
     return 0
 

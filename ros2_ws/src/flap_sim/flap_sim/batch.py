@@ -1,0 +1,127 @@
+"""Many independent robots in one process: N Simulators whose compiled steps run in one call.
+
+    from flap_sim.batch import BatchSimulator
+    batch = BatchSimulator.from_scenario('hover_open_loop', n=16, seeds=range(16))
+    batch.set_commands(3, {'rudder': 0.1})        # robot 3
+    batch.step()                                  # every robot still running: one 1 ms step
+    batch.sims[3].true_state()
+
+Each robot is a whole Simulator (its own MjModel and MjData, drives, wake, sensors, seed), so a
+robot in the batch follows the same trajectory as the same Simulator stepped alone, bit for bit
+(tests/sim/test_batch.py). What the batch shares is the call: Simulator.step() pays, per robot and
+step, one Python -> compiled call that unboxes the ~90 arrays of step.simulator_step's arguments;
+the batch unboxes them once (a numba typed List of every robot's argument tuple, built at start)
+and one compiled loop runs every running robot's step. The Python parts of the step (scheduled
+commands, wind, sensors, end checks) stay per robot: Simulator._begin_step / _end_step.
+
+Why not N MjData on one MjModel: the bias servos move the passive hinges' spring equilibrium and
+stoppers, which live in the model (m.qpos_spring, m.jnt_range; simulator module docstring), so a
+robot's drives state is partly in its MjModel. Stepped one robot after the other, the drives write
+them at every substep, so sharing would give the same numbers, but nothing would be saved:
+`flap bench sim --robots` measures bare MuJoCo on one shared model against one model per robot.
+
+Per-strip outputs (the message layer's aero elements) are not produced in a batch: every substep
+runs the totals-only kernel, like Simulator.step() when no strips are due.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba.typed import List
+
+from .simulator import Simulator
+from .step import mujoco_functions, simulator_step
+
+
+@numba.njit(cache=True)
+def batch_step(fns, n_sub, strip_from, robots, active):
+    """simulator_step for every robot r with active[r] (robots: typed List of argument tuples
+    (m_addr, d_addr, sub_dt, mj, kin_out, acc_out, mjv, wind, flow_out, wrench_bodies, k_tot,
+    k_strip, drives, wake, dt), the order of CompiledStep's)."""
+    for r in range(len(robots)):
+        if active[r]:
+            a = robots[r]
+            simulator_step(fns, a[0], a[1], n_sub, strip_from, a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9],
+                           a[10], a[11], a[12], a[13], a[14])
+
+
+class BatchSimulator:
+    """N free-flying Simulators stepped together (module docstring). sims: Simulators of one robot
+    description (the same substeps and argument types); each keeps its own state and end reason."""
+
+    def __init__(self, sims: list[Simulator]):
+        if not sims:
+            raise ValueError('BatchSimulator: needs at least one Simulator')
+        self.sims = list(sims)
+        subs = {s.substeps for s in self.sims}
+        if len(subs) != 1 or any(s._compiled is None for s in self.sims):
+            raise ValueError('BatchSimulator: every Simulator needs the compiled step (free flight) and the same substeps')
+        self.substeps = subs.pop()
+        self._fns = mujoco_functions()
+        robots = List()
+        for s in self.sims:
+            c = s._compiled
+            _fns, m_addr, d_addr, _n = c._head
+            robots.append((m_addr, d_addr, *c._mid, *c._tail))
+        self._robots = robots
+        self._active = np.ones(len(self.sims), dtype=np.bool_)
+
+    @classmethod
+    def from_scenario(cls, scenario, n: int, seeds=None, robot=None, settings: dict | None = None) -> 'BatchSimulator':
+        """n Simulators of one scenario (name, path, dict or Scenario); seeds: one per robot (default:
+        the scenario's seed + robot index); robot: a RobotDescription for all (default: the scenario's)."""
+        from .scenario import load_scenario, load_sim_settings
+        from .robot import load_robot
+        sc = load_scenario(scenario)
+        seeds = list(seeds) if seeds is not None else [sc.seed + i for i in range(n)]
+        if len(seeds) != n:
+            raise ValueError(f'BatchSimulator: {n} robots but {len(seeds)} seeds')
+        robot = robot if robot is not None else load_robot(sc.raw['robot'])
+        settings = settings if settings is not None else load_sim_settings(scenario=sc)
+        return cls([Simulator(robot=robot, scenario=sc, seed=int(s), settings=settings) for s in seeds])
+
+    def __len__(self) -> int:
+        return len(self.sims)
+
+    @property
+    def done(self) -> bool:
+        """True when every robot's run has ended."""
+        return not bool(self._active.any())
+
+    def set_commands(self, i: int, values: dict) -> dict:
+        """Simulator.set_commands of robot i."""
+        return self.sims[i].set_commands(values)
+
+    def step(self) -> list:
+        """One simulator step of every robot still running; returns every robot's end reason (None
+        while it runs)."""
+        active = self._active
+        for i, s in enumerate(self.sims):
+            if s.end_reason is not None:        # ended, or aborted from outside
+                active[i] = False
+        running = [s for i, s in enumerate(self.sims) if active[i]]
+        for s in running:
+            s._begin_step()
+            s._compiled.wind[:] = s.wind
+        if running:
+            batch_step(self._fns, self.substeps, self.substeps, self._robots, active)
+        for i, s in enumerate(self.sims):
+            if not active[i]:
+                continue
+            c = s._compiled
+            for res in (c._res_strip, c._res_tot):
+                if res._derived:
+                    res._overwritten()
+            s.aero = c._res_tot
+            s._end_step()
+            if s.end_reason is not None:
+                active[i] = False
+        return [s.end_reason for s in self.sims]
+
+    def run(self, steps: int) -> list:
+        """step() up to `steps` times or until every run has ended; returns the end reasons."""
+        for _ in range(steps):
+            if self.done:
+                break
+            self.step()
+        return [s.end_reason for s in self.sims]
