@@ -225,7 +225,15 @@ def sim_main(argv: list[str] | None = None) -> int:
     ap.add_argument('--scenario', default=None, help='default: hover_open_loop (hover with --closed-loop)')
     ap.add_argument('--closed-loop', action='store_true', help='with the ControlStack (scenario needs controllers)')
     ap.add_argument('--repeats', type=int, default=3, help='timing repeats (each figure: the best)')
+    ap.add_argument('--robots', nargs='?', const='1,4,16,64', default=None,
+                    help='robot counts (default 1,4,16,64): many robots in one process (flap_tools.bench.scale)')
+    ap.add_argument('--strips', nargs='?', const='20,40,80,160,320', default=None,
+                    help='with --robots: cost-growth table over strips per surface (default 20,40,80,160,320)')
+    ap.add_argument('--robot-steps', type=float, default=200, help='with --robots: 1 ms steps per robot and measurement')
     args = ap.parse_args(argv)
+    if args.robots is not None:
+        from flap_tools.bench.scale import scale_main
+        return scale_main(args)
     sc = load_scenario(args.scenario or ('hover' if args.closed_loop else 'hover_open_loop'), duration_s=args.duration)
     if args.closed_loop and not sc.closed_loop:
         print(f'flap bench sim --closed-loop: scenario {sc.name} names no controllers', file=sys.stderr)
