@@ -45,6 +45,7 @@ BENCHES = {
     'ros': ('flap_tools.bench.ros:main', 'closed-loop ROS graph, per-node and composed: lockstep and realtime figures'),
     'sweep': ('flap_tools.bench.sweep:main', 'sweep throughput: local pool against a serial loop, Dask overhead'),
     'bag': ('flap_tools.bench.bag:bag_main', 'bag writer and reader speed against baselines'),
+    'gym': ('flap_tools.bench.gym:gym_main', 'Gymnasium env steps/s and real-time factor against the embedded runner'),
 }
 
 
