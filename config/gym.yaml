@@ -17,3 +17,16 @@ gym:
     position_weight: 1.0         # 1/m
     attitude_weight: 1.0
     cost_cap: 2.0
+  # python -m flap_tools.examples.tune_hover_pd (docs/gym.md): random search over the position PD
+  # gains (k_p, k_v; start: u_t1's K_p and K_v in config/control.yaml) of a hover policy with a fixed
+  # attitude PD (tau1's k_R, k_Omega), on flap_tools/Task-v0 task hover with the torque action.
+  tune_hover_pd:
+    k_p: 0.8                     # 1/s^2, position gain (start point)
+    k_v: 0.5                     # 1/s, velocity gain (start point)
+    k_R: 2.0                     # attitude gain (torque units per unit of e_R)
+    k_Omega: 0.2                 # rate gain (torque units per rad/s)
+    rate_time_constant: 0.1 s    # low-pass of the body rates (the flapping shakes them at ~14 Hz)
+    spread: 0.5                  # standard deviation of the log-normal step
+    evaluations: 24
+    episodes: 2                  # seeds per candidate
+    episode_duration: 3 s

@@ -14,6 +14,9 @@ has at the tick (IMU at 1 kHz, pose at 100 Hz with its latency), as float32 (OBS
     10:13 pose position, m (world ENU)      13:17 pose orientation, quaternion x y z w
     17:20 reference position p_d, m         20:23 reference velocity v_d, m/s
     23:27 reference attitude R_d, quaternion x y z w
+    27:30 gyro, mean of the IMU samples of the step, rad/s (the flapping shakes the body at the flapping
+          frequency; one sample per 10 ms aliases that, the mean filters it like a rate filter would)
+    30:33 accelerometer, mean of the IMU samples of the step, m/s^2
 
 Before the first pose sample arrives the pose block holds the scenario's start pose. The action is
 the four actuator commands in flap_msgs_py.contract.ACTUATOR_JOINTS order (wing_bias_left rad,
@@ -54,10 +57,22 @@ GYM_SCHEMA = {
         'attitude_weight': Field(float, range=(0.0, None), doc='per unit of Psi(R_d, R)'),
         'cost_cap': Field(float, range=(0.0, None), doc='largest cost of one step; per step not flown'),
     },
+    'tune_hover_pd': {                  # flap_tools.examples.tune_hover_pd
+        'k_p': Field(float, range=(0.0, None), doc='1/s^2'),
+        'k_v': Field(float, range=(0.0, None), doc='1/s'),
+        'rate_time_constant': Field(float, unit='s', range=(0.0, 100.0)),
+        'k_R': Field(float, range=(0.0, None)),
+        'k_Omega': Field(float, range=(0.0, None)),
+        'spread': Field(float, range=(0.0, 10.0)),
+        'evaluations': Field(int, range=(0, 100000)),
+        'episodes': Field(int, range=(1, 1000)),
+        'episode_duration': Field(float, unit='s', range=(0.01, 3600.0)),
+    },
 }
 OBS_LAYOUT = {'gyro': slice(0, 3), 'accel': slice(3, 6), 'imu_quat': slice(6, 10), 'position': slice(10, 13),
-              'pose_quat': slice(13, 17), 'p_d': slice(17, 20), 'v_d': slice(20, 23), 'q_d': slice(23, 27)}
-OBS_SIZE = 27
+              'pose_quat': slice(13, 17), 'p_d': slice(17, 20), 'v_d': slice(20, 23), 'q_d': slice(23, 27),
+              'gyro_mean': slice(27, 30), 'accel_mean': slice(30, 33)}
+OBS_SIZE = 33
 FAILURE_REASONS = (EndReason.GROUND, EndReason.NAN, EndReason.RUNAWAY, EndReason.PHYSICS_RESET, EndReason.ABORTED)
 
 
@@ -142,6 +157,7 @@ class FlapEnv(gymnasium.Env):
         self.sim: Simulator | None = None
         self.reference = None
         self._obs = np.zeros(OBS_SIZE)
+        self._imu_sum, self._imu_n = np.zeros(6), 0
         rw = cfg['reward']
         self._w_p, self._w_att, self._cap = rw['position_weight'], rw['attitude_weight'], rw['cost_cap']
 
@@ -163,9 +179,13 @@ class FlapEnv(gymnasium.Env):
         p0, R0 = np.asarray(start['position'], dtype=float), rot_from_euler_zyx(*start['rpy'])
         self.reference = ref if ref is not None else HoldStart(p0, R0, duration)
         obs = self._obs
+        obs[:] = 0.0
+        self._imu_sum[:], self._imu_n = 0.0, 0
         obs[OBS_LAYOUT['position']] = p0
         obs[OBS_LAYOUT['pose_quat']] = quat_xyzw(R0)
         self._take_samples()
+        if self._imu_n:
+            obs[27:33] = self._imu_sum / self._imu_n
         self._set_reference(0.0)
         return obs.astype(np.float32), self._info(0.0, 0.0)
 
@@ -175,12 +195,16 @@ class FlapEnv(gymnasium.Env):
             raise RuntimeError('flap_sim.gym: call reset() before step()')
         a = np.clip(np.asarray(action, dtype=float).reshape(-1), self.action_space.low, self.action_space.high)
         sim.set_commands(dict(zip(ACTUATOR_JOINTS, a.tolist())))
+        self._imu_sum[:] = 0.0
+        self._imu_n = 0
         for _ in range(self.steps_per_action):
             if sim.step() is not None:
                 self._take_samples()
                 break
             self._take_samples()
         t = sim.time_s
+        if self._imu_n:
+            self._obs[27:33] = self._imu_sum / self._imu_n
         self._set_reference(t)
         reason = sim.end_reason
         failed = reason in FAILURE_REASONS
@@ -205,6 +229,9 @@ class FlapEnv(gymnasium.Env):
         k = sim.step_count
         for _stamp, gyro, acc, q in sim.imu.pop_ready(k):
             obs[0:3], obs[3:6], obs[6:10] = gyro, acc, q
+            self._imu_sum[0:3] += gyro
+            self._imu_sum[3:6] += acc
+            self._imu_n += 1
         for _stamp, p, q in sim.mocap.pop_ready(k):
             obs[10:13], obs[13:17] = p, q
 
