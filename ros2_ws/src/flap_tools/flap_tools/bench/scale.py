@@ -3,8 +3,9 @@
 Per robot count N it times, in the same run and per robot and 1 ms step (best of --repeats):
 - N Simulators, each stepped by Simulator.step() in turn (the per-robot baseline);
 - flap_sim.batch.BatchSimulator of the same N robots (one compiled call for all);
-- bare MuJoCo (mj_step1 + mj_step2 + mj_rnePostConstraint per substep, no aero) on N MjData of one
-  shared MjModel against N MjData with a model each (which of the two layouts is cheaper);
+- bare MuJoCo (mj_step1 + mj_step2 + mj_rnePostConstraint per substep, no aero) in three layouts:
+  N MjData with a model each (the Simulators'), N MjData on one shared MjModel, and one MjModel
+  holding N robots (MjSpec.attach) with one MjData;
 and prints the ratio of each against its own N = 1 figure. Then the cost-growth table: the batch's
 cost per robot step against strips per surface (every surface resampled to that count) and robots.
 Wall time and process CPU time are both printed (the machine may be shared: CPU time depends less
@@ -41,6 +42,21 @@ def _timed(fn, repeats: int) -> tuple[float, float]:
 def _sims(sc, robot, settings, n: int):
     from flap_sim.simulator import Simulator
     return [Simulator(robot=robot, scenario=sc, seed=sc.seed + i, settings=settings) for i in range(n)]
+
+
+def _multi_model(robot, n: int):
+    """One MjModel holding n copies of the robot (MjSpec.attach, 1 m apart, no ground)."""
+    import mujoco
+
+    from flap_sim.robot import build_spec
+    parent = mujoco.MjSpec()
+    parent.compiler.degree = False
+    first = build_spec(robot, ground=False, visual=False)
+    parent.option.timestep, parent.option.integrator = first.option.timestep, first.option.integrator
+    for i in range(n):
+        frame = parent.worldbody.add_frame(pos=[float(i), 0.0, 0.0])
+        parent.attach(first if i == 0 else build_spec(robot, ground=False, visual=False), frame=frame, prefix=f'r{i}_')
+    return parent.compile()
 
 
 def _robots_row(sc, robot, settings, n: int, steps: int, repeats: int) -> dict:
@@ -103,6 +119,20 @@ def _robots_row(sc, robot, settings, n: int, steps: int, repeats: int) -> dict:
     for key, pairs in (('mj_own', own), ('mj_shared', shared)):
         wall, cpu = _timed(bare(pairs), repeats)
         out[key] = (per(wall), per(cpu))
+    mm = _multi_model(robot, n)
+    md = mujoco.MjData(mm)
+
+    def multi():
+        for k in range(steps):
+            if k % 50 == 0:
+                mujoco.mj_resetData(mm, md)
+                mujoco.mj_forward(mm, md)
+            for _ in range(sub):
+                for f in calls:
+                    f(mm, md)
+
+    wall, cpu = _timed(multi, repeats)
+    out['mj_multi'] = (per(wall), per(cpu))
     return out
 
 
@@ -146,7 +176,7 @@ def scale_main(args) -> int:
           f'best of {max(1, args.repeats)}; load average {os.getloadavg()[0]:.2f} ({os.cpu_count()} CPUs)')
     print('us per robot step (wall / CPU); ratio = the figure over its own N = 1 figure')
     head = (f'{"N":>4} {"Simulator.step":>16} {"ratio":>6} {"BatchSimulator":>16} {"ratio":>6} '
-            f'{"batch/single":>12} {"MuJoCo own model":>17} {"MuJoCo shared":>15}')
+            f'{"batch/single":>12} {"MuJoCo own model":>17} {"MuJoCo shared":>15} {"MuJoCo N in 1":>15}')
     print(head)
     rows = {}
     for n in robots:
@@ -155,7 +185,7 @@ def scale_main(args) -> int:
         print(f'{n:>4} {r["single"][0]:>8.1f} /{r["single"][1]:>6.1f} {r["single"][1] / r1["single"][1]:>6.2f} '
               f'{r["batch"][0]:>8.1f} /{r["batch"][1]:>6.1f} {r["batch"][1] / r1["batch"][1]:>6.2f} '
               f'{r["batch"][1] / r["single"][1]:>12.2f} {r["mj_own"][0]:>8.1f} /{r["mj_own"][1]:>6.1f} '
-              f'{r["mj_shared"][0]:>7.1f} /{r["mj_shared"][1]:>6.1f}')
+              f'{r["mj_shared"][0]:>7.1f} /{r["mj_shared"][1]:>6.1f} {r["mj_multi"][0]:>7.1f} /{r["mj_multi"][1]:>6.1f}')
     if strips:
         gsteps = max(5, steps // 4)
         print(f'\ncost growth: BatchSimulator CPU us per robot step, {gsteps} steps, strips per surface '
