@@ -14,11 +14,18 @@ the batch unboxes them once (a numba typed List of every robot's argument tuple,
 and one compiled loop runs every running robot's step. The Python parts of the step (scheduled
 commands, wind, sensors, end checks) stay per robot: Simulator._begin_step / _end_step.
 
-Why not N MjData on one MjModel: the bias servos move the passive hinges' spring equilibrium and
-stoppers, which live in the model (m.qpos_spring, m.jnt_range; simulator module docstring), so a
-robot's drives state is partly in its MjModel. Stepped one robot after the other, the drives write
-them at every substep, so sharing would give the same numbers, but nothing would be saved:
-`flap bench sim --robots` measures bare MuJoCo on one shared model against one model per robot.
+N MjData on one MjModel (share_model, the default): the physics of every robot goes through the
+first robot's MjModel, so a step touches one model and N data instead of N of each (less memory
+traffic; `flap bench sim --robots` measures the layouts). Every robot's model is the same robot,
+and the only model fields a run writes are the passive hinges' spring equilibrium and stoppers
+(m.qpos_spring, m.jnt_range: the bias servos move them; simulator module docstring), which
+the drives write (step.simulator_step -> drives.apply_drives) when the bias moved; the batch makes
+each robot write its own values at the start of its step (batch_step), before MuJoCo reads them,
+and robots are stepped one after the other, so each robot's substeps see its own values and the
+numbers do not change. (Fixed-body mode, which writes an armature into its
+model, does not use the compiled step and is refused.) One MjModel holding N robots would let MuJoCo
+run them in one call (cheaper still for bare MuJoCo, same benchmark), but the step's indices and
+kernels are per robot model; it is not done.
 
 Per-strip outputs (the message layer's aero elements) are not produced in a batch: every substep
 runs the totals-only kernel, like Simulator.step() when no strips are due.
@@ -34,22 +41,30 @@ from .step import mujoco_functions, simulator_step
 
 
 @numba.njit(cache=True)
-def batch_step(fns, n_sub, strip_from, robots, active):
+def batch_step(fns, n_sub, strip_from, robots, active, shared):
     """simulator_step for every robot r with active[r] (robots: typed List of argument tuples
     (m_addr, d_addr, sub_dt, mj, kin_out, acc_out, mjv, wind, flow_out, wrench_bodies, k_tot,
-    k_strip, drives, wake, dt), the order of CompiledStep's)."""
+    k_strip, drives, wake, dt), the order of CompiledStep's). shared: the robots share one MjModel,
+    so each robot's hinge springs and stoppers are written into it before its step (the drives
+    write them only when the bias moved: clearing last_bias makes them write), and cleared again
+    after it, so that a Simulator.step() outside the batch writes them into the robot's own model."""
     for r in range(len(robots)):
         if active[r]:
             a = robots[r]
+            if shared:
+                a[12].servos.last_bias[:] = np.nan
             simulator_step(fns, a[0], a[1], n_sub, strip_from, a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9],
                            a[10], a[11], a[12], a[13], a[14])
+            if shared:                     # and into its own model at its next step outside the batch
+                a[12].servos.last_bias[:] = np.nan
 
 
 class BatchSimulator:
     """N free-flying Simulators stepped together (module docstring). sims: Simulators of one robot
-    description (the same substeps and argument types); each keeps its own state and end reason."""
+    description (the same substeps and argument types); each keeps its own state and end reason.
+    share_model: step every robot's MjData with the first robot's MjModel (module docstring)."""
 
-    def __init__(self, sims: list[Simulator]):
+    def __init__(self, sims: list[Simulator], share_model: bool = True):
         if not sims:
             raise ValueError('BatchSimulator: needs at least one Simulator')
         self.sims = list(sims)
@@ -59,15 +74,24 @@ class BatchSimulator:
         self.substeps = subs.pop()
         self._fns = mujoco_functions()
         robots = List()
+        m = self.sims[0].model if share_model else None
         for s in self.sims:
             c = s._compiled
             _fns, m_addr, d_addr, _n = c._head
-            robots.append((m_addr, d_addr, *c._mid, *c._tail))
+            mid = c._mid
+            if m is not None:                     # the physics through the first robot's model
+                d = s.data
+                m_addr = m._address
+                mid = (mid[0], mid[1][:6] + (m.body_rootid,) + mid[1][7:], mid[2], mid[3],
+                       (d.ctrl, d.qacc, d.xfrc_applied, m.qpos_spring, m.jnt_range))
+            robots.append((m_addr, d_addr, *mid, *c._tail))
         self._robots = robots
+        self._shared = bool(share_model) and len(self.sims) > 1
         self._active = np.ones(len(self.sims), dtype=np.bool_)
 
     @classmethod
-    def from_scenario(cls, scenario, n: int, seeds=None, robot=None, settings: dict | None = None) -> 'BatchSimulator':
+    def from_scenario(cls, scenario, n: int, seeds=None, robot=None, settings: dict | None = None,
+                      share_model: bool = True) -> 'BatchSimulator':
         """n Simulators of one scenario (name, path, dict or Scenario); seeds: one per robot (default:
         the scenario's seed + robot index); robot: a RobotDescription for all (default: the scenario's)."""
         from .scenario import load_scenario, load_sim_settings
@@ -78,7 +102,7 @@ class BatchSimulator:
             raise ValueError(f'BatchSimulator: {n} robots but {len(seeds)} seeds')
         robot = robot if robot is not None else load_robot(sc.raw['robot'])
         settings = settings if settings is not None else load_sim_settings(scenario=sc)
-        return cls([Simulator(robot=robot, scenario=sc, seed=int(s), settings=settings) for s in seeds])
+        return cls([Simulator(robot=robot, scenario=sc, seed=int(s), settings=settings) for s in seeds], share_model)
 
     def __len__(self) -> int:
         return len(self.sims)
@@ -104,7 +128,7 @@ class BatchSimulator:
             s._begin_step()
             s._compiled.wind[:] = s.wind
         if running:
-            batch_step(self._fns, self.substeps, self.substeps, self._robots, active)
+            batch_step(self._fns, self.substeps, self.substeps, self._robots, active, self._shared)
         for i, s in enumerate(self.sims):
             if not active[i]:
                 continue
