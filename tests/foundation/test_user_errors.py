@@ -216,3 +216,8 @@ def test_bench_help_lists_every_benchmark():
     for name in BENCHES:
         line = [ln for ln in r.stdout.splitlines() if ln.strip().startswith(name + ' ')]
         assert len(line) == 1 and len(line[0].split()) > 2, (name, r.stdout)
+
+
+def test_bench_sim_robots_with_a_bad_count_names_the_option_and_value():
+    r = _run(FLAP + ['bench', 'sim', '--robots', '1,four'])
+    _one_user_error(r, '--robots', '1,four', 'Fix')
