@@ -106,3 +106,24 @@ def test_sync_vector_env_steps_robots_with_different_seeds():
     assert not term.any()
     assert len({obs[i].tobytes() for i in range(n)}) == n             # three seeds, three noise streams
     venv.close()
+
+
+def test_batched_vector_env_matches_each_env_alone_and_autoresets():
+    from flap_sim.gym_vector import BatchFlapVectorEnv
+    venv = gymnasium.make_vec('flap_sim/Hover-v0', num_envs=3, vectorization_mode='vector_entry_point',
+                              duration_s=0.05)
+    assert isinstance(venv, BatchFlapVectorEnv)
+    obs, _ = venv.reset(seed=[4, 5, 6])
+    acts = np.tile(_hover_action(venv.envs[0]), (3, 1))
+    acts[1, ACTUATOR_JOINTS.index('rudder')] = 0.3
+    steps = [venv.step(acts) for _ in range(6)]
+    alone = FlapEnv(duration_s=0.05)
+    o, _ = alone.reset(seed=5)
+    assert np.array_equal(o, obs[1])
+    for k in range(5):
+        o, r, term, trunc, _ = alone.step(acts[1])
+        assert np.array_equal(o, steps[k][0][1]) and r == steps[k][1][1]
+        assert (term, trunc) == (steps[k][2][1], steps[k][3][1])
+    assert steps[4][3].all()                                        # 50 ms: truncated together
+    assert not steps[5][3].any() and (steps[5][1] == 0.0).all()     # next step: reset (reward 0)
+    assert steps[5][4]['t_s'][0] == 0.0

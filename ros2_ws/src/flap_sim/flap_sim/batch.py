@@ -68,26 +68,38 @@ class BatchSimulator:
         if not sims:
             raise ValueError('BatchSimulator: needs at least one Simulator')
         self.sims = list(sims)
-        subs = {s.substeps for s in self.sims}
-        if len(subs) != 1 or any(s._compiled is None for s in self.sims):
-            raise ValueError('BatchSimulator: every Simulator needs the compiled step (free flight) and the same substeps')
-        self.substeps = subs.pop()
+        self.substeps = self.sims[0].substeps
         self._fns = mujoco_functions()
+        self._model = self.sims[0].model if share_model else None    # kept alive: every robot steps with it
+        self._shared = bool(share_model)
         robots = List()
-        m = self.sims[0].model if share_model else None
         for s in self.sims:
-            c = s._compiled
-            _fns, m_addr, d_addr, _n = c._head
-            mid = c._mid
-            if m is not None:                     # the physics through the first robot's model
-                d = s.data
-                m_addr = m._address
-                mid = (mid[0], mid[1][:6] + (m.body_rootid,) + mid[1][7:], mid[2], mid[3],
-                       (d.ctrl, d.qacc, d.xfrc_applied, m.qpos_spring, m.jnt_range))
-            robots.append((m_addr, d_addr, *mid, *c._tail))
+            robots.append(self._arguments(s))
         self._robots = robots
-        self._shared = bool(share_model) and len(self.sims) > 1
-        self._active = np.ones(len(self.sims), dtype=np.bool_)
+        self._active = np.array([s.end_reason is None for s in self.sims], dtype=np.bool_)
+
+    def _arguments(self, s: Simulator) -> tuple:
+        """Robot s's argument tuple of batch_step (its CompiledStep's, with the shared model)."""
+        if s._compiled is None or s.substeps != self.substeps:
+            raise ValueError('BatchSimulator: every Simulator needs the compiled step (free flight) and the same substeps')
+        c = s._compiled
+        _fns, m_addr, d_addr, _n = c._head
+        mid = c._mid
+        m = self._model
+        if m is not None:                         # the physics through the first robot's model
+            d = s.data
+            m_addr = m._address
+            mid = (mid[0], mid[1][:6] + (m.body_rootid,) + mid[1][7:], mid[2], mid[3],
+                   (d.ctrl, d.qacc, d.xfrc_applied, m.qpos_spring, m.jnt_range))
+        return (m_addr, d_addr, *mid, *c._tail)
+
+    def replace(self, i: int, sim: Simulator) -> None:
+        """Put a new Simulator (the same robot) in robot i's place, e.g. at an episode's reset."""
+        if sim.robot.raw != self.sims[0].robot.raw:
+            raise ValueError('BatchSimulator.replace: the new Simulator flies another robot description')
+        self._robots[i] = self._arguments(sim)
+        self.sims[i] = sim
+        self._active[i] = sim.end_reason is None
 
     @classmethod
     def from_scenario(cls, scenario, n: int, seeds=None, robot=None, settings: dict | None = None,

@@ -190,6 +190,17 @@ class FlapEnv(gymnasium.Env):
         return obs.astype(np.float32), self._info(0.0, 0.0)
 
     def step(self, action):
+        sim = self._begin_action(action)
+        for _ in range(self.steps_per_action):
+            if sim.step() is not None:
+                self._take_samples()
+                break
+            self._take_samples()
+        return self._finish_action()
+
+    # ------------------------------------------------------------------ internals
+    def _begin_action(self, action) -> Simulator:
+        """The action (clipped) into the simulator's commands; the step's IMU means start."""
         sim = self.sim
         if sim is None:
             raise RuntimeError('flap_sim.gym: call reset() before step()')
@@ -197,11 +208,12 @@ class FlapEnv(gymnasium.Env):
         sim.set_commands(dict(zip(ACTUATOR_JOINTS, a.tolist())))
         self._imu_sum[:] = 0.0
         self._imu_n = 0
-        for _ in range(self.steps_per_action):
-            if sim.step() is not None:
-                self._take_samples()
-                break
-            self._take_samples()
+        return sim
+
+    def _finish_action(self):
+        """After the step's simulator steps (each followed by _take_samples): (obs, reward,
+        terminated, truncated, info)."""
+        sim = self.sim
         t = sim.time_s
         if self._imu_n:
             self._obs[27:33] = self._imu_sum / self._imu_n
@@ -223,7 +235,6 @@ class FlapEnv(gymnasium.Env):
         info = self._info(e_p, psi)
         return obs.astype(np.float32), float(reward), bool(failed), bool(reason == EndReason.DURATION), info
 
-    # ------------------------------------------------------------------ internals
     def _take_samples(self) -> None:
         sim, obs = self.sim, self._obs
         k = sim.step_count
@@ -249,7 +260,8 @@ class FlapEnv(gymnasium.Env):
 def register() -> None:
     """Register flap_sim/Hover-v0 (once)."""
     if 'flap_sim/Hover-v0' not in gymnasium.registry:
-        gymnasium.register(id='flap_sim/Hover-v0', entry_point=FlapEnv)
+        gymnasium.register(id='flap_sim/Hover-v0', entry_point=FlapEnv,
+                           vector_entry_point='flap_sim.gym_vector:BatchFlapVectorEnv')
 
 
 register()
