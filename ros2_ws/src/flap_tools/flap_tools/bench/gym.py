@@ -5,8 +5,8 @@ Times, in the same run (best of --repeats, after one warm-up episode of each):
   reset, which builds a new Simulator, is timed apart);
 - the same scenario in the embedded runner, open loop without a bag and closed loop with its
   ControlStack without a bag (flap_tools.runner.run_scenario), the baselines;
-- gymnasium.vector.SyncVectorEnv of --envs environments with different seeds (steps/s of all, rtf
-  per env).
+- gymnasium.vector.SyncVectorEnv of --envs (default 16) environments with different seeds, and the same with
+  flap_sim.gym_vector.BatchFlapVectorEnv (one batch of simulators) (steps/s of all, rtf per env).
 Each rtf is simulated seconds per wall second and per CPU second of this process (the machine may be
 shared: the CPU figure depends less on the other load). Last line: `gym_rtf=<x> gym_rtf_cpu=<x>
 runner_rtf_cpu=<x> ratio_gym_runner=<x>` (CPU-based; ratio = env rtf / open-loop runner rtf).
@@ -35,7 +35,7 @@ def _timed(fn, repeats: int) -> tuple[float, float]:
 def gym_main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='flap bench gym', description=__doc__.split('\n\n')[0])
     ap.add_argument('--duration', type=float, default=2.0, help='simulated seconds per episode')
-    ap.add_argument('--envs', type=int, default=4, help='environments in the vector env')
+    ap.add_argument('--envs', type=int, default=16, help='environments in the vector envs')
     ap.add_argument('--repeats', type=int, default=3, help='timing repeats (each figure: the best)')
     args = ap.parse_args(argv)
     if args.duration <= 0.0 or args.envs < 1:
@@ -46,6 +46,7 @@ def gym_main(argv: list[str] | None = None) -> int:
 
     from flap_msgs_py.contract import ACTUATOR_JOINTS
     from flap_sim.gym import FlapEnv
+    from flap_sim.gym_vector import BatchFlapVectorEnv
     from flap_tools.runner import run_scenario
     env = FlapEnv(duration_s=args.duration)
     sc = env.scenario.with_(duration_s=args.duration)
@@ -74,30 +75,40 @@ def gym_main(argv: list[str] | None = None) -> int:
             counts[key] = run_scenario(scenario, out_dir=None).sim_time_s
         return go
 
-    venv = gymnasium.vector.SyncVectorEnv([lambda: FlapEnv(duration_s=args.duration) for _ in range(args.envs)])
+    sync = gymnasium.vector.SyncVectorEnv([lambda: FlapEnv(duration_s=args.duration) for _ in range(args.envs)])
+    batched = BatchFlapVectorEnv(args.envs, duration_s=args.duration)
     act = np.tile(hover, (args.envs, 1))
 
-    def vector():
-        venv.reset(seed=list(range(1, args.envs + 1)))
-        n = 0
-        while True:
-            _obs, _r, term, trunc, _info = venv.step(act)
-            n += 1
-            if (term | trunc).any():
-                break
-        counts['vec_steps'] = n
+    def vector(venv, key):
+        def go():                                  # reset timed apart, like the single env's
+            venv.reset(seed=list(range(1, args.envs + 1)))
+            n = 0
+            w0, c0 = time.perf_counter(), time.process_time()
+            while True:
+                _obs, _r, term, trunc, _info = venv.step(act)
+                n += 1
+                if (term | trunc).any():
+                    break
+            w, c = time.perf_counter() - w0, time.process_time() - c0
+            counts[key + '_steps'] = n
+            counts[key + '_w'] = min(w, counts.get(key + '_w', w))
+            counts[key + '_c'] = min(c, counts.get(key + '_c', c))
+        return go
 
-    for fn in (episode, runner(sc.with_(duration_s=0.1), 'warm'), runner(closed.with_(duration_s=0.1), 'warm'), vector):
+    for fn in (episode, runner(sc.with_(duration_s=0.1), 'warm'), runner(closed.with_(duration_s=0.1), 'warm'),
+               vector(sync, 'sync'), vector(batched, 'batch')):
         fn()                                       # warm-up: numba caches, message types, entry points
-    counts.pop('env_w'), counts.pop('env_c'), counts.pop('reset')
+    for key in ('env_w', 'env_c', 'reset', 'sync_w', 'sync_c', 'batch_w', 'batch_c'):
+        counts.pop(key)
     _timed(episode, args.repeats)
     w_env, c_env = counts['env_w'], counts['env_c']
     w_run, c_run = _timed(runner(sc, 'open_s'), args.repeats)
     w_cl, c_cl = _timed(runner(closed, 'closed_s'), args.repeats)
-    w_vec, c_vec = _timed(vector, args.repeats)
-    venv.close()
+    _timed(vector(sync, 'sync'), args.repeats)
+    _timed(vector(batched, 'batch'), args.repeats)
+    sync.close()
     sim_s, steps, per = counts['sim_s'], counts['steps'], env.steps_per_action
-    vec_sim_s = counts['vec_steps'] * env.control_period_s
+    vec = {k: (counts[k + '_steps'] * env.control_period_s, counts[k + '_w'], counts[k + '_c']) for k in ('sync', 'batch')}
     open_s, closed_s = counts['open_s'], counts['closed_s']
     env_rtf, env_cpu, run_cpu, cl_cpu = sim_s / w_env, sim_s / c_env, open_s / c_run, closed_s / c_cl
     print(f'flap bench gym: flap_sim/Hover-v0 (scenario {env.scenario.name}), {sim_s:g} s episodes, one env step = '
@@ -108,12 +119,17 @@ def gym_main(argv: list[str] | None = None) -> int:
     rows = [('env, hover action', steps / w_env, sim_s / w_env, sim_s / c_env),
             ('embedded runner, open loop, no bag', None, open_s / w_run, open_s / c_run),
             ('embedded runner, ControlStack, no bag', None, closed_s / w_cl, closed_s / c_cl),
-            (f'SyncVectorEnv x{args.envs} (steps/s of all, rtf per env)', counts['vec_steps'] * args.envs / w_vec,
-             vec_sim_s / w_vec, vec_sim_s / c_vec)]
+            (f'SyncVectorEnv x{args.envs} (steps/s of all, rtf per env)',
+             vec['sync'][0] / env.control_period_s * args.envs / vec['sync'][1], vec['sync'][0] / vec['sync'][1],
+             vec['sync'][0] / vec['sync'][2]),
+            (f'BatchFlapVectorEnv x{args.envs} (the same)',
+             vec['batch'][0] / env.control_period_s * args.envs / vec['batch'][1], vec['batch'][0] / vec['batch'][1],
+             vec['batch'][0] / vec['batch'][2])]
     for label, sps, rw, rc in rows:
         print(f'{label:<44} {"" if sps is None else f"{sps:9.0f}":>9} {rw:9.2f} {rc:8.2f}')
     print(f'rtf env / open-loop runner: {env_rtf / (open_s / w_run):.2f}x (wall), {env_cpu / run_cpu:.2f}x (CPU); '
           f'env / closed-loop runner: {env_cpu / cl_cpu:.2f}x (CPU)')
+    print(f'BatchFlapVectorEnv / SyncVectorEnv, CPU per step: {vec["batch"][2] / vec["sync"][2]:.2f}')
     print(f'gym_rtf={env_rtf:.2f} gym_rtf_cpu={env_cpu:.2f} runner_rtf_cpu={run_cpu:.2f} '
           f'ratio_gym_runner={env_cpu / run_cpu:.2f}')
     return 0
