@@ -40,6 +40,26 @@ from .simulator import Simulator
 from .step import mujoco_functions, simulator_step
 
 
+# The typed List of argument tuples is made and changed only inside these cached functions: numba
+# compiles a typed List's methods per item type, which from Python (List().append) costs ~10 s in
+# every process; from compiled code they are compiled once and cached with the caller.
+@numba.njit(cache=True)
+def _new_list(item):
+    out = List()
+    out.append(item)
+    return out
+
+
+@numba.njit(cache=True)
+def _push(lst, item):
+    lst.append(item)
+
+
+@numba.njit(cache=True)
+def _put(lst, i, item):
+    lst[i] = item
+
+
 @numba.njit(cache=True)
 def batch_step(fns, n_sub, strip_from, robots, active, shared):
     """simulator_step for every robot r with active[r] (robots: typed List of argument tuples
@@ -72,9 +92,9 @@ class BatchSimulator:
         self._fns = mujoco_functions()
         self._model = self.sims[0].model if share_model else None    # kept alive: every robot steps with it
         self._shared = bool(share_model)
-        robots = List()
-        for s in self.sims:
-            robots.append(self._arguments(s))
+        robots = _new_list(self._arguments(self.sims[0]))
+        for s in self.sims[1:]:
+            _push(robots, self._arguments(s))
         self._robots = robots
         self._active = np.array([s.end_reason is None for s in self.sims], dtype=np.bool_)
 
@@ -97,7 +117,7 @@ class BatchSimulator:
         """Put a new Simulator (the same robot) in robot i's place, e.g. at an episode's reset."""
         if sim.robot.raw != self.sims[0].robot.raw:
             raise ValueError('BatchSimulator.replace: the new Simulator flies another robot description')
-        self._robots[i] = self._arguments(sim)
+        _put(self._robots, i, self._arguments(sim))
         self.sims[i] = sim
         self._active[i] = sim.end_reason is None
 

@@ -27,7 +27,9 @@ def main(argv: list[str] | None = None) -> int:
     from flap_tools.runner import run_scenario
     run_scenario(args.scenario, out_dir=None, seed=1, duration_s=args.duration)
     from flap_sim.batch import BatchSimulator
-    BatchSimulator.from_scenario(args.scenario, n=2).run(2)
+    batch = BatchSimulator.from_scenario(args.scenario, n=2)
+    batch.run(2)
+    batch.replace(1, batch.sims[1])          # compiles the typed List's item write too
     print(f'flap warmup: ready ({time.perf_counter() - t0:.1f} s)', flush=True)
     return 0
 
