@@ -52,6 +52,23 @@ studies:
     freq_step_hz: 2.0              # Hz
     speed: 1.0                     # m/s: free flow (wind) along +-X and +-Y of the body
     directions: ["+X", "-X", "+Y", "-Y"]
+  substeps:
+    # `flap study substeps` (flap_sim/studies/substeps.py): what limits the MuJoCo step, and convergence.
+    linearisation:                 # hinge-moment derivatives of each blade-element term, held body
+      freqs_hz: [10.0, 14.0, 19.0]
+      settle_s: 0.2 s              # then one cycle sampled every step
+      step_ms: 1.0                 # ms: the h of D h / I (one MuJoCo step per 1 ms simulator step)
+      joint: pitch_LU
+      surface: wing_LU
+      eps_rate: 1.0e-3             # rad/s: central difference of the pitch rate
+      eps_acc: 1.0                 # rad/s^2: central difference of the pitch acceleration
+    convergence:                   # held and free body at f_hover
+      counts: [1, 2, 4, 8, 32]     # MuJoCo substeps per 1 ms step
+      settle_s: 0.6 s
+      cycles: 6                    # whole cycles averaged (held)
+      free_cycles: [2, 8]          # free body from rest: cycles averaged
+      no_aero_rho: 1.0e-9 kg/m^3   # 'no_aero' case: air density (aerodynamics off)
+      soft_stop_timeconst_s: 10 ms # 'soft_stopper' case: the stoppers' solref time constant
   trim:
     freq_min_hz: 5.0               # Hz: thrust-vs-weight report from 5 ...
     freq_max_hz: 25.0              # Hz: ... to 25 Hz

@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import induced_delay, passive_rotation, trim, wing_forces, wrench
+from . import induced_delay, passive_rotation, substeps, trim, wing_forces, wrench
 from .context import StudyContext
 from .core import CaseFailure, default_jobs, run_cases
 from .output import write_csv, write_study_bag
@@ -20,7 +20,7 @@ class StudyError(UserError, RuntimeError):
     """A study produced no result."""
 
 
-STUDIES = ('passive_rotation', 'wing_forces', 'induced_delay', 'averaged_wrench', 'rudder_wrench', 'free_flow', 'trim')
+STUDIES = ('passive_rotation', 'wing_forces', 'induced_delay', 'averaged_wrench', 'rudder_wrench', 'free_flow', 'trim', 'substeps')
 
 
 @dataclass
@@ -38,7 +38,7 @@ class StudyOutput:
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='flap study', description=__doc__.split('\n')[0])
-    p.add_argument('name', choices=STUDIES + ('all',), help='which study (all: every study, trim first)')
+    p.add_argument('name', choices=STUDIES + ('all',), help='which study (all: every study but substeps, trim first)')
     p.add_argument('--out', default='studies_out', help='output folder (default: ./studies_out)')
     p.add_argument('--strip-velocity', choices=STRIP_VELOCITY_CHOICES, default=None,
                    help="strip velocity convention (default: config's, strip_point); wing_com_plus_offset "
@@ -73,6 +73,11 @@ def run_study(ctx: StudyContext, write_config: bool = False, bag: bool = True) -
     csv_path = ctx.out_dir / f'{name}.csv'
     png_path = ctx.out_dir / f'{name}.png'
     summary: dict = {}
+    if name == 'substeps':               # its own runs (substep counts, linearisation), no CaseSpecs
+        rows = substeps.run(ctx.params, ctx.robot.config_path, ctx.robot.f_hover_hz)
+        write_csv(csv_path, substeps.COLUMNS, rows)
+        summary['table'] = substeps.format_table(rows)
+        return StudyOutput(name, csv_path, None, None, rows, summary, time.perf_counter() - t0)
     if name == 'passive_rotation':
         specs = passive_rotation.build(ctx)
     elif name == 'wing_forces':
@@ -166,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(args) -> int:
     params = load_study_params(args.config)
-    names = (['trim'] + [s for s in STUDIES if s != 'trim']) if args.name == 'all' else [args.name]
+    names = (['trim'] + [s for s in STUDIES if s not in ('trim', 'substeps')]) if args.name == 'all' else [args.name]
     for name in names:
         ctx = make_context(name, params, args.robot, args.strip_velocity, args.out, args.jobs, not args.quiet)
         try:
@@ -179,7 +184,7 @@ def _main(args) -> int:
             if args.name != 'all':
                 return 2
             continue
-        print(f'{name}: wrote {out.csv}, {out.png}' + (f', {out.bag}' if out.bag else '')
+        print(f'{name}: wrote {out.csv}' + (f', {out.png}' if out.png else '') + (f', {out.bag}' if out.bag else '')
               + f' in {out.wall_s:.1f} s')
         for note in ctx.notes:
             print(f'  note: {note}')
@@ -192,6 +197,8 @@ def _main(args) -> int:
                     print(f"  stored in {out.summary['trim_file']}")
             else:
                 print('  thrust never crosses the weight on this grid: no hover frequency')
+        if name == 'substeps':
+            print(out.summary['table'])
         if name == 'wing_forces':
             for r in out.summary['wings']:
                 paper = (f" (paper {r['paper_added_mass_peak_N']:g})" if r['paper_added_mass_peak_N'] is not None else '')

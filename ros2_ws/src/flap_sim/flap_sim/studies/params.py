@@ -65,6 +65,25 @@ SCHEMA = {
         'speed': Field(float, unit='m/s', range=(0.0, 50.0)),
         'directions': Field(list, item=Field(str, choices=tuple(FREE_FLOW_DIRECTIONS))),
     },
+    'substeps': {
+        'linearisation': {
+            'freqs_hz': Field(list, item=_FREQ),
+            'settle_s': Field(float, unit='s', range=(0.0, 60.0)),
+            'step_ms': Field(float, unit='1', range=(1e-3, 100.0), doc='h of D h / I, ms'),
+            'joint': Field(str, doc='passive pitch joint'),
+            'surface': Field(str, doc='its surface'),
+            'eps_rate': Field(float, unit='1', range=(1e-9, 10.0), doc='rad/s of the rate difference'),
+            'eps_acc': Field(float, unit='1', range=(1e-9, 1e4), doc='rad/s^2 of the acceleration difference'),
+        },
+        'convergence': {
+            'counts': Field(list, item=Field(int, unit='1', range=(1, 100))),
+            'settle_s': Field(float, unit='s', range=(0.0, 60.0)),
+            'cycles': Field(int, unit='1', range=(1, 1000)),
+            'free_cycles': Field(list, item=Field(int, unit='1', range=(0, 1000)), length=2),
+            'no_aero_rho': Field(float, unit='kg/m^3', range=(0.0, 10.0)),
+            'soft_stop_timeconst_s': Field(float, unit='s', range=(1e-4, 1.0)),
+        },
+    },
     'trim': {
         'freq_min_hz': _FREQ,
         'freq_max_hz': _FREQ,
