@@ -439,3 +439,29 @@ def test_same_messages_give_byte_identical_bags(tmp_path):
     from mcap.reader import make_reader
     with open(a / 'run.mcap', 'rb') as f:
         assert make_reader(f).get_summary().statistics.chunk_count > 3      # several chunks, same cuts
+
+
+def test_background_writer_gives_the_same_bag_as_bagwriter(tmp_path):
+    """BackgroundBagWriter (the embedded runner's: MCAP writing in a child process, fed in batches)
+    writes the same file as BagWriter from the same messages (size-only chunks), metadata.yaml
+    included; QoS given as profiles reaches the bag; an existing bag is refused at construction."""
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    from flap_msgs_py.bag import BackgroundBagWriter
+    from flap_msgs_py.contract import qos_profile
+    for name, cls, kw in (('a', BagWriter, {}), ('b', BackgroundBagWriter, {'batch': 7})):
+        with cls(tmp_path / name, name='run', chunk_size_bytes=4096, chunk_period_s=None, **kw) as w:
+            for i in range(300):
+                w.write('/flap/pose', _pose(i), 1000 * i)
+                w.write_serialized('/raw', 'std_msgs/String', serialize_message(String(data=str(i))), 1000 * i + 1,
+                                   offered_qos=[qos_profile('sensor')])
+            counts = w.topic_counts()
+        assert counts == {'/flap/pose': 300, '/raw': 300}
+    a, b = tmp_path / 'a', tmp_path / 'b'
+    assert (a / 'run.mcap').read_bytes() == (b / 'run.mcap').read_bytes()
+    assert (a / 'metadata.yaml').read_text() == (b / 'metadata.yaml').read_text()
+    r = open_bag(b)
+    assert r.complete and [m.data for _, _, m in r.messages('/raw')][-1] == '299'
+    assert r.topic_info()['/raw'].offered_qos_profiles[0]['reliability'] == 'best_effort'
+    with pytest.raises(BagError, match='already exists'):
+        BackgroundBagWriter(b, name='run')

@@ -6,7 +6,8 @@
     flap run hover --attitude-controller tau1 [--trajectory-controller u_t2] [--task v_circle]
              [--gain-set paper] [--wind VX,VY,VZ]      # overrides of the scenario's keys
 
-Each step: Simulator.step(); the messages due (SimOutputs) are written to the bag at the sim time;
+Each step: Simulator.step(); the messages due (SimOutputs) are written to the bag at the sim time (a
+flap_msgs_py.bag.BackgroundBagWriter: the MCAP writing runs in a child process);
 with a controller (the scenario names controllers, or one is passed), IMU and pose samples go to
 controller.on_imu / on_pose, then controller.on_tick(t) runs; whatever they return is written to the
 bag, and /flap/actuators/command (JointState) is merged into the simulator's commands by name (unknown
@@ -132,9 +133,11 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
     outputs = SimOutputs(sim)
     writer = None
     if out_dir is not None:
-        from flap_msgs_py.bag import BagWriter
+        from flap_msgs_py.bag import BagWriter, background
         custom = {'controllers': controller.describe()} if hasattr(controller, 'describe') else None
-        writer = BagWriter(Path(out_dir), overwrite=overwrite, custom_data=custom,
+        # the MCAP writing in a child process (batches through a pipe) where one can be forked
+        make = background.BackgroundBagWriter if background.available() else BagWriter
+        writer = make(Path(out_dir), overwrite=overwrite, custom_data=custom,
                            run_metadata=embedded_metadata(sc, controller))
     bar = None
     if progress:

@@ -25,6 +25,10 @@ mcap-ros2-support and rosbags:
     for topic, t_ns, msg in reader.messages(['/flap/pose']):    # msg: the installed rclpy class
         ...
 
+`BackgroundBagWriter` (same arguments and writing methods) does BagWriter's work in a forked child
+process fed in batches: the embedded runner uses it, so the MCAP library's per-message Python work
+is off the simulation's step.
+
 Times are integer nanoseconds (the log time of each message; for the recorder, the node clock at
 receipt, i.e. simulation time under use_sim_time; for the embedded runner, simulation time).
 A file without its summary (writer killed) reads up to its last complete chunk; `reader.truncated`
@@ -33,6 +37,7 @@ with the next intact chunk (bag.scan). Anything that is not an MCAP file raises 
 """
 from __future__ import annotations
 
+from .background import BackgroundBagWriter
 from .cli import info_text
 from .qos import qos_dict
 from .reader import BagReader, TopicInfo, open_bag
@@ -40,5 +45,5 @@ from .recover import Recovery, recover_bag
 from .types import BagError, message_class, message_definition, normalize_type, type_hash, type_name_of
 from .writer import BagWriter
 
-__all__ = ['BagError', 'BagReader', 'BagWriter', 'TopicInfo', 'message_class', 'message_definition', 'normalize_type',
+__all__ = ['BackgroundBagWriter', 'BagError', 'BagReader', 'BagWriter', 'TopicInfo', 'message_class', 'message_definition', 'normalize_type',
            'info_text', 'open_bag', 'qos_dict', 'Recovery', 'recover_bag', 'type_hash', 'type_name_of']
