@@ -63,7 +63,7 @@ studies:
       eps_rate: 1.0e-3             # rad/s: central difference of the pitch rate
       eps_acc: 1.0                 # rad/s^2: central difference of the pitch acceleration
     convergence:                   # held and free body at f_hover
-      counts: [1, 2, 4, 8, 32]     # MuJoCo substeps per 1 ms step
+      counts: [1, 2, 4, 8, 32, 64] # MuJoCo substeps per 1 ms step
       settle_s: 0.6 s
       cycles: 6                    # whole cycles averaged (held)
       free_cycles: [2, 8]          # free body from rest: cycles averaged

@@ -112,14 +112,16 @@ def embedded_metadata(sc: Scenario, controller) -> dict:
 
 def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=None, progress: bool = False,
                  duration_s: float | None = None, simulator=None, log=None, overwrite: bool = False,
-                 gain_set: str | None = None) -> RunResult:
+                 gain_set: str | None = None, bag_in_process: bool = False) -> RunResult:
     """Run a scenario (name, path, dict or Scenario) to its end. out_dir: bag folder (None: no bag);
     seed/duration_s: overrides; controller: an object with on_imu/on_pose/on_tick (default: a
     ControlStack when the scenario names controllers, else open loop); simulator: a prepared
     Simulator (then scenario/seed/duration come from it); log: callable(str) for warnings;
     overwrite: replace a bag already in out_dir (default: refuse with BagError, nothing lost);
     gain_set: a named gain set of config/control.yaml for the default ControlStack. A bag written
-    with a ControlStack names its controllers in metadata.yaml custom_data 'controllers'."""
+    with a ControlStack names its controllers in metadata.yaml custom_data 'controllers'.
+    bag_in_process: write the bag with BagWriter in this process (`flap bench sim`'s comparison)
+    instead of the BackgroundBagWriter."""
     from flap_sim.messages import SimOutputs
     from flap_sim.simulator import Simulator
     warn = log or (lambda s: print(s, file=sys.stderr))
@@ -136,7 +138,7 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
         from flap_msgs_py.bag import BagWriter, background
         custom = {'controllers': controller.describe()} if hasattr(controller, 'describe') else None
         # the MCAP writing in a child process (batches through a pipe) where one can be forked
-        make = background.BackgroundBagWriter if background.available() else BagWriter
+        make = background.BackgroundBagWriter if background.available() and not bag_in_process else BagWriter
         writer = make(Path(out_dir), overwrite=overwrite, custom_data=custom,
                            run_metadata=embedded_metadata(sc, controller))
     bar = None

@@ -12,8 +12,9 @@ Two parts (numbers from config/studies.yaml `substeps`):
    instability).
 2. Convergence. The held body at f_hover: mean thrust (body z) and the passive pitch's amplitude
    (half its peak-to-peak) and maximum, over whole cycles after the settling; the free body (open
-   loop from rest): mean thrust over cycles free_cycles; each at every count in `counts`, and at one
-   substep with the aerodynamics off, without the rotational force, and with softer stoppers.
+   loop from rest): mean thrust over cycles free_cycles; each at every count in `counts`, held also
+   without the stoppers (joint limits off) and without stoppers and aerodynamics, and at one substep
+   with the aerodynamics off, without the rotational force, and with softer stoppers.
 """
 from __future__ import annotations
 
@@ -41,15 +42,18 @@ def _scenario(freq_hz: float, fixed: bool, duration_s: float) -> dict:
             'commands': {'wing_bias_left': 0.0, 'wing_bias_right': 0.0, 'rudder': 0.0}}
 
 
-def _simulator(robot_path, freq_hz, substeps, fixed, duration_s, aero=None, stop_timeconst_s=None):
+def _simulator(robot_path, freq_hz, substeps, fixed, duration_s, aero=None, stop_timeconst_s=None, stoppers=True):
     robot = load_robot(robot_path)
     robot.raw['physics']['substeps'] = int(substeps)
     sc = _scenario(freq_hz, fixed, duration_s)
     sc['commands'].update({c.command: freq_hz for c in robot.cranks})
     sim = Simulator(robot=robot, scenario=sc, aero_params=aero)
-    if stop_timeconst_s is not None:
-        for h in robot.passive_hinges:
-            sim.model.jnt_solref[sim.model.joint(h.joint).id, 0] = stop_timeconst_s
+    for h in robot.passive_hinges:
+        j = sim.model.joint(h.joint).id
+        if stop_timeconst_s is not None:
+            sim.model.jnt_solref[j, 0] = stop_timeconst_s
+        if not stoppers:
+            sim.model.jnt_limited[j] = 0
     return sim
 
 
@@ -108,13 +112,15 @@ def _pitch_dev(sim, hinges):
             for h in hinges]
 
 
-def held_run(robot_path, freq_hz, substeps, settle_s, cycles, aero=None, stop_timeconst_s=None) -> dict:
+def held_run(robot_path, freq_hz, substeps, settle_s, cycles, aero=None, stop_timeconst_s=None,
+             stoppers=True) -> dict:
     """Held body: mean thrust (N, body z), pitch amplitude (rad, half peak-to-peak of the first
     hinge's deviation from its bias) and the largest |deviation| of any hinge, over `cycles` whole
     cycles after settle_s; end reason."""
     period = 1.0 / freq_hz
     n_settle = int(math.ceil(settle_s / period))
-    sim = _simulator(robot_path, freq_hz, substeps, True, (n_settle + cycles) * period + 0.01, aero, stop_timeconst_s)
+    sim = _simulator(robot_path, freq_hz, substeps, True, (n_settle + cycles) * period + 0.01, aero, stop_timeconst_s,
+                     stoppers)
     hinges = sim.robot.passive_hinges
     t0 = n_settle * period
     n_avg = int(round(cycles * period / sim.dt_s))
@@ -176,12 +182,15 @@ def run(params: dict, robot_path, f_hover_hz: float) -> list[dict]:
     conv = p['convergence']
     f = f_hover_hz
     aero = load_aero_params()
-    variants = [('default', n, None, None) for n in conv['counts']]
-    variants += [('no_aero', 1, dataclasses.replace(aero, rho_kg_m3=conv['no_aero_rho']), None),
-                 ('no_rotational', 1, dataclasses.replace(aero, x0_hat=0.75), None),
-                 ('soft_stopper', 1, None, conv['soft_stop_timeconst_s'])]
-    for case, n, ap, tc in variants:
-        r = held_run(robot_path, f, n, conv['settle_s'], conv['cycles'], ap, tc)
+    no_aero = dataclasses.replace(aero, rho_kg_m3=conv['no_aero_rho'])
+    variants = [('default', n, None, None, True) for n in conv['counts']]
+    variants += [('no_stoppers', n, None, None, False) for n in conv['counts']]
+    variants += [('no_aero_no_stop', n, no_aero, None, False) for n in conv['counts']]
+    variants += [('no_aero', 1, no_aero, None, True),
+                 ('no_rotational', 1, dataclasses.replace(aero, x0_hat=0.75), None, True),
+                 ('soft_stopper', 1, None, conv['soft_stop_timeconst_s'], True)]
+    for case, n, ap, tc, stops in variants:
+        r = held_run(robot_path, f, n, conv['settle_s'], conv['cycles'], ap, tc, stops)
         for key, unit in (('thrust_N', 'N'), ('pitch_amplitude_rad', 'rad'), ('pitch_max_rad', 'rad')):
             rows.append({'part': 'held', 'case': case, 'freq_hz': f, 'substeps': n, 'value': r[key], 'unit': unit,
                          'what': key + ('' if r['end'] == 'duration' else f' (ended: {r["end"]})')})
@@ -193,8 +202,8 @@ def run(params: dict, robot_path, f_hover_hz: float) -> list[dict]:
 
 
 def format_table(rows: list[dict]) -> str:
-    lines = [f'{"part":10s} {"case":14s} {"f Hz":>6s} {"sub":>4s} {"value":>11s}  what']
+    lines = [f'{"part":10s} {"case":15s} {"f Hz":>6s} {"sub":>4s} {"value":>11s}  what']
     for r in rows:
-        lines.append(f'{r["part"]:10s} {r["case"]:14s} {r["freq_hz"]:6.2f} {r["substeps"]:4d} {r["value"]:11.4g}  '
+        lines.append(f'{r["part"]:10s} {r["case"]:15s} {r["freq_hz"]:6.2f} {r["substeps"]:4d} {r["value"]:11.4g}  '
                      f'{r["unit"]}: {r["what"]}')
     return '\n'.join(lines)

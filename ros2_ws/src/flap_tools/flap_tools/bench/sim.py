@@ -203,6 +203,14 @@ def _kernel_loop(n, args):
 _KERNEL_LOOP = None
 
 
+def _cpu() -> tuple[float, float]:
+    """(CPU s of this process, CPU s of its ended children): the runner's own cost and its bag
+    writer process's."""
+    import resource
+    ch = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time(), ch.ru_utime + ch.ru_stime
+
+
 def sim_main(argv: list[str] | None = None) -> int:
     """`flap bench sim [--duration S] [--closed-loop] [--repeats N]`: real-time factor of the embedded runner with
     the full robot and its per-step cost split, against bare MuJoCo on the same model (no aero)
@@ -285,10 +293,22 @@ def sim_main(argv: list[str] | None = None) -> int:
         with tempfile.TemporaryDirectory() as tmp:
             if args.closed_loop:
                 ctl = _TimedController(make_controller(sc, sim.robot.source))
+            c0 = _cpu()
             r = run_scenario(run_sc, out_dir=tmp, controller=ctl)
+            c1 = _cpu()
+        keep('cpu_main', (c1[0] - c0[0]) / max(r.steps, 1) * 1e6)
+        keep('cpu_child', (c1[1] - c0[1]) / max(r.steps, 1) * 1e6)
         keep('ctl', ctl.seconds / max(r.steps, 1) * 1e6 if ctl is not None else 0.0)
         if 'res' not in best or r.wall_time_s < best['res'].wall_time_s:
             best['res'] = r
+        # the same run with the bag written in this process (BagWriter): the background writer's gain
+        with tempfile.TemporaryDirectory() as tmp:
+            ctl2 = make_controller(sc, sim.robot.source) if args.closed_loop else None
+            c0 = _cpu()
+            r2 = run_scenario(run_sc, out_dir=tmp, controller=ctl2, bag_in_process=True)
+            c1 = _cpu()
+        keep('inproc', r2.wall_time_s / max(r2.steps, 1) * 1e6)
+        keep('cpu_inproc', (c1[0] - c0[0]) / max(r2.steps, 1) * 1e6)
     res = best.pop('res')
     b = {k: min(v) for k, v in best.items()}
     mj_us, mj3_us, aero_us, core_us, ctl_us = b['mj'], b['mj3'], b['aero'], b['core'], b['ctl']
@@ -297,7 +317,8 @@ def sim_main(argv: list[str] | None = None) -> int:
     print(f'scenario {sc.name}: {res.steps} steps of {sim.dt_s * 1e3:g} ms ({sim.substeps} MuJoCo substeps each), '
           f'end {res.end_reason}, {res.messages} messages; best of {max(1, args.repeats)} repeats, '
           f'load average {os.getloadavg()[0]:.2f} ({os.cpu_count()} CPUs)')
-    print(f'bare mj_step (same model, no aero), per simulator step: {mj_us:8.1f} us')
+    print(f'bare mj_step (same model, no aero), per simulator step: {mj_us:8.1f} us '
+          f'({sim.substeps} x {mj_us / sim.substeps:.1f} us)')
     print(f'bare mj_step1 + mj_step2 + mj_rnePostConstraint:     {mj3_us:8.1f} us')
     print(f'blade-element kernel alone ({sim.substeps} x totals):        {aero_us:8.1f} us')
     print(f'simulator step (physics + aero + sensors):           {core_us:8.1f} us')
@@ -310,7 +331,16 @@ def sim_main(argv: list[str] | None = None) -> int:
     if args.closed_loop:
         print(f'  controllers (ControlStack on_imu/on_pose/on_tick) per step: {ctl_us:.1f} us')
     print(f'  messages + bag per step: {step_us - core_us - ctl_us:.1f} us')
-    print(f'ratio runner / bare mj_step: {step_us / mj_us:.1f}')
+    inproc_us = b['inproc']
+    print(f'runner step with the bag written in this process (BagWriter): {inproc_us:8.1f} us '
+          f'(messages + bag {inproc_us - core_us - ctl_us:.1f} us; x{1e6 / inproc_us * sim.dt_s:.2f} real time)')
+    print(f'CPU per step: runner {b["cpu_main"]:.1f} us + bag writer process {b["cpu_child"]:.1f} us; '
+          f'with the bag in this process {b["cpu_inproc"]:.1f} us (CPU time depends less on other load)')
+    ratio = step_us / mj_us
+    print(f'ratio runner / bare mj_step: {ratio:.1f}')
+    goal = 20.0 if args.closed_loop else 40.0
+    print(f'goals: real-time factor >= {goal:g} (x{res.rtf:.2f}: {"met" if res.rtf >= goal else "not met"}), '
+          f'runner <= 5 x bare mj_step ({ratio:.1f}: {"met" if ratio <= 5.0 else "not met"})')
     if args.closed_loop:
         print(f'rtf_closed_loop={res.rtf:.3f}')
     else:
