@@ -9,8 +9,9 @@ BagWriter's chunk period, a wall-clock one, closes chunks elsewhere).
 
 Errors: the child builds the BagWriter before the constructor returns (an existing bag, a bad
 folder raise BagError here, as BagWriter's would); a failure while writing (disk full) is raised by
-close(). The child ignores SIGINT (the caller's close() ends it), and finishes the bag when the
-caller's end of the pipe closes without close() (the caller died).
+close(). The child ignores SIGINT and SIGTERM (the caller's close() ends it, so a signal to the
+process group does not cut the bag short), and finishes the bag when the caller's end of the pipe
+closes without close() (the caller died, even by SIGKILL).
 """
 from __future__ import annotations
 
@@ -25,12 +26,14 @@ BATCH_MESSAGES = 256      # messages per pipe send (a few tens of kB)
 
 
 def available() -> bool:
-    """True where a child process can be forked (POSIX)."""
-    return 'fork' in multiprocessing.get_all_start_methods()
+    """True where a child process can be forked (POSIX) and this process may have children (not a
+    daemonic worker of a multiprocessing pool, e.g. a sweep's: there the pool already fills the cores)."""
+    return 'fork' in multiprocessing.get_all_start_methods() and not multiprocessing.current_process().daemon
 
 
 def _child(conn, args: tuple, kwargs: dict) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)      # it ends with the caller's close() or pipe
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     from .writer import BagWriter
     try:
         writer = BagWriter(*args, **kwargs)
