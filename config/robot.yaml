@@ -22,7 +22,8 @@ robot:
     # the held value at 14.1 Hz. Measured free/held thrust ratio at 14.1 Hz, zero bias, over cycles 2-8
     # of an open-loop start: 4 substeps 0.80, 6: 0.95, 8: 0.965, 12..32: 0.96; held thrust 0.264 /
     # 0.271 / 0.281 / 0.286 N at 4 / 8 / 16 / 32 (first-order convergence). 8 is the cheapest count at
-    # which free flight agrees with 16..32 (about 1.5-2x the wall time of 4).
+    # which free flight agrees with 16..32 (about 1.5-2x the wall time of 4). `flap study substeps`
+    # measures what needs the substeps (stoppers, free-body coupling; docs/performance.md).
     substeps: 8
     integrator: implicitfast       # the stiff crank servo's damping is integrated implicitly
     gravity: [0.0, 0.0, -9.81]     # m/s^2, world ENU

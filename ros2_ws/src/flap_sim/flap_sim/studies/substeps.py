@@ -12,7 +12,7 @@ Two parts (numbers from config/studies.yaml `substeps`):
    instability).
 2. Convergence. The held body at f_hover: mean thrust (body z) and the passive pitch's amplitude
    (half its peak-to-peak) and maximum, over whole cycles after the settling; the free body (open
-   loop from rest): mean thrust over cycles free_cycles; each at every count in `counts`, held also
+   loop from rest): mean thrust over cycles free_cycles; each at every count in `counts`, also
    without the stoppers (joint limits off) and without stoppers and aerodynamics, and at one substep
    with the aerodynamics off, without the rotational force, and with softer stoppers.
 """
@@ -137,11 +137,11 @@ def held_run(robot_path, freq_hz, substeps, settle_s, cycles, aero=None, stop_ti
             'end': sim.end_reason.value if sim.end_reason else 'duration'}
 
 
-def free_run(robot_path, freq_hz, substeps, first_cycle, last_cycle) -> float:
+def free_run(robot_path, freq_hz, substeps, first_cycle, last_cycle, stoppers=True) -> float:
     """Free body, open loop from rest at freq_hz: mean aerodynamic thrust (N, body z) over cycles
     first_cycle .. last_cycle (whole cycles; nan if the run ended before)."""
     period = 1.0 / freq_hz
-    sim = _simulator(robot_path, freq_hz, substeps, False, (last_cycle + 1) * period + 0.01)
+    sim = _simulator(robot_path, freq_hz, substeps, False, (last_cycle + 1) * period + 0.01, stoppers=stoppers)
     bid = sim.model.body(sim.robot.raw['multibody']['root']).id
     n0, n1 = int(round(first_cycle * period / sim.dt_s)), int(round((last_cycle + 1) * period / sim.dt_s))
     sim.run(n0)
@@ -194,10 +194,11 @@ def run(params: dict, robot_path, f_hover_hz: float) -> list[dict]:
         for key, unit in (('thrust_N', 'N'), ('pitch_amplitude_rad', 'rad'), ('pitch_max_rad', 'rad')):
             rows.append({'part': 'held', 'case': case, 'freq_hz': f, 'substeps': n, 'value': r[key], 'unit': unit,
                          'what': key + ('' if r['end'] == 'duration' else f' (ended: {r["end"]})')})
-    for n in conv['counts']:
-        rows.append({'part': 'free', 'case': 'default', 'freq_hz': f, 'substeps': n,
-                     'value': free_run(robot_path, f, n, conv['free_cycles'][0], conv['free_cycles'][1]),
-                     'unit': 'N', 'what': f'thrust_N over cycles {conv["free_cycles"][0]}..{conv["free_cycles"][1]}'})
+    for case, stops in (('default', True), ('no_stoppers', False)):
+        for n in conv['counts']:
+            rows.append({'part': 'free', 'case': case, 'freq_hz': f, 'substeps': n,
+                         'value': free_run(robot_path, f, n, conv['free_cycles'][0], conv['free_cycles'][1], stops),
+                         'unit': 'N', 'what': f'thrust_N over cycles {conv["free_cycles"][0]}..{conv["free_cycles"][1]}'})
     return rows
 
 
