@@ -39,7 +39,7 @@ from flap_msgs_py import contract as C
 from . import messages as M
 from .limits import InputLimits, first_non_finite, load_input_limits
 from .params import build_params, load_all
-from .records import ActuatorCommand
+from .records import ZERO_COV, ActuatorCommand, ImuSample, PoseSample
 from .robot_params import RobotParams, load_robot_params
 from .tasks import make_task
 from .units import AttitudeUnit, EsoUnit, FilterUnit, PeriodGate, ReferenceUnit, TrajectoryUnit
@@ -146,7 +146,30 @@ class ControlStack:
         try:
             rec = M.from_msg(C.POSE.name, msg, self.limits)
         except ValueError as exc:
-            return out + self._rejected(C.POSE.name, msg, str(exc), (self.reference,))
+            return out + self._rejected(C.POSE.name, M.stamp_ns(msg.header), str(exc), (self.reference,))
+        out += self._released(self.reference.observe_pose(rec))
+        return out + self._deliver(C.POSE.name, rec)
+
+    def on_imu_sample(self, t_ns: int, stamp_ns: int, gyro, accel, q_xyzw) -> list:
+        """on_imu from the simulator's sample itself (body rates rad/s, specific force m/s^2, the
+        orientation x, y, z, w), without an rclpy message: the record on_imu would decode from the
+        Imu message the simulator builds of it (the embedded runner's path)."""
+        rec = ImuSample(int(stamp_ns), C.FRAME_IMU, tuple(float(x) for x in q_xyzw), tuple(float(x) for x in gyro),
+                        tuple(float(x) for x in accel), ZERO_COV, ZERO_COV, ZERO_COV)
+        out = self._released(self.reference.observe_time(int(t_ns)))
+        why = self.limits.check(C.IMU.name, rec)
+        if why is not None:
+            return out + self._rejected(C.IMU.name, rec.t_ns, why)
+        return out + self._deliver(C.IMU.name, rec)
+
+    def on_pose_sample(self, t_ns: int, stamp_ns: int, position, q_xyzw) -> list:
+        """on_pose from the simulator's sample itself (position m world, orientation x, y, z, w)."""
+        rec = PoseSample(int(stamp_ns), C.FRAME_WORLD, tuple(float(x) for x in position),
+                         tuple(float(x) for x in q_xyzw))
+        out = self._released(self.reference.observe_time(int(t_ns)))
+        why = self.limits.check(C.POSE.name, rec)
+        if why is not None:
+            return out + self._rejected(C.POSE.name, rec.t_ns, why, (self.reference,))
         out += self._released(self.reference.observe_pose(rec))
         return out + self._deliver(C.POSE.name, rec)
 
@@ -166,13 +189,13 @@ class ControlStack:
         try:
             rec = M.from_msg(topic, msg, self.limits)
         except ValueError as exc:
-            return self._rejected(topic, msg, str(exc))
+            return self._rejected(topic, M.stamp_ns(msg.header), str(exc))
         return self._deliver(topic, rec)
 
-    def _rejected(self, topic: str, msg, why: str, also=()) -> list:
-        """A message from_msg rejected: every unit subscribed to topic (and those in also) drops it."""
+    def _rejected(self, topic: str, t: int, why: str, also=()) -> list:
+        """A sample stamped t that from_msg (or limits.check) rejected: every unit subscribed to
+        topic (and those in also) drops it."""
         out: list = []
-        t = M.stamp_ns(msg.header)
         for unit in (*also, *(u for u, _h in self._subs.get(topic, ()))):
             self._publish(unit.on_bad_input(topic, t, why), out)
         return self._finish(out)

@@ -71,23 +71,28 @@ class SimOutputs:
         cdr.Serialized bytes instead of rclpy messages (the embedded runner's fast bag path).
         objects=True (with raw): the pose and IMU samples are also built as rclpy messages, in
         `self.sensor_objects` [(topic, msg)] in the same order (for a controller in the process, while
-        the bag gets the bytes)."""
+        the bag gets the bytes); objects='samples': `self.sensor_objects` holds the samples themselves,
+        (topic, (stamp_ns, position, q_xyzw)) for the pose and (topic, (stamp_ns, gyro, accel, q_xyzw))
+        for the IMU (numpy arrays; no message is built)."""
         sim = self.sim
         k = sim.step_count
         t = sim.time_ns
         out = []
+        samples = objects == 'samples'
         if objects:
             objs = self.sensor_objects = []
-        for stamp, p, q in sim.mocap.pop_ready(k):
+        for sample in sim.mocap.pop_ready(k):
+            stamp, p, q = sample
             out.append((contract.POSE.name, t, cdr.pose_stamped(stamp, contract.FRAME_WORLD, p, q) if raw
                         else self.pose(stamp, p, q)))
             if objects:
-                objs.append((contract.POSE.name, self.pose(stamp, p, q)))
-        for stamp, gyro, acc, q in sim.imu.pop_ready(k):
+                objs.append((contract.POSE.name, sample if samples else self.pose(stamp, p, q)))
+        for sample in sim.imu.pop_ready(k):
+            stamp, gyro, acc, q = sample
             out.append((contract.IMU.name, t, cdr.imu(stamp, contract.FRAME_IMU, q, gyro, acc) if raw
                         else self.imu(stamp, gyro, acc, q)))
             if objects:
-                objs.append((contract.IMU.name, self.imu(stamp, gyro, acc, q)))
+                objs.append((contract.IMU.name, sample if samples else self.imu(stamp, gyro, acc, q)))
         P = self.periods
         aero_t = max(0, t - sim.dt_ns)   # aerodynamics describe the state at the start of the step
         if P['clock'] and k % P['clock'] == 0:

@@ -155,6 +155,10 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
         # CDR bytes straight to the bag; the controller gets the pose and IMU samples as rclpy messages
         # (outputs.sensor_objects), nothing else it does not read is built as one
         objects = controller is not None
+        # a controller that takes the samples themselves (ControlStack) gets no rclpy messages built
+        samples = objects and hasattr(controller, 'on_imu_sample') and hasattr(controller, 'on_pose_sample')
+        if samples:
+            objects = 'samples'
         for topic, t, msg in outputs.due(True, objects):     # the initial state (t = 0)
             if writer is not None:
                 _write(writer, topic, msg, t)
@@ -167,7 +171,12 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
             merged = []
             if objects:
                 for topic, msg in outputs.sensor_objects:
-                    if topic == imu_topic:
+                    if samples:
+                        if topic == imu_topic:
+                            produced += controller.on_imu_sample(t, *msg)
+                        elif topic == pose_topic:
+                            produced += controller.on_pose_sample(t, *msg)
+                    elif topic == imu_topic:
                         produced += controller.on_imu(t, msg)
                     elif topic == pose_topic:
                         produced += controller.on_pose(t, msg)

@@ -182,6 +182,12 @@ class _TimedController:
     def on_pose(self, t_ns, msg):
         return self._timed(self.inner.on_pose, t_ns, msg)
 
+    def on_imu_sample(self, t_ns, *sample):
+        return self._timed(self.inner.on_imu_sample, t_ns, *sample)
+
+    def on_pose_sample(self, t_ns, *sample):
+        return self._timed(self.inner.on_pose_sample, t_ns, *sample)
+
     def on_tick(self, t_ns):
         return self._timed(self.inner.on_tick, t_ns)
 
