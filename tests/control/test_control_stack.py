@@ -165,3 +165,34 @@ def test_a_unit_whose_state_goes_non_finite_resets_and_reports():
     out = e.on_pose(pose._replace(t_ns=10_000_000, position=(0.0, 0.0, math.inf)))
     assert e.resets == 1 and 'observer reset' in e.health.last_message
     assert all(topic == C.CONTROL_STATUS.name for topic, _ in out)
+
+
+def _outputs_equal(a, b):
+    return [t for t, _m in a] == [t for t, _m in b] and all(x == y for (_t, x), (_u, y) in zip(a, b))
+
+
+def test_samples_give_the_same_outputs_as_messages_nan_and_huge_inputs_included():
+    """on_imu_sample / on_pose_sample (the embedded runner's path, no rclpy messages) publish exactly
+    what on_imu / on_pose publish for the messages of the same samples, rejections included."""
+    a = ControlStack.from_config(task='v_circle')
+    b = ControlStack.from_config(task='v_circle')
+    for k in range(1, 301):
+        t = k * 1_000_000
+        w = (1e308, 0.0, 0.0) if k % 50 == 0 else (math.nan, 0.0, 0.0) if k % 70 == 0 else (0.01, -0.02, 0.003)
+        acc, q = (0.1, -0.2, 9.7), (0.0, 0.0, 0.0, 1.0)
+        m = _imu(t, w)
+        m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z = acc
+        m.header.frame_id = C.FRAME_IMU
+        out_a = a.on_imu(t, m)
+        out_b = b.on_imu_sample(t, t, np.array(w), np.array(acc), np.array(q))
+        if k % 10 == 5:
+            p = (0.0, 0.0, 1e300 if k % 100 == 25 else 1.5)
+            pose = make_pose_stamped(t - 5_000_000, C.FRAME_WORLD, p, np.eye(3))
+            out_a += a.on_pose(t, pose)
+            o = pose.pose.orientation
+            out_b += b.on_pose_sample(t, t - 5_000_000, np.array(p), np.array([o.x, o.y, o.z, o.w]))
+        out_a += a.on_tick(t)
+        out_b += b.on_tick(t)
+        assert _outputs_equal(out_a, out_b), k
+    assert a.filter.health.dropped == b.filter.health.dropped == 10     # 6 huge + 4 NaN rates
+    assert a.eso.health.dropped == b.eso.health.dropped == 3
