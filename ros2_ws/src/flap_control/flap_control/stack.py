@@ -12,6 +12,8 @@ tick (10 ms):
 
     stack.on_imu(t_ns, imu_msg)    -> [(topic, msg)]   (filtered rates)
     stack.on_pose(t_ns, pose_msg)  -> [(topic, msg)]   (ESO odometry and disturbance)
+    stack.on_imu_sample(t_ns, stamp_ns, gyro, accel, q_xyzw), stack.on_pose_sample(t_ns, stamp_ns, p, q_xyzw):
+                                   the same from the simulator's samples (the embedded runner's path)
     stack.on_tick(t_ns)            -> [(topic, msg)]   (the first call at or after each control
                                                        period boundary: setpoints, thrust, torque, and
                                                        ONE /flap/actuators/command JointState holding

@@ -9,7 +9,8 @@
 Each step: Simulator.step(); the messages due (SimOutputs) are written to the bag at the sim time (a
 flap_msgs_py.bag.BackgroundBagWriter: the MCAP writing runs in a child process);
 with a controller (the scenario names controllers, or one is passed), IMU and pose samples go to
-controller.on_imu / on_pose, then controller.on_tick(t) runs; whatever they return is written to the
+controller.on_imu_sample / on_pose_sample where it has them (ControlStack: no rclpy message built),
+else to on_imu / on_pose as messages, then controller.on_tick(t) runs; whatever they return is written to the
 bag, and /flap/actuators/command (JointState) is merged into the simulator's commands by name (unknown
 names and NaN are rejected with a warning, the last good value kept). The bag also gets
 /flap/actuators/command_merged, one JointState per tick with the joints in the contract's order
