@@ -6,9 +6,11 @@
     flap run hover --attitude-controller tau1 [--trajectory-controller u_t2] [--task v_circle]
              [--gain-set paper] [--wind VX,VY,VZ]      # overrides of the scenario's keys
 
-Each step: Simulator.step(); the messages due (SimOutputs) are written to the bag at the sim time;
+Each step: Simulator.step(); the messages due (SimOutputs) are written to the bag at the sim time (a
+flap_msgs_py.bag.BackgroundBagWriter: the MCAP writing runs in a child process);
 with a controller (the scenario names controllers, or one is passed), IMU and pose samples go to
-controller.on_imu / on_pose, then controller.on_tick(t) runs; whatever they return is written to the
+controller.on_imu_sample / on_pose_sample where it has them (ControlStack: no rclpy message built),
+else to on_imu / on_pose as messages, then controller.on_tick(t) runs; whatever they return is written to the
 bag, and /flap/actuators/command (JointState) is merged into the simulator's commands by name (unknown
 names and NaN are rejected with a warning, the last good value kept). The bag also gets
 /flap/actuators/command_merged, one JointState per tick with the joints in the contract's order
@@ -111,14 +113,16 @@ def embedded_metadata(sc: Scenario, controller) -> dict:
 
 def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=None, progress: bool = False,
                  duration_s: float | None = None, simulator=None, log=None, overwrite: bool = False,
-                 gain_set: str | None = None) -> RunResult:
+                 gain_set: str | None = None, bag_in_process: bool = False) -> RunResult:
     """Run a scenario (name, path, dict or Scenario) to its end. out_dir: bag folder (None: no bag);
     seed/duration_s: overrides; controller: an object with on_imu/on_pose/on_tick (default: a
     ControlStack when the scenario names controllers, else open loop); simulator: a prepared
     Simulator (then scenario/seed/duration come from it); log: callable(str) for warnings;
     overwrite: replace a bag already in out_dir (default: refuse with BagError, nothing lost);
     gain_set: a named gain set of config/control.yaml for the default ControlStack. A bag written
-    with a ControlStack names its controllers in metadata.yaml custom_data 'controllers'."""
+    with a ControlStack names its controllers in metadata.yaml custom_data 'controllers'.
+    bag_in_process: write the bag with BagWriter in this process (`flap bench sim`'s comparison)
+    instead of the BackgroundBagWriter."""
     from flap_sim.messages import SimOutputs
     from flap_sim.simulator import Simulator
     warn = log or (lambda s: print(s, file=sys.stderr))
@@ -132,9 +136,11 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
     outputs = SimOutputs(sim)
     writer = None
     if out_dir is not None:
-        from flap_msgs_py.bag import BagWriter
+        from flap_msgs_py.bag import BagWriter, background
         custom = {'controllers': controller.describe()} if hasattr(controller, 'describe') else None
-        writer = BagWriter(Path(out_dir), overwrite=overwrite, custom_data=custom,
+        # the MCAP writing in a child process (batches through a pipe) where one can be forked
+        make = background.BackgroundBagWriter if background.available() and not bag_in_process else BagWriter
+        writer = make(Path(out_dir), overwrite=overwrite, custom_data=custom,
                            run_metadata=embedded_metadata(sc, controller))
     bar = None
     if progress:
@@ -150,6 +156,10 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
         # CDR bytes straight to the bag; the controller gets the pose and IMU samples as rclpy messages
         # (outputs.sensor_objects), nothing else it does not read is built as one
         objects = controller is not None
+        # a controller that takes the samples themselves (ControlStack) gets no rclpy messages built
+        samples = objects and hasattr(controller, 'on_imu_sample') and hasattr(controller, 'on_pose_sample')
+        if samples:
+            objects = 'samples'
         for topic, t, msg in outputs.due(True, objects):     # the initial state (t = 0)
             if writer is not None:
                 _write(writer, topic, msg, t)
@@ -162,7 +172,12 @@ def run_scenario(scenario, out_dir=None, seed: int | None = None, controller=Non
             merged = []
             if objects:
                 for topic, msg in outputs.sensor_objects:
-                    if topic == imu_topic:
+                    if samples:
+                        if topic == imu_topic:
+                            produced += controller.on_imu_sample(t, *msg)
+                        elif topic == pose_topic:
+                            produced += controller.on_pose_sample(t, *msg)
+                    elif topic == imu_topic:
                         produced += controller.on_imu(t, msg)
                     elif topic == pose_topic:
                         produced += controller.on_pose(t, msg)
