@@ -48,10 +48,47 @@ def make_executor(*nodes):
 
 
 def spin(node, timeout_s: float = SPIN_TIMEOUT_S) -> None:
-    """Run the node's callbacks (and timers) until its context shuts down (SIGINT/SIGTERM)."""
+    """Run the node's callbacks (and timers) until its context shuts down (SIGINT/SIGTERM).
+
+    SingleThreadedExecutor: after each executor round (which blocks until something is ready), every
+    message already waiting on the node's subscriptions is taken and dispatched directly (drain), so
+    a burst of messages costs one wait-set round, not one each."""
     executor = make_executor(node)
+    drain = executor_kind() == 'single'
     try:
         while node.context.ok():
             executor.spin_once(timeout_sec=timeout_s)
+            if drain:
+                drain_subscriptions(node.subscriptions)
     finally:
         executor.shutdown()
+
+
+def drain_subscriptions(subscriptions) -> int:
+    """Take and dispatch every message waiting on these subscriptions, in the order the
+    SingleThreadedExecutor would: passes over the subscriptions in their order, one message from each
+    per pass, until a pass finds none. Returns the number dispatched.
+
+    A take is a few microseconds of CPU; the executor round it replaces rebuilds the wait set from
+    every entity of the node, in Python (~200 us)."""
+    from rclpy.exceptions import InvalidHandle
+    subs = list(subscriptions)
+    n = 0
+    while True:
+        taken = 0
+        for sub in subs:
+            try:
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+            except InvalidHandle:      # destroyed meanwhile: nothing to take
+                continue
+            if got is None:
+                continue
+            taken += 1
+            if sub._callback_type is sub.CallbackType.MessageOnly:
+                sub.callback(got[0])
+            else:
+                sub.callback(*got)
+        if not taken:
+            return n
+        n += taken

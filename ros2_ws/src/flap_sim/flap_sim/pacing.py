@@ -21,7 +21,9 @@ class Pacer:
     required: command names every tick must answer (empty: any command stamped with the tick);
     timeout_s: the longest wait for one tick (wall time); clock: wall clock (s)."""
 
-    SPIN_S = 0.001                    # executor round while waiting for a tick (s)
+    SPIN_S = 0.02                     # longest executor round while waiting for a tick (s): the round
+                                      # ends as soon as a message comes, so this bounds only how often
+                                      # the deadline is checked (each round costs ~200 us of CPU)
     MIN_WAIT_S = 0.0001               # realtime: a shorter wait is not spun (s)
 
     def __init__(self, mode: str, tick_steps: int, required=(), timeout_s: float = 5.0,
@@ -84,9 +86,10 @@ class Pacer:
             return True
         deadline = self._clock() + self.timeout_s
         while not self.tick_answered(t_ns):
-            if self._clock() > deadline:
+            now = self._clock()
+            if now > deadline:
                 return False
-            spin(self.SPIN_S)
+            spin(min(self.SPIN_S, deadline - now))
         return True
 
     def wait(self, sim_time_s: float, spin: Spin) -> None:

@@ -82,8 +82,8 @@ class _SimShell:
         self.own = set(contract.SIM_ONLY_TOPICS) | {contract.CLOCK.name, contract.POSE.name, contract.IMU.name}
         self.pacer = Pacer(mode, int(round(p['control_period_s'] / self.sim.dt_s)), p['lockstep_required'],
                            p['lockstep_timeout_s'])
-        node.create_subscription(JointState, contract.ACTUATOR_COMMAND.name, self.on_command,
-                                 contract.topic_qos(contract.ACTUATOR_COMMAND))
+        self._commands = node.create_subscription(JointState, contract.ACTUATOR_COMMAND.name, self.on_command,
+                                                  contract.topic_qos(contract.ACTUATOR_COMMAND))
         from flap_msgs_py.executor import make_executor
         self.executor = make_executor(node)
 
@@ -101,8 +101,34 @@ class _SimShell:
             self.apply(values)
 
     def spin(self, timeout_s: float) -> None:
+        """The pacer's wait. timeout 0: take the waiting commands (poll). Realtime: sleep, then poll
+        (a command can only act at the next step, so waking for it earlier changes nothing). Otherwise
+        (lockstep, the start gate): one executor round, which wakes as soon as a message comes."""
         self.stop.check()
-        self.executor.spin_once(timeout_sec=timeout_s)
+        if timeout_s <= 0.0:
+            self.poll()
+        elif self.pacer.mode == 'realtime':
+            time.sleep(timeout_s)
+            self.poll()
+        else:
+            self.executor.spin_once(timeout_sec=timeout_s)
+
+    def poll(self) -> None:
+        """Take every command waiting on /flap/actuators/command straight from the subscription, in
+        arrival order. One take is ~10 us of CPU where one executor round (spin_once) costs ~200 us: the
+        executor rebuilds its wait set from every entity of the node each time, in Python, and the
+        step loop polls once per 1 ms step."""
+        sub = self._commands
+        while True:
+            with sub.handle:
+                got = sub.handle.take_message(sub.msg_type, sub.raw)
+            if got is None:
+                return
+            self.on_command(got[0])
+
+    def serve(self) -> None:
+        """One non-blocking executor round (parameter and other services of the node), once per tick."""
+        self.executor.spin_once(timeout_sec=0.0)
 
     def subscribers(self, topic: str) -> int:
         """A topic sim_node publishes: its publisher's matched subscriptions; else the graph's count."""
@@ -146,6 +172,8 @@ class _SimShell:
                 self.log.warning(msg + '; holding the last commands')
             for values in pacer.due_commands(sim.time_ns):
                 self.apply(values)
+            if not pacer.lockstep and sim.step_count % pacer.tick_steps == 0:
+                self.serve()          # (lockstep: the tick's wait is an executor round already)
             self.outputs.prepare()
             sim.step()
             self.publish_due()
