@@ -48,3 +48,6 @@ sim:
   # no node named 'recorder' is in the graph, it ends after this long.
   node:
     status_wait: 1 s
+    # realtime pacing: a warning (at most once a second) while the simulation is more than this far
+    # behind the wall clock, i.e. the machine does not give the graph the CPU it needs; 0 = never.
+    lag_warning: 0.1 s

@@ -5,9 +5,11 @@
 # blocks would win over the launcher's inline `/**` overrides.)
 #   flap launch closed_loop task:=v_circle attitude_controller:=tau3 trajectory_controller:=u_t1 \
 #       scenario:=v_circle pacing:=lockstep --record runs/closed_loop
-# layout:=composed runs the five control units in ONE process (flap_control control_node: one node, one
-# executor, the units wired in-process like the embedded runner's ControlStack, every topic still on
-# DDS); layout:=per_node (default) runs each control node as its own process.
+# layout:=composed (default) runs the five control units in ONE process (flap_control control_node: one
+# node, one executor, the units wired in-process like the embedded runner's ControlStack, every topic
+# still on DDS), as rclcpp composition does; layout:=per_node runs each control node as its own
+# process (five more processes, each waking for the 1 kHz IMU: about twice the CPU, see
+# docs/performance.md).
 graph:
   name: closed_loop
   use_sim_time: true
@@ -20,7 +22,7 @@ graph:
     use_rate_filter: true
     robot: default
     duration_s: 0.0             # s; <= 0: the scenario's duration
-    layout: per_node            # per_node | composed
+    layout: composed            # composed | per_node
 nodes:
   - &sim_node
     name: sim_node

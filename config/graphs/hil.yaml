@@ -41,6 +41,9 @@ graph:
     # 0 = bridge.yaml's values.
     command_timeout_s: 1.0
     pose_timeout_s: 1.0
+    # composed (default): the five control units in one process (flap_control control_node), as in
+    # closed_loop.yaml; per_node: each control node its own process (five more processes).
+    layout: composed            # composed | per_node
 nodes:
   - name: sim_node
     package: flap_sim
@@ -75,21 +78,33 @@ nodes:
   # as in closed_loop.yaml. Passing control.yaml as a parameter file made its base allocation gains
   # set ROS parameters, which win over the default set xwing_sim: the HIL robot flew the paper's
   # allocation (wing biases bang-bang at +-0.65..0.78 rad) and was lost.
+  - name: control_node
+    package: flap_control
+    executable: control_node
+    when: {layout: composed}
+    parameters:
+      - {robot: $(arg robot), reference_node: {task: $(arg task)},
+         trajectory_node: {controller: $(arg trajectory_controller)},
+         attitude_node: {controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}}
   - name: filter_node
     package: flap_control
     executable: filter_node
+    when: {layout: per_node}
     parameters: []
   - name: eso_node
     package: flap_control
     executable: eso_node
+    when: {layout: per_node}
     parameters: [{robot: $(arg robot)}]
   - name: reference_node
     package: flap_control
     executable: reference_node
+    when: {layout: per_node}
     parameters: [{task: $(arg task), robot: $(arg robot)}]
   - name: trajectory_node
     package: flap_control
     executable: trajectory_node
+    when: {layout: per_node}
     # The differential tracker's numba kernel in plain Python (0.3 ms per tick): its first call
     # (cache load) took 0.3 s of CPU, 1-2 s of wall time on the loaded machine, at the second tick,
     # and the whole control chain stood still meanwhile.
@@ -98,4 +113,5 @@ nodes:
   - name: attitude_node
     package: flap_control
     executable: attitude_node
+    when: {layout: per_node}
     parameters: [{controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}]

@@ -21,6 +21,8 @@ from flap_bridge.channel_map import ChannelMap
 
 pytestmark = [pytest.mark.slow, pytest.mark.ros]
 
+MATCH_WINDOW_NS = 80_000_000     # a frame carries one of the commands stamped this long before it
+
 
 def _warm_jit_caches():
     """Compile (and cache on disk) the simulator's and controllers' numba kernels once in this process,
@@ -32,7 +34,7 @@ def _warm_jit_caches():
 
 def _run_hil(tmp_path, repo_root, attempt: int):
     """One `flap launch config/graphs/hil.yaml` run of 3 s; returns (log, bag folder, bag, the sim's
-    commands (log time ns, values) from the RC link while armed)."""
+    commands (stamp ns, values) from the RC link while armed)."""
     out = tmp_path / f'hil{attempt}'
     link = tmp_path / f'tty{attempt}' / 'ttyRC'
     cmd = [sys.executable, '-m', 'flap_tools.cli', 'launch', str(repo_root / 'config' / 'graphs' / 'hil.yaml'),
@@ -52,7 +54,7 @@ def _run_hil(tmp_path, repo_root, attempt: int):
                      if any(kv.key == 'state' and kv.value == 'armed' for st in m.status for kv in st.values)), None)
     rx = [(t_ns, stamp_to_ns(m.header.stamp), joint_state_to_dict(m))
           for _, t_ns, m in bag.messages(['/flap/hil/actuators/command'])]
-    armed = [] if armed_ns is None else [(t, v) for t, st, v in rx if st >= armed_ns and v.get('flap_frequency', 0.0) > 0.0]
+    armed = [] if armed_ns is None else [(st, v) for t, st, v in rx if st >= armed_ns and v.get('flap_frequency', 0.0) > 0.0]
     return log, out, bag, armed
 
 
@@ -106,22 +108,24 @@ def test_hil_graph_closes_the_loop_through_the_serial_link(tmp_path, repo_root):
     assert all(abs(p.z - mocap[s].z) < 1e-9 and abs(p.x - mocap[s].x) < 1e-9 for s, p in common)
 
     # 2. what the sim received over the serial link is what the controllers commanded (channel map,
-    #    limits and 11-bit quantisation), compared against the merged command just before each frame
+    #    limits and 11-bit quantisation), compared by stamp: the receiver stamps each frame with the
+    #    sim time it reaches the simulator, so it carries one of the commands stamped up to
+    #    MATCH_WINDOW_NS before it (commands come at 100 Hz, frames at 50 Hz of wall time, plus the
+    #    link's latency). Log times are no clock for this: the recorder stamps a whole batch with one
+    #    sim time (/clock comes at 100 Hz).
     cmap = ChannelMap.from_config()
     merged, cmd_t, cmd_v = {}, [], []
-    for _, t_ns, m in bag.messages(['/flap/actuators/command']):
+    for _, _t, m in sorted(bag.messages(['/flap/actuators/command']), key=lambda e: stamp_to_ns(e[2].header.stamp)):
         merged.update(joint_state_to_dict(m))
-        cmd_t.append(t_ns)
+        cmd_t.append(stamp_to_ns(m.header.stamp))
         cmd_v.append(cmap.from_us(cmap.to_us(dict(merged))))   # what the channel map can carry
     err = []
-    for t, v in armed:
-        i = bisect.bisect_right(cmd_t, t) - 1
+    for st, v in armed:
+        i = bisect.bisect_right(cmd_t, st) - 1
+        j0 = bisect.bisect_left(cmd_t, st - MATCH_WINDOW_NS)
         if i >= 0:
-            # the frame carries one of the commands of the last TX periods (commands come at 100 Hz,
-            # two messages per tick, frames at 50 Hz of wall time, plus the link's latency): the closest
-            # of the last eight
             err.append(min(max(abs(v[k] - cmd_v[j][k]) for k in ('rudder', 'wing_bias_left', 'wing_bias_right'))
-                           for j in range(max(0, i - 7), i + 1)))
+                           for j in range(min(j0, i), i + 1)))
     err = np.array(err)
     # exact up to quantisation for one of the commands in flight; the median must be tiny
     assert np.median(err) < 0.01, f'median servo mismatch {np.median(err):.4f} rad'

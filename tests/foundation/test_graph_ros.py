@@ -274,9 +274,10 @@ def test_a_node_marked_required_ending_with_0_ends_the_graph(tmp_path):
     assert_all_gone(run.pids().values())
 
 
-def test_a_bad_controller_stops_the_closed_loop_in_one_line_without_tracebacks(tmp_path):
+@pytest.mark.parametrize('layout,crashed', [('per_node', 'attitude_node'), ('composed', 'control_node')])
+def test_a_bad_controller_stops_the_closed_loop_in_one_line_without_tracebacks(tmp_path, layout, crashed):
     """The other nodes are stopped by SIGINT wherever they are in their start-up: quietly."""
-    run = Launch(['closed_loop', 'attitude_controller:=tau9', '--no-record'], cwd=tmp_path)
+    run = Launch(['closed_loop', 'attitude_controller:=tau9', f'layout:={layout}', '--no-record'], cwd=tmp_path)
     try:
         code = run.wait(120)
     finally:
@@ -285,7 +286,7 @@ def test_a_bad_controller_stops_the_closed_loop_in_one_line_without_tracebacks(t
     assert 'Traceback' not in run.output and 'KeyboardInterrupt' not in run.output, run.output
     fatal = [line for line in run.lines if '[FATAL]' in line]
     assert len(fatal) == 1 and "got 'tau9'" in fatal[0] and "['tau1', 'tau2', 'tau3']" in fatal[0], run.output
-    assert "node 'attitude_node' crashed (exit code 2)" in run.output
+    assert f"node '{crashed}' crashed (exit code 2)" in run.output
     assert 'while stopping' not in run.output, run.output       # every other node ended with exit 0
     assert_all_gone(run.pids().values())
 

@@ -199,10 +199,15 @@ def test_missing_executable_fails_before_anything_starts(tmp_path, capsys):
 
 
 def test_closed_loop_layouts_select_their_nodes_with_when():
-    """layout:=per_node starts each control node, layout:=composed the one control_node; the composed
-    sim_node waits for one sensor subscriber (the control process), not three."""
-    per_node = load_graph('closed_loop')
-    composed = load_graph('closed_loop', {'layout': 'composed'})
+    """layout:=per_node starts each control node, layout:=composed (the default) the one control_node;
+    the composed sim_node waits for one sensor subscriber (the control process), not three. The HIL
+    graph has the same two layouts."""
+    per_node = load_graph('closed_loop', {'layout': 'per_node'})
+    composed = load_graph('closed_loop')
+    hil, hil_per_node = load_graph('hil'), load_graph('hil', {'layout': 'per_node'})
+    control = {'filter_node', 'eso_node', 'reference_node', 'trajectory_node', 'attitude_node'}
+    assert 'control_node' in [n.name for n in hil.nodes] and not control & {n.name for n in hil.nodes}
+    assert control <= {n.name for n in hil_per_node.nodes} and 'control_node' not in [n.name for n in hil_per_node.nodes]
     assert [n.name for n in per_node.nodes] == ['sim_node', 'filter_node', 'eso_node', 'reference_node',
                                                 'trajectory_node', 'attitude_node']
     assert [n.name for n in composed.nodes] == ['sim_node', 'control_node']

@@ -55,6 +55,8 @@ def test_free_and_realtime_apply_at_once_and_realtime_sleeps_the_lag():
     clock.t += 0.3
     assert rt.sleep_s(0.5) == pytest.approx(0.2)
     assert rt.sleep_s(0.1) == 0.0              # behind: no sleep
+    assert rt.lag_s(0.1) == pytest.approx(0.2) and rt.lag_s(0.5) == pytest.approx(-0.2)
+    assert free.lag_s(0.0) == 0.0              # only realtime pacing has a wall clock to lag
 
 
 def test_realtime_waits_by_spinning_until_wall_time_catches_up():

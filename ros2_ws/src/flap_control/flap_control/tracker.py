@@ -87,6 +87,14 @@ class DifferentialTracker:
         self.G_f = np.array([float(v) for v in G_f])
         self._steps = tracker_steps if compiled else tracker_steps_py
         self.reset()
+        if compiled:
+            self._load_kernel()
+
+    def _load_kernel(self) -> None:
+        """Load (or compile) the numba kernel now, with zero steps: the first call costs a cache load
+        (0.3 s of CPU, seconds of wall time on a loaded machine), which must not fall on the first
+        control tick of a real-time flight. No state changes."""
+        self._steps(np.eye(3), np.zeros(3), np.zeros(3), np.eye(3), self.K_wf, self.k_Rf, self.G_f, self.dt_s, 0)
 
     def reset(self, R0=None) -> None:
         self.R_f = np.eye(3) if R0 is None else np.array(R0, dtype=float)

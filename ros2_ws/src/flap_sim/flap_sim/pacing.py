@@ -104,6 +104,12 @@ class Pacer:
             spin(left)
             left = self.sleep_s(sim_time_s)
 
+    def lag_s(self, sim_time_s: float) -> float:
+        """Realtime: how far sim time is behind wall time (s; negative: ahead). 0 in other modes."""
+        if self.mode != 'realtime':
+            return 0.0
+        return (self._clock() - self._wall0) - sim_time_s
+
     def sleep_s(self, sim_time_s: float) -> float:
         """Realtime: how long to sleep after a step so that wall time catches up with sim time (s)."""
         if self.mode != 'realtime':

@@ -42,6 +42,9 @@ SIM_SCHEMA = {
     'node': {
         'status_wait': Field(float, unit='s', range=(0.0, None), default=1.0,
                              doc="sim_node: the longest wait for a /flap/sim/status subscriber while no recorder is in the graph"),
+        'lag_warning': Field(float, unit='s', range=(0.0, None), default=0.1,
+                             doc='sim_node, realtime pacing: warn (at most once a second) when the simulation is this far '
+                                 'behind the wall clock; 0 = never'),
     },
 }
 _STEP = {'t': Field(float, unit='s', range=(0.0, None)), 'values': Field(dict, item=Field(float))}

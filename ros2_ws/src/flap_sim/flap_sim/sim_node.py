@@ -25,6 +25,7 @@ pacing.Pacer and pacing.StartGate). Exits 0 when the scenario's duration is reac
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -40,6 +41,7 @@ PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed'
 RECORDER_NODE = 'recorder'       # flap_msgs_py.graph.RECORDER_NAME
 WAIT_SPIN_S = 0.05               # executor round while waiting for subscribers (s)
 END_LINGER_S = 0.3               # after the last message: reliable subscribers take it (s)
+LAG_WARN_PERIOD_S = 1.0          # realtime: at most one lag warning per this much wall time (s)
 
 
 def _is_wrench(topic: str) -> bool:
@@ -74,6 +76,7 @@ class _SimShell:
         self.node, self.p, self.log, self.waits = node, p, node.get_logger(), waits
         self._stamp_ns, self._joint_values = stamp_to_ns, joint_state_to_dict
         self.stop = stop
+        self._lag_warned = -math.inf
         self.sim = Simulator(scenario=sc)
         self.outputs = SimOutputs(self.sim)
         self.publisher = _Publishers(node, message_class)
@@ -126,6 +129,17 @@ class _SimShell:
                 return
             self.on_command(got[0])
 
+    def check_lag(self, sim_time_s: float) -> None:
+        """Realtime: warn, at most once a second of wall time, while the simulation lags the wall clock
+        by more than node.lag_warning."""
+        bound = self.sim.settings['node']['lag_warning']
+        lag = self.pacer.lag_s(sim_time_s)
+        now = time.monotonic()
+        if bound > 0.0 and lag > bound and now - self._lag_warned >= LAG_WARN_PERIOD_S:
+            self._lag_warned = now
+            self.log.warning(f'realtime: t = {sim_time_s:.2f} s is {lag:.2f} s behind the wall clock: this machine '
+                             f'does not give the graph the CPU it needs (other load, or the per_node layout)')
+
     def serve(self) -> None:
         """One non-blocking executor round (parameter and other services of the node), once per tick."""
         self.executor.spin_once(timeout_sec=0.0)
@@ -174,6 +188,7 @@ class _SimShell:
                 self.apply(values)
             if not pacer.lockstep and sim.step_count % pacer.tick_steps == 0:
                 self.serve()          # (lockstep: the tick's wait is an executor round already)
+                self.check_lag(sim.time_s)
             self.outputs.prepare()
             sim.step()
             self.publish_due()
