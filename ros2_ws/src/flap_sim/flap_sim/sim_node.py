@@ -25,6 +25,7 @@ pacing.Pacer and pacing.StartGate). Exits 0 when the scenario's duration is reac
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -40,6 +41,7 @@ PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed'
 RECORDER_NODE = 'recorder'       # flap_msgs_py.graph.RECORDER_NAME
 WAIT_SPIN_S = 0.05               # executor round while waiting for subscribers (s)
 END_LINGER_S = 0.3               # after the last message: reliable subscribers take it (s)
+LAG_WARN_PERIOD_S = 1.0          # realtime: at most one lag warning per this much wall time (s)
 
 
 def _is_wrench(topic: str) -> bool:
@@ -74,6 +76,7 @@ class _SimShell:
         self.node, self.p, self.log, self.waits = node, p, node.get_logger(), waits
         self._stamp_ns, self._joint_values = stamp_to_ns, joint_state_to_dict
         self.stop = stop
+        self._lag_warned = -math.inf
         self.sim = Simulator(scenario=sc)
         self.outputs = SimOutputs(self.sim)
         self.publisher = _Publishers(node, message_class)
@@ -82,8 +85,8 @@ class _SimShell:
         self.own = set(contract.SIM_ONLY_TOPICS) | {contract.CLOCK.name, contract.POSE.name, contract.IMU.name}
         self.pacer = Pacer(mode, int(round(p['control_period_s'] / self.sim.dt_s)), p['lockstep_required'],
                            p['lockstep_timeout_s'])
-        node.create_subscription(JointState, contract.ACTUATOR_COMMAND.name, self.on_command,
-                                 contract.topic_qos(contract.ACTUATOR_COMMAND))
+        self._commands = node.create_subscription(JointState, contract.ACTUATOR_COMMAND.name, self.on_command,
+                                                  contract.topic_qos(contract.ACTUATOR_COMMAND))
         from flap_msgs_py.executor import make_executor
         self.executor = make_executor(node)
 
@@ -101,8 +104,45 @@ class _SimShell:
             self.apply(values)
 
     def spin(self, timeout_s: float) -> None:
+        """The pacer's wait. timeout 0: take the waiting commands (poll). Realtime: sleep, then poll
+        (a command can only act at the next step, so waking for it earlier changes nothing). Otherwise
+        (lockstep, the start gate): one executor round, which wakes as soon as a message comes."""
         self.stop.check()
-        self.executor.spin_once(timeout_sec=timeout_s)
+        if timeout_s <= 0.0:
+            self.poll()
+        elif self.pacer.mode == 'realtime':
+            time.sleep(timeout_s)
+            self.poll()
+        else:
+            self.executor.spin_once(timeout_sec=timeout_s)
+
+    def poll(self) -> None:
+        """Take every command waiting on /flap/actuators/command straight from the subscription, in
+        arrival order. One take is ~10 us of CPU where one executor round (spin_once) costs ~200 us: the
+        executor rebuilds its wait set from every entity of the node each time, in Python, and the
+        step loop polls once per 1 ms step."""
+        sub = self._commands
+        while True:
+            with sub.handle:
+                got = sub.handle.take_message(sub.msg_type, sub.raw)
+            if got is None:
+                return
+            self.on_command(got[0])
+
+    def check_lag(self, sim_time_s: float) -> None:
+        """Realtime: warn, at most once a second of wall time, while the simulation lags the wall clock
+        by more than node.lag_warning."""
+        bound = self.sim.settings['node']['lag_warning']
+        lag = self.pacer.lag_s(sim_time_s)
+        now = time.monotonic()
+        if bound > 0.0 and lag > bound and now - self._lag_warned >= LAG_WARN_PERIOD_S:
+            self._lag_warned = now
+            self.log.warning(f'realtime: t = {sim_time_s:.2f} s is {lag:.2f} s behind the wall clock: this machine '
+                             f'does not give the graph the CPU it needs (other load, or the per_node layout)')
+
+    def serve(self) -> None:
+        """One non-blocking executor round (parameter and other services of the node), once per tick."""
+        self.executor.spin_once(timeout_sec=0.0)
 
     def subscribers(self, topic: str) -> int:
         """A topic sim_node publishes: its publisher's matched subscriptions; else the graph's count."""
@@ -146,6 +186,9 @@ class _SimShell:
                 self.log.warning(msg + '; holding the last commands')
             for values in pacer.due_commands(sim.time_ns):
                 self.apply(values)
+            if not pacer.lockstep and sim.step_count % pacer.tick_steps == 0:
+                self.serve()          # (lockstep: the tick's wait is an executor round already)
+                self.check_lag(sim.time_s)
             self.outputs.prepare()
             sim.step()
             self.publish_due()
