@@ -113,33 +113,19 @@ attitude_node:
     J_max: 1.0e-3                   # kg m^2, largest eigenvalue of Jbar
     k_v: 0.15
     rho_v: 0.5
-    allocation:                     # docs/model.md 4.7 (authors' gains and limits; pitch sign checked, below)
-      # Sign check in simulation (fixed body, cycle-averaged aero moment at f_hover): both biases
-      # +0.2 rad (dorsal) give +5.0 mN m about body Y, -0.2 give -5.7; so a positive pitch torque
-      # command needs a dorsal (positive) pitch command: k_pitch = +1. The authors' -1 pitches this
-      # model the wrong way (their bias sign convention differs). Yaw (+0.3: left -, right + gives
-      # +6.3 mN m about Z) and roll (-0.5: rudder +0.3 gives -0.24 mN m about X) keep the authors' signs.
-      k_pitch: 1.0
-      pitch_limit: 0.7              # rad
-      k_yaw: 0.3
-      yaw_limit: 0.3                # rad
-      k_roll: -0.5
-      roll_limit: 0.8               # rad
-      rudder_limit: 0.7853981633974483   # rad, pi/4 (roll torque monotonic)
-      bias_limit: 0.7853981633974483     # rad, pi/4
-      rudder_sign: 1.0              # +1: roll_cmd > 0 -> positive rudder joint angle
-      differential_axis: 2          # body axis the left/right bias difference serves (paper: 2 = Z, yaw)
-      rudder_axis: 0                # body axis the rudder serves (paper: 0 = X, roll)
-      pitch_trim: 0.0               # rad, both biases at zero torque
-      rudder_trim: 0.0              # rad, rudder at zero torque
+    # The allocation (torque -> actuator commands) is the robot's: the `allocation:` block of its
+    # config (config/robot.yaml, config/robots/<name>.yaml; flap_control.allocation). Here: changes of
+    # its channels per robot name, {ROBOT: {CHANNEL: {gain, limit}}} (the base: none, the robot's own).
+    allocation: {}
     # A user attitude controller (flap_control.plugin.Controller, docs/plugin_controllers.md) replacing
     # `controller`: its factory by dotted name ('package.module:factory') and the factory's keyword
     # arguments (its gains, SI units). '' = the built-in law above.
     plugin: ''
     plugin_params: {}
-    # Gain sets: the values above are the paper's ('paper', docs/model.md 4.3 and 4.7). The default
-    # 'xwing_sim' keeps every controller gain and the paper's axes and limits, and scales the pitch and
-    # yaw allocation gains down (k_pitch 1 -> 0.25, k_yaw 0.3 -> 0.05; roll -0.5 kept). Why, measured
+    # Gain sets: the values above are the paper's ('paper', docs/model.md 4.3 and 4.7; the X-wing's
+    # allocation in config/robot.yaml is the paper's). The default 'xwing_sim' keeps every controller
+    # gain and the paper's axes and limits, and scales the X-wing's pitch and yaw allocation gains down
+    # (k_pitch 1 -> 0.25, k_yaw 0.3 -> 0.05; roll -0.5 kept; other robots keep their own). Why, measured
     # on the simulated X-wing (docs/control_tuning.md): with the paper's gains the wing
     # biases run a limit cycle, bang-bang between about +-0.79 rad at 5-7 Hz (tau1 + u_t2 hover:
     # bias std 0.57 rad, 93 % of its power at 3-10 Hz): the loop gain is too high for this plant and
@@ -157,4 +143,4 @@ attitude_node:
     gain_set: xwing_sim
     gain_sets:
       xwing_sim:
-        allocation: {k_pitch: 0.25, k_yaw: 0.05}
+        allocation: {xwing: {pitch: {gain: 0.25}, yaw: {gain: 0.05}}}

@@ -175,3 +175,21 @@ robot:
     # Band = f_hover - 2 .. f_hover + 4 Hz (docs/model.md section 1).
     f_hover: 13.927 Hz
     frequency_band: [11.927, 17.927]     # Hz
+  # Torque -> actuator commands of the controllers (flap_control.allocation, docs/model.md 4.7; schema in
+  # README flap_control): channel u = clip(gain tau[axis], +-limit) (tau in N m, body FLU); each output
+  # = clip(sum weight u + trim, +-limit). These are the paper's gains and limits with the pitch sign
+  # checked in simulation (fixed body, cycle-averaged aero moment at f_hover): both biases +0.2 rad
+  # (dorsal) give +5.0 mN m about body Y, -0.2 give -5.7, so a positive pitch torque needs a dorsal
+  # bias: gain +1 (the authors' -1 pitches this model the wrong way; their bias sign convention
+  # differs). Yaw (+0.3: left -, right + gives +6.3 mN m about Z) and roll (-0.5: rudder +0.3 gives
+  # -0.24 mN m about X) keep the authors' signs. The default gain set 'xwing_sim' of
+  # config/control.yaml scales the pitch and yaw gains (attitude_node.allocation.xwing).
+  allocation:
+    channels:
+      pitch: {axis: y, gain: 1.0, limit: 0.7}       # rad of common wing bias per N m
+      yaw: {axis: z, gain: 0.3, limit: 0.3}         # rad of differential bias per N m
+      roll: {axis: x, gain: -0.5, limit: 0.8}       # rad of rudder per N m
+    outputs:
+      wing_bias_left: {mix: {pitch: 1.0, yaw: -1.0}, trim: 0.0, limit: 0.7853981633974483}    # rad, pi/4
+      wing_bias_right: {mix: {pitch: 1.0, yaw: 1.0}, trim: 0.0, limit: 0.7853981633974483}    # rad, pi/4
+      rudder: {mix: {roll: 1.0}, trim: 0.0, limit: 0.7853981633974483}    # rad, pi/4 (roll moment monotonic)

@@ -72,11 +72,17 @@ robot:
     - {joint: pitch_R, stiffness: 0.006 N m/rad, stop: 1.0471975512 rad}
   drives:
     cranks:
-      # One direct drive per wing (each its own actuator and phase; independently commanded):
-      # phi = amplitude sin(theta) + mean, theta' = 2 pi f, the joint tracks sign phi + offset with a
-      # PD servo. The right wing mirrors the left (sign -1), so both sweep ventrally together.
+      # One direct drive per wing (each its own actuator and phase): phi = amplitude sin(theta) + mean,
+      # theta' = 2 pi f, the joint tracks sign phi + offset with a PD servo. The left joint is mirrored
+      # (sign -1), so a positive phi sweeps both wings ventrally (+X) together. Each wing's frequency
+      # is flap_frequency + its sign * stroke_frequency_difference, its mean `mean` + stroke_mean.
       - name: stroke_left
-        command: flap_frequency_left
+        command: flap_frequency               # Hz, common to both wings (the thrust)
+        # Direct drive: the controllers also shift this wing's frequency (roll) and both wings'
+        # stroke mean (pitch). Ranges: the frequency stays inside the crank's range at the band's
+        # edges; 0.35 rad (20 deg) keeps the stroke within +-80 deg of the span axis.
+        frequency_offset: {command: stroke_frequency_difference, sign: 1.0, range: [-6.0, 6.0]}    # Hz
+        mean_offset: {command: stroke_mean, sign: 1.0, range: [-0.35, 0.35]}                     # rad
         amplitude: 1.0471975512 rad   # 60 deg: 120 deg peak-to-peak
         mean: 0.0 rad
         frequency_range: [0.0, 60.0]
@@ -86,7 +92,9 @@ robot:
         joints:
           - {joint: stroke_L, sign: -1.0}
       - name: stroke_right
-        command: flap_frequency_right
+        command: flap_frequency
+        frequency_offset: {command: stroke_frequency_difference, sign: -1.0, range: [-6.0, 6.0]}   # Hz
+        mean_offset: {command: stroke_mean, sign: 1.0, range: [-0.35, 0.35]}                     # rad
         amplitude: 1.0471975512 rad
         mean: 0.0 rad
         frequency_range: [0.0, 60.0]

@@ -1,81 +1,156 @@
-"""Actuation allocation of docs/model.md section 4.7: torque command -> wing biases and rudder.
+"""Actuation allocation (docs/model.md section 4.7): torque command -> actuator commands, per robot.
 
-    pitch_cmd = clip(k_pitch tau_y, +-pitch_limit)      (authors: k_pitch = -1, limit 0.7)
-    yaw_cmd   = clip(k_yaw tau[differential_axis], +-yaw_limit)          (authors: axis Z, k_yaw = 0.3, limit 0.3)
-    roll_cmd  = clip(clip(k_roll tau[rudder_axis], +-roll_limit), +-rudder_limit)   (authors: axis X, -0.5, 0.8, then pi/4)
-    wing_bias_left  = clip(pitch_cmd + pitch_trim - yaw_cmd, +-bias_limit)   (rad, positive = dorsal)
-    wing_bias_right = clip(pitch_cmd + pitch_trim + yaw_cmd, +-bias_limit)
-    rudder          = clip(rudder_sign * roll_cmd + rudder_trim, +-rudder_limit)   (rad about the rudder hinge)
+The mapping is data: the `allocation:` block of the robot's config (config/robot.yaml,
+config/robots/<name>.yaml), with named channels and the actuator commands they feed:
 
-pitch_trim (rad, added to the pitch command before the bias limits) and rudder_trim (rad) are the
-actuator trims at zero torque, like an RC transmitter's trims (0 = the paper's allocation).
+    channel c:   u_c = clip(gain_c tau[axis_c], +-limit_c)            (tau in N m, body FLU)
+    output a:    a   = clip(sum_c weight_ac u_c + trim_a, +-limit_a)   (the actuator command's unit)
 
-tau (N m) is body-frame (FLU). The gains k_* carry the signs; they and every limit come from
-config/control.yaml (allocation section). rudder_sign maps docs/model.md's "r > 0 turns the rudder to the
-right" onto the simulator's rudder joint direction.
+    allocation:
+      channels:
+        pitch: {axis: y, gain: 1.0, limit: 0.7}
+      outputs:
+        wing_bias_left: {mix: {pitch: 1.0}, trim: 0.0, limit: 0.7853981634}
 
-differential_axis / rudder_axis (0 = body X, 1 = Y, 2 = Z) name the body axis whose torque the
-left/right bias difference and the rudder answer; the paper's allocation is 2 (yaw) and 0 (roll).
-They exist because a robot's free-flight response decides which actuator moves which axis (the
-simulated X-wing's differential bias rolls it about X and its rudder yaws it about Z; see
-config/control.yaml and README flap_control).
+The gains carry the signs. An axis no channel answers is not actuated (the hummingbird's yaw).
+config/control.yaml attitude_node.allocation changes channels per robot name ({ROBOT: {CHANNEL:
+{gain, limit}}}; the gain set 'xwing_sim' scales the X-wing's pitch and yaw gains this way).
+Every output must be an actuator command the robot listens to (its drives' command names).
+The schema and both robots' mappings: README flap_control ("Allocation").
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from flap_msgs_py.contract import JOINT_RUDDER, JOINT_WING_BIAS_LEFT, JOINT_WING_BIAS_RIGHT
+from flap_msgs_py.config import ConfigError, Field, load_config, robot_file, validate
+from flap_msgs_py.errors import did_you_mean
 from flap_msgs_py.mixing import clip as _clip
 from flap_msgs_py.mixing import wing_biases
 
+AXES = {'x': 0, 'y': 1, 'z': 2}
+CHANNEL = {'axis': Field(str, choices=tuple(AXES), doc='body axis whose torque the channel answers'),
+           'gain': Field(float, doc='command units per N m of torque (the sign maps the actuator direction)'),
+           'limit': Field(float, range=(0.0, None), doc='|u_c| limit, command units')}
+OUTPUT = {'mix': Field(dict, doc='{channel: weight}'),
+          'trim': Field(float, default=0.0, doc='value at zero torque, command units'),
+          'limit': Field(float, range=(0.0, None), doc='|command| limit, command units')}
+SCHEMA = {'channels': {'*': CHANNEL}, 'outputs': {'*': OUTPUT}}
+OVERRIDE = {'gain': Field(float, default=None), 'limit': Field(float, range=(0.0, None), default=None)}
+FIX = 'see README flap_control (Allocation) for the schema'
+
 
 @dataclass(frozen=True)
-class AllocationGains:
-    k_pitch: float = -1.0
-    pitch_limit: float = 0.7
-    k_yaw: float = 0.3
-    yaw_limit: float = 0.3
-    k_roll: float = -0.5
-    roll_limit: float = 0.8
-    rudder_limit: float = 0.7853981633974483
-    bias_limit: float = 0.7853981633974483
-    rudder_sign: float = 1.0
-    differential_axis: int = 2
-    rudder_axis: int = 0
-    pitch_trim: float = 0.0
-    rudder_trim: float = 0.0
+class Channel:
+    name: str
+    axis: int
+    gain: float
+    limit: float
 
-    def __post_init__(self):
-        axes = (int(self.differential_axis), int(self.rudder_axis))
-        if any(a not in (0, 1, 2) for a in axes) or axes[0] == axes[1] or 1 in axes:
-            raise ValueError(f'allocation: differential_axis and rudder_axis must be two different axes out '
-                             f'of 0 (X) and 2 (Z) (Y is the common bias, pitch); got {axes}: fix '
-                             f'config/control.yaml attitude_node.allocation')
+
+@dataclass(frozen=True)
+class Output:
+    name: str
+    mix: tuple          # ((channel index, weight), ...) in the file's order
+    trim: float
+    limit: float
 
 
 class Allocation:
-    """Torque -> (pitch, yaw, roll) commands -> actuator angles (rad)."""
+    """Torque -> channel commands -> actuator commands (see the module docstring)."""
 
-    def __init__(self, gains: AllocationGains):
-        self.gains = gains
+    def __init__(self, channels: tuple, outputs: tuple):
+        self.channels = channels
+        self.outputs = outputs
 
-    def commands(self, tau) -> tuple[float, float, float]:
-        """(pitch_cmd, yaw_cmd, roll_cmd) in rad for the torque tau (3,) N m."""
-        g = self.gains
-        pitch = _clip(g.k_pitch * float(tau[1]), g.pitch_limit)
-        yaw = _clip(g.k_yaw * float(tau[int(g.differential_axis)]), g.yaw_limit)
-        roll = _clip(_clip(g.k_roll * float(tau[int(g.rudder_axis)]), g.roll_limit), g.rudder_limit)
-        return pitch, yaw, roll
+    def commands(self, tau) -> tuple:
+        """The channel commands u_c for the torque tau (3,) N m, in channel order."""
+        return tuple(_clip(c.gain * float(tau[c.axis]), c.limit) for c in self.channels)
+
+    def __call__(self, tau) -> dict:
+        """{actuator command name: value} for the torque tau (N m, body)."""
+        u = self.commands(tau)
+        out = {}
+        for o in self.outputs:
+            acc = None
+            for i, w in o.mix:
+                term = w * u[i]
+                acc = term if acc is None else acc + term
+            out[o.name] = _clip((acc if acc is not None else 0.0) + o.trim, o.limit)
+        return out
+
+    def neutral(self) -> dict:
+        """The outputs at zero torque (their trims)."""
+        return {o.name: _clip(o.trim, o.limit) for o in self.outputs}
+
+    @property
+    def output_names(self) -> tuple:
+        return tuple(o.name for o in self.outputs)
 
     @staticmethod
     def biases(pitch_cmd: float, yaw_cmd: float, bias_limit: float) -> tuple[float, float]:
-        """The bias table (flap_msgs_py.mixing.wing_biases): left = pitch - yaw, right = pitch + yaw."""
+        """The X-wing's bias table (flap_msgs_py.mixing.wing_biases): left = pitch - yaw, right = pitch + yaw."""
         return wing_biases(pitch_cmd, yaw_cmd, bias_limit)
 
-    def __call__(self, tau) -> dict:
-        """{'wing_bias_left', 'wing_bias_right', 'rudder'} in rad for the torque tau (N m, body)."""
-        g = self.gains
-        pitch, yaw, roll = self.commands(tau)
-        left, right = self.biases(pitch + g.pitch_trim, yaw, g.bias_limit)
-        rudder = _clip(g.rudder_sign * roll + g.rudder_trim, g.rudder_limit)
-        return {JOINT_WING_BIAS_LEFT: left, JOINT_WING_BIAS_RIGHT: right, JOINT_RUDDER: rudder}
+
+def robot_commands(raw: dict) -> list:
+    """The actuator-command names a robot config's drives listen to (flap_sim.robot's layout)."""
+    drives = raw.get('drives') or {}
+    names = []
+    for c in drives.get('cranks') or []:
+        names.append(c.get('command'))
+        names += [(c.get(k) or {}).get('command') for k in ('frequency_offset', 'mean_offset')]
+    names += [s.get('command') for s in drives.get('servos') or []]
+    return [n for n in dict.fromkeys(names) if n]
+
+
+def load_allocation(robot=None, overrides: dict | None = None) -> Allocation:
+    """The Allocation of a robot config (name, path, or an object with `.source`, e.g. RobotParams),
+    with control.yaml's attitude_node.allocation changes for this robot's name applied. A missing or
+    misspelt block, channel, output or command name is a ConfigError naming file, key, value and fix."""
+    if hasattr(robot, 'source') and robot.source:
+        robot = robot.source
+    path = robot_file(robot)
+    src = str(path)
+    raw = load_config(path, {'name': Field(str), 'allocation': Field(dict, default=None), '*': Field(object)},
+                      section='robot')
+    if raw['allocation'] is None:
+        raise ConfigError(f"{src}: key 'robot.allocation': missing: the controllers cannot map torque onto this "
+                          f"robot's actuators. Fix: add an allocation: block (channels, outputs; {FIX})")
+    spec = validate(raw['allocation'], SCHEMA, src, 'robot.allocation')
+    ch = {n: dict(c) for n, c in spec['channels'].items()}
+    for rname, changes in (overrides or {}).items():
+        if rname != raw['name']:
+            continue
+        where = f"attitude_node.allocation.{rname}"
+        if not isinstance(changes, dict):
+            raise ConfigError(f"config/control.yaml: key {where!r}: expected {{CHANNEL: {{gain, limit}}}}, got "
+                              f"{changes!r}. Fix: write e.g. {{pitch: {{gain: 0.25}}}}")
+        for cname, change in changes.items():
+            if cname not in ch:
+                raise ConfigError(f"config/control.yaml: key '{where}.{cname}': robot {rname!r} ({src}) has no "
+                                  f"allocation channel {cname!r}{did_you_mean(cname, ch)}. Fix: use one of {sorted(ch)}")
+            c = validate(change, OVERRIDE, 'config/control.yaml', f'{where}.{cname}')
+            ch[cname].update({k: v for k, v in c.items() if v is not None})
+    if not ch:
+        raise ConfigError(f"{src}: key 'robot.allocation.channels': empty. Fix: name at least one channel ({FIX})")
+    index = {n: i for i, n in enumerate(ch)}
+    channels = tuple(Channel(n, AXES[c['axis']], float(c['gain']), float(c['limit'])) for n, c in ch.items())
+    known = robot_commands(raw)
+    outputs = []
+    for oname, o in spec['outputs'].items():
+        key = f"robot.allocation.outputs.{oname}"
+        if oname not in known:
+            raise ConfigError(f"{src}: key '{key}': {oname!r} is not an actuator command of this robot"
+                              f"{did_you_mean(oname, known)}. Fix: use one of {known} (robot.drives)")
+        mix = []
+        for cname, w in o['mix'].items():
+            if cname not in index:
+                raise ConfigError(f"{src}: key '{key}.mix.{cname}': no channel {cname!r}{did_you_mean(cname, index)}. "
+                                  f"Fix: use one of {sorted(index)} (robot.allocation.channels)")
+            mix.append((index[cname], float(validate({'w': w}, {'w': Field(float)}, src, f'{key}.mix')['w'])))
+        outputs.append(Output(oname, tuple(mix), float(o['trim']), float(o['limit'])))
+    if not outputs:
+        raise ConfigError(f"{src}: key 'robot.allocation.outputs': empty. Fix: map the channels onto actuator "
+                          f"commands {known} ({FIX})")
+    return Allocation(channels, tuple(outputs))
+

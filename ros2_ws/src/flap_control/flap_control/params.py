@@ -11,7 +11,6 @@ from typing import Any, Mapping, Sequence
 from flap_msgs_py.config import ConfigError, Field, config_path, load_config, validate
 from flap_msgs_py.errors import did_you_mean
 
-from .allocation import AllocationGains
 from .attitude import AttitudeGains
 
 VEC3 = Field(list, length=3, item=Field(float))
@@ -69,13 +68,9 @@ TRAJECTORY = {
 GAIN_SET_KEYS = {'gain_set': Field(str, default='paper', doc="'paper' (the base values) or a key of gain_sets"),
                  'gain_sets': Field(dict, default={}, doc='named changes on top of the base values')}
 TRAJECTORY.update(GAIN_SET_KEYS)
-ALLOCATION = {k: Field(float) for k in ('k_pitch', 'k_yaw', 'k_roll', 'rudder_sign')}
-ALLOCATION.update({k: Field(float, unit='rad', range=POS) for k in
-                   ('pitch_limit', 'yaw_limit', 'roll_limit', 'rudder_limit', 'bias_limit')})
-ALLOCATION.update({k: Field(int, choices=(0, 2), default=d, doc='body axis (0 X, 2 Z) this actuator answers')
-                   for k, d in (('differential_axis', 2), ('rudder_axis', 0))})
-ALLOCATION.update({k: Field(float, unit='rad', range=(-0.8, 0.8), default=0.0, doc='actuator trim at zero torque')
-                   for k in ('pitch_trim', 'rudder_trim')})
+# Changes of the robot's allocation (robot config `allocation:`, flap_control.allocation) by robot name:
+# {ROBOT: {CHANNEL: {gain, limit}}}; checked against the robot's channels when the allocation is built.
+ALLOCATION = Field(dict, default={}, doc="{robot name: {channel: {gain, limit}}} on top of the robot config's allocation")
 ATTITUDE = {
     'controller': Field(str, choices=('tau1', 'tau2', 'tau3')),
     'control_period_s': Field(float, unit='s', range=(1e-4, 1.0)),
@@ -215,11 +210,6 @@ def attitude_gains(p: dict) -> AttitudeGains:
                          k_v=p['k_v'], rho_v=p['rho_v'])
 
 
-def allocation_gains(p: dict) -> AllocationGains:
-    """AllocationGains from attitude_node parameters."""
-    return AllocationGains(**p['allocation'])
-
-
 # ---------------------------------------------------------------- typed parameters
 @dataclass(frozen=True)
 class FilterParams:
@@ -293,7 +283,7 @@ class AttitudeParams:
     input_timeout_s: float
     use_rate_filter: bool
     gains: AttitudeGains
-    allocation: AllocationGains
+    allocation: Mapping[str, Any]   # {robot name: {channel: {gain, limit}}} (flap_control.allocation)
     plugin: str = ''
     plugin_params: Mapping[str, Any] = field(default_factory=dict)
 
@@ -322,7 +312,7 @@ def trajectory_params(p: dict) -> TrajectoryParams:
 
 def attitude_params(p: dict) -> AttitudeParams:
     return AttitudeParams(p['controller'], p['control_period_s'], p['input_timeout_s'], p['use_rate_filter'],
-                          attitude_gains(p), allocation_gains(p), p.get('plugin') or '', dict(p.get('plugin_params') or {}))
+                          attitude_gains(p), dict(p['allocation']), p.get('plugin') or '', dict(p.get('plugin_params') or {}))
 
 
 BUILDERS = {'filter_node': filter_params, 'eso_node': eso_params, 'reference_node': reference_params,

@@ -35,6 +35,7 @@ class RobotParams:
     f_hover_hz: float
     f_min_hz: float
     f_max_hz: float
+    source: str = ''           # the robot config file (the allocation is read from it)
 
 
 def load_robot_params(robot: str | Path | RobotParams | None = None) -> RobotParams:
@@ -55,4 +56,4 @@ def load_robot_params(robot: str | Path | RobotParams | None = None) -> RobotPar
     check_flight_block(path, f0, (lo, hi))
     g = math.sqrt(sum(x * x for x in cfg['physics']['gravity']))
     mass = mass_override if mass_override is not None else sum(b['mass'] for b in cfg['multibody']['bodies'])
-    return RobotParams(cfg['name'], mass, g, f0, lo, hi)
+    return RobotParams(cfg['name'], mass, g, f0, lo, hi, str(path))

@@ -58,7 +58,7 @@ class ControlStack:
         self.filter = FilterUnit(typed['filter_node'])
         self.eso = EsoUnit(typed['eso_node'], robot)
         self.reference = ReferenceUnit(typed['reference_node'], task, robot)
-        self.attitude = AttitudeUnit(typed['attitude_node'])
+        self.attitude = AttitudeUnit(typed['attitude_node'], robot=robot)
         self.units = [self.filter, self.eso, self.reference, self.attitude]
         self.trajectory = None
         if task.kind == 'position':

@@ -37,6 +37,7 @@ def initial_commands(robot: RobotDescription, sc: Scenario) -> dict:
     values (names checked by check_commands)."""
     given = sc.raw['commands']
     cmds = {c.command: float(given.get(c.command, robot.f_hover_hz)) for c in robot.cranks}
+    cmds.update({n: float(given.get(n, 0.0)) for n in robot.offset_commands})
     cmds.update({s.command: float(given.get(s.command, s.initial)) for s in robot.servos})
     return cmds
 

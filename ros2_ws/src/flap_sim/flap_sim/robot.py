@@ -80,6 +80,17 @@ _CRANK = {
     'kp': Field(float, unit='N m/rad', range=(0.0, None)),
     'kv': Field(float, unit=None, range=(0.0, None), doc='N m s/rad'),
     'joints': Field(list, item=_CRANK_JOINT),
+    'frequency_offset': Field(dict, default=None, item=None,
+                              doc='{command, sign, range}: Hz added to the frequency, sign * command'),
+    'mean_offset': Field(dict, default=None, item=None,
+                         doc='{command, sign, range}: rad added to the stroke mean, sign * command'),
+}
+# A crank input besides its frequency command (direct drives, one per wing): sign * clip(command, range)
+# is added to the commanded frequency (Hz) or to the stroke mean (rad).
+_CRANK_OFFSET = {
+    'command': Field(str, doc='actuator-command name'),
+    'sign': Field(float, choices=(-1.0, 1.0), default=1.0),
+    'range': Field(list, length=2, item=Field(float), doc='[low, high] of the command (Hz or rad)'),
 }
 _SERVO = {
     'name': Field(str),
@@ -133,6 +144,8 @@ ROBOT_SCHEMA = {
         'f_hover': Field(float, unit='Hz', range=(0.0, 1000.0)),
         'frequency_band': Field(list, length=2, item=Field(float, unit='Hz', range=(0.0, 1000.0))),
     },
+    # torque -> actuator commands of the controllers (read and checked by flap_control.allocation)
+    'allocation': Field(dict, default=None, item=None),
 }
 
 
@@ -156,6 +169,21 @@ class Crank:
     kp: float
     kv: float
     joints: tuple
+    frequency_offset: 'CrankOffset | None' = None
+    mean_offset: 'CrankOffset | None' = None
+
+
+@dataclass(frozen=True)
+class CrankOffset:
+    """A crank input added to its frequency (Hz) or stroke mean (rad): sign * clip(command, range)."""
+    command: str
+    sign: float
+    range: tuple
+
+    def value(self, commands: dict) -> float:
+        lo, hi = self.range
+        v = float(commands[self.command])
+        return self.sign * (lo if v < lo else (hi if v > hi else v))
 
 
 @dataclass(frozen=True)
@@ -225,8 +253,18 @@ class RobotDescription:
 
     @property
     def command_names(self) -> tuple:
-        """The actuator-command joint names this robot listens to (cranks first, then servos)."""
-        return tuple([c.command for c in self.cranks] + [s.command for s in self.servos])
+        """The actuator-command joint names this robot listens to, each once (cranks' frequencies,
+        then their offsets, then the servos)."""
+        names = [c.command for c in self.cranks]
+        names += [o.command for c in self.cranks for o in (c.frequency_offset, c.mean_offset) if o is not None]
+        names += [s.command for s in self.servos]
+        return tuple(dict.fromkeys(names))
+
+    @property
+    def offset_commands(self) -> tuple:
+        """The crank offset commands (frequency or mean; 0 at rest)."""
+        return tuple(dict.fromkeys(o.command for c in self.cranks for o in (c.frequency_offset, c.mean_offset)
+                                   if o is not None))
 
     @property
     def total_mass_kg(self) -> float:
@@ -237,6 +275,16 @@ class RobotDescription:
             if s.name == name:
                 return s
         raise KeyError(f'robot {self.name!r} has no surface {name!r}; surfaces: {[s.name for s in self.surfaces]}')
+
+
+def _crank_offset(raw, src: str, key: str) -> CrankOffset | None:
+    if raw is None:
+        return None
+    from flap_msgs_py.config import validate
+    o = validate(raw, _CRANK_OFFSET, src, key)
+    if o['range'][0] > o['range'][1]:
+        raise ConfigError(f"{src}: key '{key}.range': {o['range']} is inverted. Fix: write [low, high]")
+    return CrankOffset(o['command'], o['sign'], tuple(o['range']))
 
 
 def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescription:
@@ -284,16 +332,27 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
                               f'Fix: one of {sorted(servo_names)} or empty for a fixed equilibrium')
     cranks = tuple(Crank(c['name'], c['command'], c['amplitude'], c['mean'], tuple(c['frequency_range']),
                          c['frequency_slew'], c['kp'], c['kv'],
-                         tuple(CrankJoint(j['joint'], j['sign'], j['offset']) for j in c['joints']))
-                   for c in raw['drives']['cranks'])
+                         tuple(CrankJoint(j['joint'], j['sign'], j['offset']) for j in c['joints']),
+                         _crank_offset(c['frequency_offset'], src, f'robot.drives.cranks[{i}].frequency_offset'),
+                         _crank_offset(c['mean_offset'], src, f'robot.drives.cranks[{i}].mean_offset'))
+                   for i, c in enumerate(raw['drives']['cranks']))
     for i, c in enumerate(cranks):
         lo, hi = c.frequency_range_hz
         if lo > hi or hi <= 0.0:
             why = 'is inverted (low > high)' if lo > hi else 'holds no positive frequency'
             raise ConfigError(f"{src}: key 'robot.drives.cranks[{i}].frequency_range': [{lo:g}, {hi:g}] Hz {why}. "
                               f"Fix: write [low, high] with high > 0 Hz, e.g. [{min(lo, hi):g}, {max(lo, hi, 1.0):g}]")
-    commands = [c.command for c in cranks] + [s.command for s in servos]
-    dup = {c for c in commands if commands.count(c) > 1}
+    # One role per command name: cranks may share a frequency command (and an offset command, with
+    # their own signs), but a name is never both a frequency, a frequency offset, a mean offset or a servo.
+    roles: dict = {}
+    for c in cranks:
+        for role, name in (('frequency', c.command), ('frequency_offset', getattr(c.frequency_offset, 'command', None)),
+                           ('mean_offset', getattr(c.mean_offset, 'command', None))):
+            if name is not None:
+                roles.setdefault(name, set()).add(role)
+    servo_cmds = [s.command for s in servos]
+    dup = {n for n in servo_cmds if servo_cmds.count(n) > 1 or n in roles}
+    dup |= {n for n, r in roles.items() if len(r) > 1}
     if dup:
         raise ConfigError(f'{src}: key robot.drives: command names {sorted(dup)} used twice. Fix: one drive per command')
     surfaces = []

@@ -265,6 +265,10 @@ class Simulator:
         cmds, dr = self.commands, self.drives
         for i, c in enumerate(self.robot.cranks):
             dr.cranks.command[i] = cmds[c.command]
+            if c.frequency_offset is not None:
+                dr.cranks.command[i] += c.frequency_offset.value(cmds)
+            if c.mean_offset is not None:
+                dr.cranks.mean[i] = c.mean_rad + c.mean_offset.value(cmds)
         for i, s in enumerate(self.robot.servos):
             dr.servos.command[i] = cmds[s.command]
         t1 = time.perf_counter() if T is not None else 0.0

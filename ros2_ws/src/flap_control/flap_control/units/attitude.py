@@ -8,14 +8,12 @@ import numpy as np
 from flap_msgs_py import contract as C
 from flap_msgs_py.conversions import quat_to_rot
 
-from ..allocation import Allocation
+from ..allocation import load_allocation
 from ..attitude import make_attitude_controller
 from ..params import AttitudeParams
 from ..plugin import Controller, load_controller
 from ..records import ActuatorCommand, ImuSample, PoseSample, Setpoint, StampedVector
 from .base import WARN, TickUnit
-
-_NEUTRAL = {C.JOINT_WING_BIAS_LEFT: 0.0, C.JOINT_WING_BIAS_RIGHT: 0.0, C.JOINT_RUDDER: 0.0}
 
 
 class BuiltinLaw:
@@ -53,7 +51,7 @@ def make_controller(p: AttitudeParams) -> Controller:
 
 class AttitudeUnit(TickUnit):
     """pose (attitude) + (filtered) rates + attitude setpoint -> torque (/flap/control/torque) and
-    wing_bias_left/right + rudder on /flap/actuators/command. Fires once it holds the tick's
+    the robot's allocation outputs (X-wing: wing_bias_left/right + rudder) on /flap/actuators/command. Fires once it holds the tick's
     setpoint, rates stamped at or after the tick and a pose at least as new as the one the setpoint
     names. The torque comes from a plugin.Controller (the built-in law or a user's); stale or
     missing inputs, or a non-finite torque: zero torque and neutral actuators."""
@@ -61,10 +59,11 @@ class AttitudeUnit(TickUnit):
     node_name = 'attitude_node'
     setpoint_topic = C.SETPOINT_ATTITUDE.name
 
-    def __init__(self, p: AttitudeParams, controller: Controller | None = None):
+    def __init__(self, p: AttitudeParams, controller: Controller | None = None, robot=None):
         super().__init__(p.control_period_s, p.input_timeout_s)
         self.controller = controller if controller is not None else make_controller(p)
-        self.allocation = Allocation(p.allocation)
+        # robot: RobotParams or a robot config name/path (None: the default robot)
+        self.allocation = load_allocation(robot, p.allocation)
         self.use_rate_filter = p.use_rate_filter
         self.pose_ns = -1
         self.rates_ns = -1
@@ -115,5 +114,5 @@ class AttitudeUnit(TickUnit):
     def _safe(self, t: int, why: str) -> list:
         out = self.health.report(t, WARN, why)
         out.append((C.TORQUE_COMMAND.name, StampedVector(t, C.FRAME_BODY, (0.0, 0.0, 0.0))))
-        out.append((C.ACTUATOR_COMMAND.name, ActuatorCommand(t, dict(_NEUTRAL))))
+        out.append((C.ACTUATOR_COMMAND.name, ActuatorCommand(t, self.allocation.neutral())))
         return out
