@@ -75,13 +75,14 @@ robot:
       # One direct drive per wing (each its own actuator and phase): phi = amplitude sin(theta) + mean,
       # theta' = 2 pi f, the joint tracks sign phi + offset with a PD servo. The left joint is mirrored
       # (sign -1), so a positive phi sweeps both wings ventrally (+X) together. Each wing's frequency
-      # is flap_frequency + its sign * stroke_frequency_difference, its mean `mean` + stroke_mean.
+      # flaps at flap_frequency (both on one phase), with amplitude `amplitude` + its sign *
+      # stroke_amplitude_difference and mean `mean` + stroke_mean. (A frequency difference would
+      # also roll, but the two phases would drift apart and the wings stop sweeping together.)
       - name: stroke_left
         command: flap_frequency               # Hz, common to both wings (the thrust)
-        # Direct drive: the controllers also shift this wing's frequency (roll) and both wings'
-        # stroke mean (pitch). Ranges: the frequency stays inside the crank's range at the band's
-        # edges; 0.35 rad (20 deg) keeps the stroke within +-80 deg of the span axis.
-        frequency_offset: {command: stroke_frequency_difference, sign: 1.0, range: [-6.0, 6.0]}    # Hz
+        # Direct drive: the controllers also change this wing's stroke amplitude (roll) and both
+        # wings' stroke mean (pitch). Ranges: amplitude + |mean| stays below 90 deg (60 + 11.5 + 20).
+        amplitude_offset: {command: stroke_amplitude_difference, sign: 1.0, range: [-0.2, 0.2]}    # rad
         mean_offset: {command: stroke_mean, sign: 1.0, range: [-0.35, 0.35]}                     # rad
         amplitude: 1.0471975512 rad   # 60 deg: 120 deg peak-to-peak
         mean: 0.0 rad
@@ -93,7 +94,7 @@ robot:
           - {joint: stroke_L, sign: -1.0}
       - name: stroke_right
         command: flap_frequency
-        frequency_offset: {command: stroke_frequency_difference, sign: -1.0, range: [-6.0, 6.0]}   # Hz
+        amplitude_offset: {command: stroke_amplitude_difference, sign: -1.0, range: [-0.2, 0.2]}   # rad
         mean_offset: {command: stroke_mean, sign: 1.0, range: [-0.35, 0.35]}                     # rad
         amplitude: 1.0471975512 rad
         mean: 0.0 rad
@@ -116,3 +117,18 @@ robot:
     # Band = f_hover - 2 .. f_hover + 4 Hz (docs/model.md section 1).
     f_hover: 32.449 Hz
     frequency_band: [30.449, 36.449]     # Hz
+  # Torque -> actuator commands (flap_control.allocation; schema in README flap_control). What the
+  # direct drives give: a wing's lift grows with its stroke amplitude, so an amplitude difference
+  # rolls (left larger: +X); shifting both strokes' mean ventrally (+X) moves the lift ahead of the centre
+  # of mass and pitches negatively about Y. No drive gives a cycle-averaged yaw moment (sinusoidal
+  # strokes about a body-fixed axis), so no channel answers Z: yaw is left to the flapping's own
+  # damping. Signs checked in
+  # an open-loop sim (tests/control/test_allocation.py); gains chosen so that the laws' torque units
+  # give about the X-wing's closed-loop bandwidth on this lighter body (docs/robots.md).
+  allocation:
+    channels:
+      roll: {axis: x, gain: 0.05, limit: 0.15}      # rad of amplitude difference per N m
+      pitch: {axis: y, gain: -0.1, limit: 0.3}      # rad of stroke mean per N m
+    outputs:
+      stroke_amplitude_difference: {mix: {roll: 1.0}, trim: 0.0, limit: 0.2}    # rad
+      stroke_mean: {mix: {pitch: 1.0}, trim: 0.0, limit: 0.35}                   # rad

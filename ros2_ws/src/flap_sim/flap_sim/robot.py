@@ -84,9 +84,11 @@ _CRANK = {
                               doc='{command, sign, range}: Hz added to the frequency, sign * command'),
     'mean_offset': Field(dict, default=None, item=None,
                          doc='{command, sign, range}: rad added to the stroke mean, sign * command'),
+    'amplitude_offset': Field(dict, default=None, item=None,
+                              doc='{command, sign, range}: rad added to the stroke amplitude, sign * command'),
 }
 # A crank input besides its frequency command (direct drives, one per wing): sign * clip(command, range)
-# is added to the commanded frequency (Hz) or to the stroke mean (rad).
+# is added to the commanded frequency (Hz), the stroke mean (rad) or the stroke amplitude (rad).
 _CRANK_OFFSET = {
     'command': Field(str, doc='actuator-command name'),
     'sign': Field(float, choices=(-1.0, 1.0), default=1.0),
@@ -171,6 +173,13 @@ class Crank:
     joints: tuple
     frequency_offset: 'CrankOffset | None' = None
     mean_offset: 'CrankOffset | None' = None
+    amplitude_offset: 'CrankOffset | None' = None
+
+    @property
+    def offsets(self) -> tuple:
+        """(role, CrankOffset) of the offset inputs this crank has."""
+        return tuple((k, o) for k, o in (('frequency_offset', self.frequency_offset), ('mean_offset', self.mean_offset),
+                                         ('amplitude_offset', self.amplitude_offset)) if o is not None)
 
 
 @dataclass(frozen=True)
@@ -256,15 +265,14 @@ class RobotDescription:
         """The actuator-command joint names this robot listens to, each once (cranks' frequencies,
         then their offsets, then the servos)."""
         names = [c.command for c in self.cranks]
-        names += [o.command for c in self.cranks for o in (c.frequency_offset, c.mean_offset) if o is not None]
+        names += [o.command for c in self.cranks for _k, o in c.offsets]
         names += [s.command for s in self.servos]
         return tuple(dict.fromkeys(names))
 
     @property
     def offset_commands(self) -> tuple:
         """The crank offset commands (frequency or mean; 0 at rest)."""
-        return tuple(dict.fromkeys(o.command for c in self.cranks for o in (c.frequency_offset, c.mean_offset)
-                                   if o is not None))
+        return tuple(dict.fromkeys(o.command for c in self.cranks for _k, o in c.offsets))
 
     @property
     def total_mass_kg(self) -> float:
@@ -334,7 +342,8 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
                          c['frequency_slew'], c['kp'], c['kv'],
                          tuple(CrankJoint(j['joint'], j['sign'], j['offset']) for j in c['joints']),
                          _crank_offset(c['frequency_offset'], src, f'robot.drives.cranks[{i}].frequency_offset'),
-                         _crank_offset(c['mean_offset'], src, f'robot.drives.cranks[{i}].mean_offset'))
+                         _crank_offset(c['mean_offset'], src, f'robot.drives.cranks[{i}].mean_offset'),
+                         _crank_offset(c['amplitude_offset'], src, f'robot.drives.cranks[{i}].amplitude_offset'))
                    for i, c in enumerate(raw['drives']['cranks']))
     for i, c in enumerate(cranks):
         lo, hi = c.frequency_range_hz
@@ -346,10 +355,8 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
     # their own signs), but a name is never both a frequency, a frequency offset, a mean offset or a servo.
     roles: dict = {}
     for c in cranks:
-        for role, name in (('frequency', c.command), ('frequency_offset', getattr(c.frequency_offset, 'command', None)),
-                           ('mean_offset', getattr(c.mean_offset, 'command', None))):
-            if name is not None:
-                roles.setdefault(name, set()).add(role)
+        for role, name in (('frequency', c.command), *((k, o.command) for k, o in c.offsets)):
+            roles.setdefault(name, set()).add(role)
     servo_cmds = [s.command for s in servos]
     dup = {n for n in servo_cmds if servo_cmds.count(n) > 1 or n in roles}
     dup |= {n for n, r in roles.items() if len(r) > 1}

@@ -269,6 +269,8 @@ class Simulator:
                 dr.cranks.command[i] += c.frequency_offset.value(cmds)
             if c.mean_offset is not None:
                 dr.cranks.mean[i] = c.mean_rad + c.mean_offset.value(cmds)
+            if c.amplitude_offset is not None:
+                dr.cranks.amplitude[i] = c.amplitude_rad + c.amplitude_offset.value(cmds)
         for i, s in enumerate(self.robot.servos):
             dr.servos.command[i] = cmds[s.command]
         t1 = time.perf_counter() if T is not None else 0.0
