@@ -18,7 +18,7 @@ graph:
     attitude_controller: tau3   # tau1 | tau2 | tau3
     trajectory_controller: u_t1 # u_t1 | u_t2 | u_t3
     use_rate_filter: true
-    robot: default
+    robot: default              # robot config (config/robots/<name>.yaml): flown by sim_node and the controllers
     duration_s: 0.0             # s; <= 0: the scenario's duration
     layout: per_node            # per_node | composed
 nodes:
@@ -29,8 +29,9 @@ nodes:
     when: {layout: per_node}
     end_of_run: true            # the run ends when the scenario's duration is over
     parameters:
-      # lockstep: each tick waits for every actuator name (attitude node: biases + rudder; reference
-      # or trajectory node: flap_frequency), all stamped with the tick. A tick not answered within
+      # lockstep: each tick waits for every actuator name the robot listens to ('*'; X-wing: the
+      # attitude node's biases + rudder, the reference or trajectory node's flap_frequency), all
+      # stamped with the tick. A tick not answered within
       # 2 s (the very first one, while DDS discovery is still matching the control nodes to the
       # best-effort sensor topics) is stepped over holding the last commands, with a warning.
       # Before t = 0 it waits (up to wait_timeout_s) until every control node's inputs are subscribed
@@ -40,8 +41,8 @@ nodes:
       # subscriptions to each other (0.5 s left the attitude node without the t = 0 rates in about
       # 1 run of 7 on a loaded 2-core machine: it answered t = 0 with neutral outputs).
       - &sim_params
-        {scenario: $(arg scenario), pacing: $(arg pacing), duration_s: $(arg duration_s), control_period_s: 0.01,
-         lockstep_required: [wing_bias_left, wing_bias_right, rudder, flap_frequency],
+        {scenario: $(arg scenario), robot: $(arg robot), pacing: $(arg pacing), duration_s: $(arg duration_s),
+         control_period_s: 0.01, lockstep_required: ['*'],
          lockstep_timeout_s: 2.0, lockstep_on_timeout: hold, wait_for_subscribers: 1, wait_timeout_s: 20.0,
          wait_for: ['/flap/pose:3', '/flap/imu:1', '/flap/imu/filtered:0', '/flap/control/thrust:1',
                     '/flap/odom:1', '/flap/eso/disturbance:1', '/flap/setpoint/position:1',
@@ -89,4 +90,4 @@ nodes:
     package: flap_control
     executable: attitude_node
     when: {layout: per_node}
-    parameters: [{controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}]
+    parameters: [{controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter), robot: $(arg robot)}]

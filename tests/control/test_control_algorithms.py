@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from flap_msgs_py import so3
-from flap_control.allocation import Allocation, AllocationGains
+from flap_control.allocation import Allocation, load_allocation
 from flap_control.attitude import AttitudeGains, Tau1, Tau2, Tau3, make_attitude_controller
 from flap_control.desired_attitude import DesiredAttitude, tilt_rotation
 from flap_control.eso import ExtendedStateObserver
-from flap_control.params import allocation_gains, attitude_gains, load_all
+from flap_control.params import attitude_gains, load_all
 from flap_control.rate_filter import RateFilter, cutoff_3db_hz
 from flap_control.thrust import ThrustToFrequency
 from flap_control.tracker import DifferentialTracker
@@ -319,34 +319,42 @@ def test_thrust_to_frequency_clamps_to_band():
     ('d', 0, -1, 1, -1), ('e', 0, 0, 0, 0), ('f', 0, 1, -1, 1),
     ('g', -1, -1, 0, -2), ('h', -1, 0, -1, -1), ('i', -1, 1, -2, 0)])
 def test_allocation_reproduces_published_table(case, pitch, yaw, left, right):
+    """The X-wing's allocation from config/robot.yaml mixes pitch and yaw as the paper's table."""
     q = math.pi / 8
-    lim = allocation_gains(load_all()['attitude_node']).bias_limit
+    a = load_allocation('default')
+    lim = dict((o.name, o.limit) for o in a.outputs)['wing_bias_left']
     l, r = Allocation.biases(pitch * q, yaw * q, lim)
     assert (l, r) == (pytest.approx(left * q), pytest.approx(right * q)), case
+    # the same table through the config's channels: unit gains, no limits reached
+    ch = {c.name: c for c in a.channels}
+    tau = [0.0, pitch * q / ch['pitch'].gain, yaw * q / ch['yaw'].gain]
+    if abs(pitch * q) <= ch['pitch'].limit and abs(yaw * q) <= ch['yaw'].limit:
+        out = a(tau)
+        assert (out['wing_bias_left'], out['wing_bias_right']) == (pytest.approx(l), pytest.approx(r)), case
 
 
 PAPER = {'attitude_node': {'gain_set': 'paper'}, 'trajectory_node': {'gain_set': 'paper'}}
 
 
 def test_allocation_gains_signs_and_limits_from_config():
-    g = allocation_gains(load_all(overrides=PAPER)['attitude_node'])      # the paper's set
-    a = Allocation(g)
-    # pitch = k_pitch tau_y: +1 here (the simulation's sign check, config/control.yaml), authors' -1
-    assert g.k_pitch in (1.0, -1.0)
-    assert a.commands([0.0, 0.1, 0.0]) == (pytest.approx(0.1 * g.k_pitch), 0.0, 0.0)
-    assert a.commands([0.0, 10.0, 0.0])[0] == pytest.approx(0.7 * g.k_pitch)    # limit 0.7
+    a = load_allocation('default', load_all(overrides=PAPER)['attitude_node']['allocation'])   # the paper's set
+    k = {c.name: c.gain for c in a.channels}
+    # pitch = k_pitch tau_y: +1 here (the simulation's sign check, config/robot.yaml), authors' -1
+    assert k['pitch'] in (1.0, -1.0)
+    assert a.commands([0.0, 0.1, 0.0]) == (pytest.approx(0.1 * k['pitch']), 0.0, 0.0)
+    assert a.commands([0.0, 10.0, 0.0])[0] == pytest.approx(0.7 * k['pitch'])    # limit 0.7
     assert a.commands([0.0, 0.0, 0.5])[1] == pytest.approx(0.15)               # yaw = 0.3 tau_z
     assert a.commands([0.0, 0.0, 5.0])[1] == pytest.approx(0.3)
     assert a.commands([0.4, 0.0, 0.0])[2] == pytest.approx(-0.2)               # roll = -0.5 tau_x
-    assert a.commands([-5.0, 0.0, 0.0])[2] == pytest.approx(math.pi / 4)       # 0.8, then pi/4
-    out = a([0.0, 0.7 * g.k_pitch, 1.0])
+    assert a([-5.0, 0.0, 0.0])['rudder'] == pytest.approx(math.pi / 4)         # 0.8, then pi/4
+    out = a([0.0, 0.7 * k['pitch'], 1.0])
     assert out['wing_bias_left'] == pytest.approx(0.7 - 0.3) and out['wing_bias_right'] == pytest.approx(math.pi / 4)
 
 
 def test_gain_sets_paper_base_and_xwing_sim_default():
     """control.yaml keeps the paper's values as the base (gain set 'paper'); the default 'xwing_sim'
-    keeps every controller gain, the paper's axes, limits and roll gain, and only scales the pitch
-    and yaw allocation gains down (the measured limit cycle, config/control.yaml)."""
+    keeps every controller gain, the paper's axes, limits and roll gain, and only scales the X-wing's
+    pitch and yaw allocation gains down (the measured limit cycle, config/control.yaml)."""
     default = load_all()
     paper = load_all(overrides={'attitude_node': {'gain_set': 'paper'}, 'trajectory_node': {'gain_set': 'paper'}})
     assert default['attitude_node']['gain_set'] == 'xwing_sim'
@@ -355,13 +363,19 @@ def test_gain_sets_paper_base_and_xwing_sim_default():
         assert default['attitude_node'][k] == paper['attitude_node'][k]
     assert (paper['attitude_node']['k_R'], paper['attitude_node']['k_Omega']) == (2.0, 0.2)
     assert default['trajectory_node'] == paper['trajectory_node']
-    gp, gs = allocation_gains(paper['attitude_node']), allocation_gains(default['attitude_node'])
-    assert (gp.differential_axis, gp.rudder_axis, gp.k_pitch, gp.k_yaw, gp.k_roll) == (2, 0, 1.0, 0.3, -0.5)
-    assert (gs.differential_axis, gs.rudder_axis, gs.k_roll) == (2, 0, -0.5)
-    assert 0 < gs.k_pitch < gp.k_pitch and 0 < gs.k_yaw < gp.k_yaw
-    assert (gs.pitch_limit, gs.yaw_limit, gs.bias_limit) == (gp.pitch_limit, gp.yaw_limit, gp.bias_limit)
-    out = Allocation(gs)([0.0, 1.0, 0.0])          # +Y torque -> both biases dorsal, equal
-    assert out['wing_bias_left'] == out['wing_bias_right'] == gs.k_pitch and out['rudder'] == 0.0
+    ap = load_allocation('default', paper['attitude_node']['allocation'])
+    as_ = load_allocation('default', default['attitude_node']['allocation'])
+    gp = {c.name: (c.axis, c.gain, c.limit) for c in ap.channels}
+    gs = {c.name: (c.axis, c.gain, c.limit) for c in as_.channels}
+    assert gp == {'pitch': (1, 1.0, 0.7), 'yaw': (2, 0.3, 0.3), 'roll': (0, -0.5, 0.8)}
+    assert gs['roll'] == gp['roll'] and ap.outputs == as_.outputs
+    for n in ('pitch', 'yaw'):
+        assert gs[n][0] == gp[n][0] and gs[n][2] == gp[n][2] and 0 < gs[n][1] < gp[n][1]
+    out = as_([0.0, 1.0, 0.0])          # +Y torque -> both biases dorsal, equal
+    assert out['wing_bias_left'] == out['wing_bias_right'] == gs['pitch'][1] and out['rudder'] == 0.0
+    # another robot keeps its own gains under 'xwing_sim'
+    hb = load_allocation('hummingbird', default['attitude_node']['allocation'])
+    assert hb.channels == load_allocation('hummingbird').channels
 
 
 def test_overrides_win_over_the_gain_set_and_ros_parameters_keep_user_changes():
@@ -369,31 +383,22 @@ def test_overrides_win_over_the_gain_set_and_ros_parameters_keep_user_changes():
     parameters (declared with the resolved defaults) are taken as given, and switching gain_set there
     applies the new set to the file's base while keeping the user's other changes."""
     from flap_control.params import flatten, load_node_params, unflatten, validate_node_params
-    p = load_node_params('attitude_node', overrides={'allocation': {'k_yaw': 0.2}})
-    assert p['gain_set'] == 'xwing_sim' and p['allocation']['k_yaw'] == 0.2
-    assert p['allocation']['k_pitch'] == load_node_params('attitude_node')['allocation']['k_pitch']
+    p = load_node_params('attitude_node', overrides={'allocation': {'xwing': {'yaw': {'gain': 0.2}}}})
+    assert p['gain_set'] == 'xwing_sim' and p['allocation']['xwing']['yaw']['gain'] == 0.2
+    assert p['allocation']['xwing']['pitch'] == load_node_params('attitude_node')['allocation']['xwing']['pitch']
     declared = flatten(load_node_params('attitude_node'))
-    user = dict(declared, **{'allocation.k_yaw': 0.2})
-    assert validate_node_params('attitude_node', unflatten(user))['allocation']['k_yaw'] == 0.2
+    user = dict(declared, **{'allocation.xwing.yaw.gain': 0.2})
+    assert validate_node_params('attitude_node', unflatten(user))['allocation']['xwing']['yaw']['gain'] == 0.2
     user = dict(declared, **{'gain_set': 'paper', 'k_R': 1.5})
     q = validate_node_params('attitude_node', unflatten(user))
-    assert (q['allocation']['k_pitch'], q['allocation']['k_yaw'], q['k_R']) == (1.0, 0.3, 1.5)
+    assert q['k_R'] == 1.5
+    assert {c.name: c.gain for c in load_allocation('default', q['allocation']).channels} == \
+        {'pitch': 1.0, 'yaw': 0.3, 'roll': -0.5}
 
 
 def test_gain_set_errors_name_the_key_and_the_fix():
     from flap_msgs_py.config import ConfigError
     with pytest.raises(ConfigError, match=r"gain_set.*unknown gain set 'nope'.*xwing_sim"):
         load_all(overrides={'attitude_node': {'gain_set': 'nope'}})
-    with pytest.raises(ConfigError, match='k_pich'):
-        load_all(overrides={'attitude_node': {'gain_set': 'xwing_sim',
-                                               'gain_sets': {'xwing_sim': {'allocation': {'k_pich': 1.0}}}}})
-    with pytest.raises(ValueError, match='differential_axis'):
-        AllocationGains(differential_axis=0, rudder_axis=0)
-
-
-def test_allocation_trims_offset_the_zero_torque_actuators():
-    a = Allocation(AllocationGains(pitch_trim=0.1, rudder_trim=-0.05))
-    out = a([0.0, 0.0, 0.0])
-    assert out['wing_bias_left'] == pytest.approx(0.1) and out['wing_bias_right'] == pytest.approx(0.1)
-    assert out['rudder'] == pytest.approx(-0.05)
-    assert a([0.0, -10.0, 0.0])['wing_bias_left'] == pytest.approx(math.pi / 4)  # k_pitch -1: 0.7 + 0.1, limited
+    with pytest.raises(ConfigError, match=r"allocation.xwing.pich.*no allocation channel 'pich'.*did you mean 'pitch'"):
+        load_allocation('default', {'xwing': {'pich': {'gain': 1.0}}})

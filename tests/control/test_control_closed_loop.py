@@ -54,7 +54,7 @@ def _rotvec(R: np.ndarray) -> np.ndarray:
 
 
 def test_allocation_signs_in_simulation():
-    """The shipped allocation (config/control.yaml, default gain set 'xwing_sim': difference -> Z yaw,
+    """The shipped allocation (config/robot.yaml with config/control.yaml's default gain set 'xwing_sim': difference -> Z yaw,
     rudder -> X roll) turns the free robot the right way about each body axis (docs/model.md 4.7: 'a
     positive pitch torque command must pitch the robot positively about body Y'): a torque command +tau
     vs -tau about axis i, held from the start, leaves the body rotated more positively about i after two
@@ -62,22 +62,23 @@ def test_allocation_signs_in_simulation():
     weak, and it couples into yaw (measured with 8 substeps: +0.045 rad about X vs -0.197 about Z for
     +-0.3 rad), so only its sign is asserted. Also the held-body cycle-mean pitch moment of the common
     bias is positive."""
-    from flap_control.allocation import Allocation
-    from flap_control.params import allocation_gains, load_all
-    g = allocation_gains(load_all()['attitude_node'])
-    alloc = Allocation(g)
+    from flap_control.allocation import load_allocation
+    from flap_control.params import load_all
+    alloc = load_allocation('default', load_all()['attitude_node']['allocation'])
+    ch = {c.name: c for c in alloc.channels}
+    diff_axis, rudder_axis = ch['yaw'].axis, ch['roll'].axis
     t_s = 0.142                                     # two cycles at f_hover 14.1 Hz
     base = _free_rotation({}, t_s)
     # torques that ask for a 0.1 rad common bias, a 0.2 rad bias difference, a 0.3 rad rudder
-    sizes = {1: 0.1 / abs(g.k_pitch), g.differential_axis: 0.1 / abs(g.k_yaw), g.rudder_axis: 0.3 / abs(g.k_roll)}
+    sizes = {1: 0.1 / abs(ch['pitch'].gain), diff_axis: 0.1 / abs(ch['yaw'].gain), rudder_axis: 0.3 / abs(ch['roll'].gain)}
     for axis, tau in sizes.items():
         t = np.zeros(3)
         t[axis] = tau
         plus = _rotvec(base.T @ _free_rotation(alloc(t), t_s))
         minus = _rotvec(base.T @ _free_rotation(alloc(-t), t_s))
         d = plus - minus
-        assert d[axis] > (0.02 if axis == g.rudder_axis else 0.05), (axis, plus, minus)
-        if axis == g.differential_axis:
+        assert d[axis] > (0.02 if axis == rudder_axis else 0.05), (axis, plus, minus)
+        if axis == diff_axis:
             other = 2 if axis == 0 else 0
             assert d[axis] > abs(d[other]), (axis, plus, minus)
     held = _mean_aero_moment(alloc([0.0, sizes[1] * 2.0, 0.0])) - _mean_aero_moment({})

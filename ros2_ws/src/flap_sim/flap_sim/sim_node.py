@@ -1,9 +1,10 @@
 """sim_node: the Simulator as a ROS 2 node (thin: parameters in, commands in, messages out).
 
-Parameters (config/graphs/sim.yaml): scenario (name or path), pacing ('' = the scenario's;
+Parameters (config/graphs/sim.yaml): scenario (name or path), robot ('' = the scenario's; a robot
+config name or path flies that robot instead), pacing ('' = the scenario's;
 realtime | lockstep | free), duration_s (<= 0: the scenario's), seed (< 0: the scenario's),
-control_period_s (lockstep tick), lockstep_required (command names each tick must answer; empty:
-any command stamped with the tick), lockstep_timeout_s, lockstep_on_timeout (hold | abort),
+control_period_s (lockstep tick), lockstep_required (command names each tick must answer; '*' = every
+command the robot listens to; empty: any command stamped with the tick), lockstep_timeout_s, lockstep_on_timeout (hold | abort),
 wait_for_subscribers (publish nothing until /flap/sim/status has this many subscribers, e.g. the
 recorder; 0 = don't wait; while no node named 'recorder' is in the graph, this wait ends after
 config/sim.yaml's node.status_wait), wait_for (entries 'TOPIC:N': also wait until TOPIC has N subscribers in
@@ -33,7 +34,7 @@ from flap_msgs_py.env import ensure_local_dds
 from flap_msgs_py.errors import USER_ERROR_EXIT, one_line, report_errors, user_error_types
 from flap_msgs_py.stop import StopSignals, quiet_on_stop
 
-PARAMS = {'scenario': 'hover_open_loop', 'pacing': '', 'duration_s': 0.0, 'seed': -1, 'control_period_s': 0.01,
+PARAMS = {'scenario': 'hover_open_loop', 'robot': '', 'pacing': '', 'duration_s': 0.0, 'seed': -1, 'control_period_s': 0.01,
           'lockstep_required': [''], 'lockstep_timeout_s': 5.0, 'lockstep_on_timeout': 'abort',
           'wait_for_subscribers': 0, 'wait_for': [''], 'wait_for_recorder': False, 'wait_timeout_s': 10.0,
           'start_settle_s': 0.5}
@@ -80,8 +81,8 @@ class _SimShell:
         for t in (contract.CLOCK, contract.POSE, contract.IMU, contract.SIM_STATUS):
             self.publisher(t.name)
         self.own = set(contract.SIM_ONLY_TOPICS) | {contract.CLOCK.name, contract.POSE.name, contract.IMU.name}
-        self.pacer = Pacer(mode, int(round(p['control_period_s'] / self.sim.dt_s)), p['lockstep_required'],
-                           p['lockstep_timeout_s'])
+        required = [n for r in p['lockstep_required'] for n in (self.sim.robot.command_names if r == '*' else (r,))]
+        self.pacer = Pacer(mode, int(round(p['control_period_s'] / self.sim.dt_s)), required, p['lockstep_timeout_s'])
         node.create_subscription(JointState, contract.ACTUATOR_COMMAND.name, self.on_command,
                                  contract.topic_qos(contract.ACTUATOR_COMMAND))
         from flap_msgs_py.executor import make_executor
@@ -182,6 +183,8 @@ def _run(argv: list[str] | None) -> int:
         try:
             sc = load_scenario(p['scenario'], duration_s=p['duration_s'] if p['duration_s'] > 0 else None,
                                seed=p['seed'] if p['seed'] >= 0 else None)
+            if p['robot']:
+                sc = sc.with_(robot=p['robot'])
         except user_error_types() as exc:
             node.get_logger().fatal(one_line(exc))
             return USER_ERROR_EXIT

@@ -271,7 +271,7 @@ def _known_names(key: str) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     """`flap run SCENARIO [--out DIR] [--seed N] [--duration S] [--task T] [--attitude-controller A]
-    [--trajectory-controller U] [--gain-set G] [--wind VX,VY,VZ] [--no-progress]`. Exit 0 on success;
+    [--trajectory-controller U] [--gain-set G] [--robot R] [--wind VX,VY,VZ] [--no-progress]`. Exit 0 on success;
     a user error (unknown scenario, robot, controller; bad value) exits 2 with one line."""
     ap = argparse.ArgumentParser(prog='flap run', description='Run a scenario with the embedded runner (no DDS).')
     ap.add_argument('scenario', help='name in config/scenarios/ or a YAML path')
@@ -283,6 +283,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--trajectory-controller', default=None, help="u_t1, u_t2 or u_t3 (instead of the scenario's)")
     ap.add_argument('--gain-set', default=None,
                     help="named gain set of config/control.yaml for every node that defines it ('paper': the base values)")
+    ap.add_argument('--robot', default=None,
+                    help="robot config: name in config/robots/ or a YAML path (instead of the scenario's robot)")
     ap.add_argument('--wind', type=_wind, default=None, metavar='VX,VY,VZ',
                     help="constant wind in m/s, world ENU (instead of the scenario's; its gust is kept)")
     ap.add_argument('--no-progress', action='store_true')
@@ -293,10 +295,19 @@ def main(argv: list[str] | None = None) -> int:
     sc = load_scenario(args.scenario, duration_s=args.duration, seed=args.seed)
     sc = scenario_overrides(sc, args.task, args.attitude_controller, args.trajectory_controller, args.wind)
     check_controller_names(sc)             # the scenario's names a flag did not replace, before the model is built
+    if args.robot is not None:
+        try:
+            robot_file(args.robot)
+        except ConfigError as exc:
+            raise ConfigError(f'--robot {args.robot!r}: {exc}') from None
+        sc = sc.with_(robot=args.robot)
     try:
         robot_file(sc.raw['robot'])        # an unknown robot fails here, before the model is built
     except ConfigError as exc:
         raise ConfigError(f"{sc.source or sc.name}: key 'scenario.robot': {exc}") from None
+    if sc.closed_loop:
+        from flap_control.allocation import load_allocation
+        load_allocation(sc.raw['robot'])   # a robot without (or with a misspelt) allocation fails here too
     if args.gain_set is not None:
         from flap_control.params import gain_set_overrides
         gain_set_overrides(args.gain_set)  # an unknown gain set fails before the run
