@@ -52,6 +52,7 @@ class BenchRun:
     duration_s: float = 12.0
     seed: int = 1
     group: str = 'table'            # 'table' | 'filter'
+    robot: str = 'default'          # robot config name or path
 
     @property
     def label(self) -> str:
@@ -61,7 +62,7 @@ class BenchRun:
 
     def scenario(self) -> dict:
         """The scenario mapping (flap_sim.scenario schema) of this run."""
-        return {'name': self.label, 'description': 'flap bench control run', 'robot': 'default',
+        return {'name': self.label, 'description': 'flap bench control run', 'robot': self.robot,
                 'duration': self.duration_s, 'seed': self.seed, 'pacing': 'free',
                 'ground': {'enabled': self.kind == 'position', 'end_on_contact': True},
                 'sensor_noise': True, 'start': {'position': [0.0, 0.0, 1.5], 'rpy': [0.0, 0.0, 0.0]},
