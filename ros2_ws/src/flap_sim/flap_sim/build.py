@@ -2,6 +2,8 @@
 indices, drives, aerodynamic surfaces and their kinematics buffers, the wake, the initial state."""
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from dataclasses import dataclass
 
@@ -120,9 +122,13 @@ def build_aero(robot: RobotDescription, sc: Scenario, params):
     geoms = []
     for s in robot.surfaces:
         tbl = list(s.table)
-        geoms.append(load_strip_table(tbl[0], tbl[1] if len(tbl) > 1 else None,
-                                      n_strips=(s.n_strips or None) if len(tbl) > 1 else None, name=s.name,
-                                      span_axis=tuple(s.span_axis), chord_axis=tuple(s.chord_axis)))
+        g = load_strip_table(tbl[0], tbl[1] if len(tbl) > 1 else None,
+                             n_strips=(s.n_strips or None) if len(tbl) > 1 else None, name=s.name,
+                             span_axis=tuple(s.span_axis), chord_axis=tuple(s.chord_axis))
+        if s.scale != 1.0:          # a resized surface (design sweeps): every length about the origin
+            g = dataclasses.replace(g, leading_edge_m=g.leading_edge_m * s.scale, chord_m=g.chord_m * s.scale,
+                                    width_m=g.width_m * s.scale)
+        geoms.append(g)
     return params, geoms, AeroSystem(geoms, params, reuse_buffers=True)   # results overwritten each call
 
 

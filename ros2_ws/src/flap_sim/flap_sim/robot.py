@@ -110,6 +110,8 @@ _SURFACE = {
     'body': Field(str),
     'table': Field(list, item=Field(str), doc='[X.npy, Y.npy] or [strips.csv], relative to config/'),
     'n_strips': Field(int, range=(1, 10000), default=0, doc='0: as many strips as table points'),
+    'scale': Field(float, range=(1e-3, 100.0), default=1.0,
+                   doc='size factor of the strip table about the origin (span, chords and widths; design studies)'),
     'origin': Field(list, length=3, item=Field(float, unit='m'), default=[0.0, 0.0, 0.0]),
     'span_axis': _VEC3,
     'chord_axis': _VEC3,
@@ -232,6 +234,7 @@ class Surface:
     chord_axis: tuple
     induced: str
     distance_m: float
+    scale: float = 1.0          # strip table size factor about the origin (span, chords, widths)
 
     @property
     def produces(self) -> bool:
@@ -374,7 +377,7 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
         if len(s['table']) not in (1, 2):
             raise ConfigError(f'{src}: key robot.surfaces[{i}].table: give [X.npy, Y.npy] or [strips.csv]')
         surfaces.append(Surface(s['name'], s['body'], tuple(s['table']), s['n_strips'], tuple(s['origin']),
-                                tuple(span), tuple(chord), s['induced'], s['distance']))
+                                tuple(span), tuple(chord), s['induced'], s['distance'], s['scale']))
     band = tuple(raw['flight']['frequency_band'])
     check_flight_block(src, raw['flight']['f_hover'], band)
     for i, c in enumerate(cranks):

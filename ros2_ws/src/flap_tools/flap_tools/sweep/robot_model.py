@@ -7,8 +7,10 @@ nominal robot, so the change is a model error the controllers do not know about.
 
 - `mass_scale` (1): every body's mass and inertia times the factor (same shape and centre of mass,
   uniformly denser or lighter material), i.e. a relative mass error of mass_scale - 1.
-- any other key: a dotted path of mapping keys into the robot file's `robot:` section (e.g.
-  flight.f_hover); list items are not addressable here.
+- any other key: a dotted path into the robot file's `robot:` section (e.g. flight.f_hover). In a
+  list of named items (bodies, surfaces, servos, cranks) the next key is an item's `name`:
+  `surfaces.rudder.scale` (the rudder's size factor), `multibody.bodies.rudder.pos` (its hinge,
+  i.e. its arm below the centre of mass).
 """
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ from typing import Any, Mapping
 import yaml
 
 from flap_msgs_py.config import ConfigError, Field, read_yaml, validate
+from flap_msgs_py.errors import did_you_mean
 
 from flap_tools.sweep.paths import set_path
 
@@ -54,8 +57,32 @@ def changed_robot(robot: str, changes: Mapping[str, Any]) -> dict:
                     inertia = validate({'inertia': b['inertia']}, {'inertia': _INERTIA}, str(path), where)['inertia']
                     b['inertia'] = [x * scale for x in inertia]
         else:
-            set_path(section, key, value, str(path), 'robot_model')
+            _set_key(section, key, value, str(path))
     return data
+
+
+def _set_key(section: dict, key: str, value: Any, src: str) -> None:
+    """section[a][b]... = value for key 'a.b...'; in a list of named mappings a key picks the item by name."""
+    parts = key.split('.')
+    node: Any = section
+    for i, part in enumerate(parts[:-1]):
+        if isinstance(node, list):
+            names = [x.get('name') for x in node if isinstance(x, dict)]
+            if part not in names:
+                raise ConfigError(f"{src}: robot_model.{key}: {'.'.join(parts[:i])!r} has no item named {part!r}"
+                                  f"{did_you_mean(part, names)}. Fix: use one of {names}")
+            node = node[names.index(part)]
+            continue
+        nxt = node.get(part) if isinstance(node, dict) else None
+        if isinstance(nxt, (list, dict)):
+            node = nxt
+            continue
+        set_path(node, '.'.join(parts[i:]), value, src, 'robot_model')
+        return
+    if isinstance(node, list):
+        raise ConfigError(f"{src}: robot_model.{key}: {'.'.join(parts[:-1])!r} is a list; {parts[-1]!r} would "
+                          f"replace a whole item. Fix: address a key inside the item ({key}.KEY)")
+    set_path(node, parts[-1], value, src, 'robot_model')
 
 
 def _flatten(tree: Mapping, prefix: str = ''):

@@ -1,0 +1,35 @@
+# What rudder does the X-wing need to hold attitude task (a) with tau3? Task (a): Omega_d =
+# [pi/2, 0, 0] rad/s from the identity attitude, hover frequency, position uncontrolled, ground
+# disabled (docs/model.md 5). The rudder answers roll (config/robot.yaml allocation); its moment is
+# about +-1.6 mN m at +-45 deg, against about 19.5 mN m of restoring roll moment per 1 m/s of side
+# flow (docs/control_tuning.md, "Roll authority"). The sweep resizes the rudder's strip table
+# (robot_model.surfaces.rudder.scale: span and chord, so the area grows with its square) and moves
+# its hinge down the body (the arm below the centre of mass, via the rudder body's position); the
+# controllers keep the nominal robot (same allocation gains). Rudder mass and inertia are not
+# scaled (an aerodynamic question: how much surface it takes).
+#   flap sweep config/sweeps/rudder_authority_a.yaml --out out/rudder_authority_a
+sweep:
+  name: rudder_authority_a
+  seed: 20240802
+  base:
+    inline:
+      name: rudder_authority_a
+      description: attitude task (a), tau3, rudder size and arm from the sweep
+      robot: default
+      duration: 12.0 s
+      task: a
+      attitude_controller: tau3
+      ground: {enabled: false}
+      sensor_noise: true
+      # Topics the metrics do not read are off: writing them costs more than the physics.
+      publish: {aero_elements: 0 Hz, aero_markers: 0 Hz, clock: 0 Hz, joint_states: 0 Hz, induced_velocity: 0 Hz, status: 0 Hz}
+  design: grid
+  draws: 1
+  parameters:
+    robot_model.surfaces.rudder.scale: {values: [1.0, 1.5, 2.0, 3.0, 4.0]}
+    # hinge height below the body origin, m (nominal 0.15346 m; the centre of mass is at -0.0488 m)
+    rudder_hinge_depth_m: {values: [0.15346, 0.25], to_scenario: false}
+  derived:
+    robot_model.multibody.bodies.rudder.pos: "[-0.01318, -0.00025, -rudder_hinge_depth_m]"
+  metrics: [psi_max, psi_rms]
+  objective: {metric: psi_rms, goal: min}
