@@ -147,3 +147,32 @@ def test_a_robot_from_an_mjcf_file_needs_config_only(tmp_path, robot):
     sim = Simulator(r, scenario={'name': 'mjcf', 'duration': 0.02, 'fixed_body': True, 'sensor_noise': False})
     sim.run(20)
     assert sim.end_reason == 'duration' and abs(sim.aero.force_total).sum() > 0
+
+
+def test_direct_drive_offsets_move_each_wings_stroke(tmp_path):
+    """The hummingbird's cranks share flap_frequency (one phase) and take stroke_mean (both wings,
+    same sign) and stroke_amplitude_difference (opposite signs), each clipped to its range; a command
+    name with two roles is refused."""
+    import yaml
+
+    from flap_sim.simulator import Simulator
+    hb = load_robot('hummingbird')
+    assert hb.command_names == ('flap_frequency', 'stroke_mean', 'stroke_amplitude_difference')
+    sc = {'name': 'dd', 'robot': 'hummingbird', 'duration': 0.01, 'fixed_body': True, 'ground': {'enabled': False},
+          'start': {'position': [0.0, 0.0, 1.5]}}
+    sim = Simulator(scenario=sc)
+    sim.set_commands({'stroke_mean': 0.1, 'stroke_amplitude_difference': 9.0})     # beyond its 0.2 range
+    sim.step()
+    cr = sim.drives.cranks
+    (left, right) = hb.cranks
+    assert list(cr.mean) == [left.mean_rad + 0.1, right.mean_rad + 0.1]
+    assert list(cr.amplitude) == [left.amplitude_rad + 0.2, right.amplitude_rad - 0.2]
+    assert cr.theta[0] == cr.theta[1]
+    data = yaml.safe_load(hb.source.read_text())
+    data['robot']['drives']['cranks'][0]['mean_offset']['command'] = 'flap_frequency'
+    for b in data['robot']['multibody']['bodies']:
+        b['mesh'] = str(hb.source.parent.parent / b['mesh']) if b.get('mesh') else ''
+    p = tmp_path / 'two_roles.yaml'
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"robot.drives: command names \['flap_frequency'\] used twice"):
+        load_robot(p)

@@ -98,7 +98,7 @@ def robot_commands(raw: dict) -> list:
     names = []
     for c in drives.get('cranks') or []:
         names.append(c.get('command'))
-        names += [(c.get(k) or {}).get('command') for k in ('frequency_offset', 'mean_offset', 'amplitude_offset')]
+        names += [(c.get(k) or {}).get('command') for k in ('mean_offset', 'amplitude_offset')]
     names += [s.get('command') for s in drives.get('servos') or []]
     return [n for n in dict.fromkeys(names) if n]
 

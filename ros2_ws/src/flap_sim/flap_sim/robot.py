@@ -80,19 +80,18 @@ _CRANK = {
     'kp': Field(float, unit='N m/rad', range=(0.0, None)),
     'kv': Field(float, unit=None, range=(0.0, None), doc='N m s/rad'),
     'joints': Field(list, item=_CRANK_JOINT),
-    'frequency_offset': Field(dict, default=None, item=None,
-                              doc='{command, sign, range}: Hz added to the frequency, sign * command'),
     'mean_offset': Field(dict, default=None, item=None,
                          doc='{command, sign, range}: rad added to the stroke mean, sign * command'),
     'amplitude_offset': Field(dict, default=None, item=None,
                               doc='{command, sign, range}: rad added to the stroke amplitude, sign * command'),
 }
 # A crank input besides its frequency command (direct drives, one per wing): sign * clip(command, range)
-# is added to the commanded frequency (Hz), the stroke mean (rad) or the stroke amplitude (rad).
+# is added to the stroke mean (rad) or the stroke amplitude (rad). (Cranks sharing a frequency
+# command stay on one phase; a per-wing frequency would let the phases drift apart.)
 _CRANK_OFFSET = {
     'command': Field(str, doc='actuator-command name'),
     'sign': Field(float, choices=(-1.0, 1.0), default=1.0),
-    'range': Field(list, length=2, item=Field(float), doc='[low, high] of the command (Hz or rad)'),
+    'range': Field(list, length=2, item=Field(float, unit='rad'), doc='[low, high] of the command (rad)'),
 }
 _SERVO = {
     'name': Field(str),
@@ -173,20 +172,19 @@ class Crank:
     kp: float
     kv: float
     joints: tuple
-    frequency_offset: 'CrankOffset | None' = None
     mean_offset: 'CrankOffset | None' = None
     amplitude_offset: 'CrankOffset | None' = None
 
     @property
     def offsets(self) -> tuple:
         """(role, CrankOffset) of the offset inputs this crank has."""
-        return tuple((k, o) for k, o in (('frequency_offset', self.frequency_offset), ('mean_offset', self.mean_offset),
-                                         ('amplitude_offset', self.amplitude_offset)) if o is not None)
+        return tuple((k, o) for k, o in (('mean_offset', self.mean_offset), ('amplitude_offset', self.amplitude_offset))
+                     if o is not None)
 
 
 @dataclass(frozen=True)
 class CrankOffset:
-    """A crank input added to its frequency (Hz) or stroke mean (rad): sign * clip(command, range)."""
+    """A crank input added to its stroke mean or amplitude (rad): sign * clip(command, range)."""
     command: str
     sign: float
     range: tuple
@@ -274,7 +272,7 @@ class RobotDescription:
 
     @property
     def offset_commands(self) -> tuple:
-        """The crank offset commands (frequency or mean; 0 at rest)."""
+        """The crank offset commands (stroke mean or amplitude; 0 at rest)."""
         return tuple(dict.fromkeys(o.command for c in self.cranks for _k, o in c.offsets))
 
     @property
@@ -344,7 +342,6 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
     cranks = tuple(Crank(c['name'], c['command'], c['amplitude'], c['mean'], tuple(c['frequency_range']),
                          c['frequency_slew'], c['kp'], c['kv'],
                          tuple(CrankJoint(j['joint'], j['sign'], j['offset']) for j in c['joints']),
-                         _crank_offset(c['frequency_offset'], src, f'robot.drives.cranks[{i}].frequency_offset'),
                          _crank_offset(c['mean_offset'], src, f'robot.drives.cranks[{i}].mean_offset'),
                          _crank_offset(c['amplitude_offset'], src, f'robot.drives.cranks[{i}].amplitude_offset'))
                    for i, c in enumerate(raw['drives']['cranks']))
@@ -355,7 +352,7 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
             raise ConfigError(f"{src}: key 'robot.drives.cranks[{i}].frequency_range': [{lo:g}, {hi:g}] Hz {why}. "
                               f"Fix: write [low, high] with high > 0 Hz, e.g. [{min(lo, hi):g}, {max(lo, hi, 1.0):g}]")
     # One role per command name: cranks may share a frequency command (and an offset command, with
-    # their own signs), but a name is never both a frequency, a frequency offset, a mean offset or a servo.
+    # their own signs), but a name is never two of a frequency, a mean offset, an amplitude offset, a servo.
     roles: dict = {}
     for c in cranks:
         for role, name in (('frequency', c.command), *((k, o.command) for k, o in c.offsets)):

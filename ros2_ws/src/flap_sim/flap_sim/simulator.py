@@ -265,8 +265,6 @@ class Simulator:
         cmds, dr = self.commands, self.drives
         for i, c in enumerate(self.robot.cranks):
             dr.cranks.command[i] = cmds[c.command]
-            if c.frequency_offset is not None:
-                dr.cranks.command[i] += c.frequency_offset.value(cmds)
             if c.mean_offset is not None:
                 dr.cranks.mean[i] = c.mean_rad + c.mean_offset.value(cmds)
             if c.amplitude_offset is not None:
