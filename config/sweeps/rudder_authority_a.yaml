@@ -5,9 +5,10 @@
 # flow (docs/control_tuning.md, "Roll authority"). The sweep resizes the rudder's strip table
 # (robot_model.surfaces.rudder.scale s: span and chord, so the area grows with s^2) and moves its
 # hinge down the body (the arm below the centre of mass, via the rudder body's position). The rudder
-# stays a plate of the same thickness: mass x s^2, inertia x s^4, centre of mass x s in its plane;
+# keeps its mass and inertia (a light surface: the aerodynamic question of how much surface it
+# takes; config/sweeps/rudder_authority_a_plate.yaml scales them as a plate of the same thickness);
 # its servo's stiffness and damping grow with the hinge moment, x s^3. The controllers keep the
-# nominal robot (same allocation gains): the question is what surface it takes.
+# nominal robot (same allocation gains).
 #   flap sweep config/sweeps/rudder_authority_a.yaml --out out/rudder_authority_a
 sweep:
   name: rudder_authority_a
@@ -27,14 +28,11 @@ sweep:
   design: grid
   draws: 1
   parameters:
-    robot_model.surfaces.rudder.scale: {values: [1.0, 1.25, 1.5, 2.0, 3.0]}
+    robot_model.surfaces.rudder.scale: {values: [1.0, 1.5, 2.0, 2.5]}
     # hinge height below the body origin, m (nominal 0.15346 m; the centre of mass is at -0.0488 m)
-    rudder_hinge_depth_m: {values: [0.15346, 0.2, 0.25, 0.3], to_scenario: false}
+    rudder_hinge_depth_m: {values: [0.15346, 0.25, 0.3, 0.35], to_scenario: false}
   derived:
     robot_model.multibody.bodies.rudder.pos: "[-0.01318, -0.00025, -rudder_hinge_depth_m]"
-    robot_model.multibody.bodies.rudder.mass: "0.001893 * robot_model_surfaces_rudder_scale ** 2"
-    robot_model.multibody.bodies.rudder.com: "[0.03312 * robot_model_surfaces_rudder_scale, 0.032909 * robot_model_surfaces_rudder_scale, 0.00025]"
-    robot_model.multibody.bodies.rudder.inertia: "[6.3928e-07 * robot_model_surfaces_rudder_scale ** 4, 6.3788e-07 * robot_model_surfaces_rudder_scale ** 4, 1.2771e-06 * robot_model_surfaces_rudder_scale ** 4, -8.9877e-08 * robot_model_surfaces_rudder_scale ** 4, 0.0, 0.0]"
     robot_model.drives.servos.rudder.kp: "0.5 * robot_model_surfaces_rudder_scale ** 3"
     robot_model.drives.servos.rudder.kv: "0.005 * robot_model_surfaces_rudder_scale ** 3"
   metrics: [psi_max, psi_rms]
