@@ -28,9 +28,9 @@ sweep:
   design: grid
   draws: 1
   parameters:
-    robot_model.surfaces.rudder.scale: {values: [1.0, 1.5, 2.0, 2.5]}
+    robot_model.surfaces.rudder.scale: {values: [1.0, 1.5, 1.75, 2.0]}
     # hinge height below the body origin, m (nominal 0.15346 m; the centre of mass is at -0.0488 m)
-    rudder_hinge_depth_m: {values: [0.15346, 0.25, 0.3, 0.35], to_scenario: false}
+    rudder_hinge_depth_m: {values: [0.15346, 0.25, 0.35, 0.45], to_scenario: false}
   derived:
     robot_model.multibody.bodies.rudder.pos: "[-0.01318, -0.00025, -rudder_hinge_depth_m]"
     robot_model.drives.servos.rudder.kp: "0.5 * robot_model_surfaces_rudder_scale ** 3"
