@@ -110,8 +110,9 @@ def command_limits(run: RunData, robot=None) -> dict:
     """{joint: (low, high)} of the actuator commands.
 
     Real flights: the import report's limits (the PWM limits through the inverse channel map). Otherwise
-    the controllers' own limits: wing biases +-bias_limit and rudder +-rudder_limit (config/control.yaml
-    attitude_node allocation), flap_frequency the robot's band (robot config, flap_control.robot_params).
+    the controllers' own limits: each allocation output's +-limit (the robot config's allocation,
+    flap_control.allocation; X-wing: wing biases and rudder), flap_frequency the robot's band (robot
+    config, flap_control.robot_params).
     {} where a config cannot be read.
     """
     rep = run.import_report or {}
@@ -119,11 +120,9 @@ def command_limits(run: RunData, robot=None) -> dict:
         return {k: tuple(v) for k, v in rep['command_limits'].items()}
     out = {}
     try:
-        from flap_control.params import allocation_gains, load_node_params
-        g = allocation_gains(load_node_params('attitude_node'))
-        out[C.JOINT_WING_BIAS_LEFT] = (-g.bias_limit, g.bias_limit)
-        out[C.JOINT_WING_BIAS_RIGHT] = (-g.bias_limit, g.bias_limit)
-        out[C.JOINT_RUDDER] = (-g.rudder_limit, g.rudder_limit)
+        from flap_control.allocation import load_allocation
+        for o in load_allocation(robot).outputs:
+            out[o.name] = (-o.limit, o.limit)
     except Exception:   # noqa: BLE001 - limits only feed the saturation statistic
         pass
     try:
