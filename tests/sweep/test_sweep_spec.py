@@ -194,7 +194,9 @@ def test_shipped_specs_parse(path):
         tree, key = (trees[ns], rest) if ns in trees else (r.scenario, p.path)
         assert get_path(tree, key) == r.params[p.path]
     for path_, _ in s.derived:
-        assert get_path(r.scenario, path_) is not None
+        ns, _, rest = path_.partition('.')
+        tree, key = (trees[ns], rest) if ns in trees else (r.scenario, path_)
+        assert get_path(tree, key) is not None, path_
 
 
 def test_variables_and_derived_scenario_keys():
