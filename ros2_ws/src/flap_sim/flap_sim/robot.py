@@ -28,7 +28,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from flap_msgs_py.config import ConfigError, Field, check_flight_block, config_dir, config_path, load_config, robot_file
+from flap_msgs_py.config import (ConfigError, Field, check_flight_block, config_dir, config_path, load_config, robot_file,
+                                 validate)
 
 MESH_DIR = Path(__file__).resolve().parent / 'meshes'
 INDUCED_ROLES = ('produce', 'receive', 'both', 'none')
@@ -80,14 +81,11 @@ _CRANK = {
     'kp': Field(float, unit='N m/rad', range=(0.0, None)),
     'kv': Field(float, unit=None, range=(0.0, None), doc='N m s/rad'),
     'joints': Field(list, item=_CRANK_JOINT),
-    'mean_offset': Field(dict, default=None, item=None,
-                         doc='{command, sign, range}: rad added to the stroke mean, sign * command'),
-    'amplitude_offset': Field(dict, default=None, item=None,
-                              doc='{command, sign, range}: rad added to the stroke amplitude, sign * command'),
+    'mean_offset': Field(dict, default=None, item=None, doc='_CRANK_OFFSET: rad added to the stroke mean'),
+    'amplitude_offset': Field(dict, default=None, item=None, doc='_CRANK_OFFSET: rad added to the amplitude'),
 }
-# A crank input besides its frequency command (direct drives, one per wing): sign * clip(command, range)
-# is added to the stroke mean (rad) or the stroke amplitude (rad). (Cranks sharing a frequency
-# command stay on one phase; a per-wing frequency would let the phases drift apart.)
+# A direct drive's input besides its frequency: sign * clip(command, range) rad added to the stroke mean or
+# amplitude. (Cranks sharing a frequency command flap on one phase; per-wing frequencies would drift apart.)
 _CRANK_OFFSET = {
     'command': Field(str, doc='actuator-command name'),
     'sign': Field(float, choices=(-1.0, 1.0), default=1.0),
@@ -109,8 +107,7 @@ _SURFACE = {
     'body': Field(str),
     'table': Field(list, item=Field(str), doc='[X.npy, Y.npy] or [strips.csv], relative to config/'),
     'n_strips': Field(int, range=(1, 10000), default=0, doc='0: as many strips as table points'),
-    'scale': Field(float, range=(1e-3, 100.0), default=1.0,
-                   doc='size factor of the strip table about the origin (span, chords and widths; design studies)'),
+    'scale': Field(float, range=(1e-3, 100.0), default=1.0, doc='strip table size factor about the origin'),
     'origin': Field(list, length=3, item=Field(float, unit='m'), default=[0.0, 0.0, 0.0]),
     'span_axis': _VEC3,
     'chord_axis': _VEC3,
@@ -147,8 +144,7 @@ ROBOT_SCHEMA = {
         'f_hover': Field(float, unit='Hz', range=(0.0, 1000.0)),
         'frequency_band': Field(list, length=2, item=Field(float, unit='Hz', range=(0.0, 1000.0))),
     },
-    # torque -> actuator commands of the controllers (read and checked by flap_control.allocation)
-    'allocation': Field(dict, default=None, item=None),
+    'allocation': Field(dict, default=None, item=None, doc='torque -> commands: flap_control.allocation checks it'),
 }
 
 
@@ -178,8 +174,7 @@ class Crank:
     @property
     def offsets(self) -> tuple:
         """(role, CrankOffset) of the offset inputs this crank has."""
-        return tuple((k, o) for k, o in (('mean_offset', self.mean_offset), ('amplitude_offset', self.amplitude_offset))
-                     if o is not None)
+        return tuple((k, o) for k, o in (('mean_offset', self.mean_offset), ('amplitude_offset', self.amplitude_offset)) if o)
 
 
 @dataclass(frozen=True)
@@ -263,8 +258,7 @@ class RobotDescription:
 
     @property
     def command_names(self) -> tuple:
-        """The actuator-command joint names this robot listens to, each once (cranks' frequencies,
-        then their offsets, then the servos)."""
+        """The actuator-command names this robot listens to, each once (cranks, their offsets, servos)."""
         names = [c.command for c in self.cranks]
         names += [o.command for c in self.cranks for _k, o in c.offsets]
         names += [s.command for s in self.servos]
@@ -289,7 +283,6 @@ class RobotDescription:
 def _crank_offset(raw, src: str, key: str) -> CrankOffset | None:
     if raw is None:
         return None
-    from flap_msgs_py.config import validate
     o = validate(raw, _CRANK_OFFSET, src, key)
     if o['range'][0] > o['range'][1]:
         raise ConfigError(f"{src}: key '{key}.range': {o['range']} is inverted. Fix: write [low, high]")
@@ -310,7 +303,6 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
         bodies = []
         for i, b in enumerate(mb['bodies']):
             if b['joint'] is not None:
-                from flap_msgs_py.config import validate
                 b = dict(b, joint=validate(b['joint'], _JOINT, src, f'robot.multibody.bodies[{i}].joint'))
             bodies.append(b)
         mb['bodies'] = bodies
@@ -351,8 +343,7 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
             why = 'is inverted (low > high)' if lo > hi else 'holds no positive frequency'
             raise ConfigError(f"{src}: key 'robot.drives.cranks[{i}].frequency_range': [{lo:g}, {hi:g}] Hz {why}. "
                               f"Fix: write [low, high] with high > 0 Hz, e.g. [{min(lo, hi):g}, {max(lo, hi, 1.0):g}]")
-    # One role per command name: cranks may share a frequency command (and an offset command, with
-    # their own signs), but a name is never two of a frequency, a mean offset, an amplitude offset, a servo.
+    # One role per command name (cranks may share a frequency or an offset command, each with its sign).
     roles: dict = {}
     for c in cranks:
         for role, name in (('frequency', c.command), *((k, o.command) for k, o in c.offsets)):
