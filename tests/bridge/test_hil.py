@@ -32,13 +32,13 @@ def _warm_jit_caches():
     run_one(BenchRun('hover', 'position', 'tau1', 'u_t2', duration_s=0.05))
 
 
-def _run_hil(tmp_path, repo_root, attempt: int):
-    """One `flap launch config/graphs/hil.yaml` run of 3 s; returns (log, bag folder, bag, the sim's
+def _run_hil(tmp_path, repo_root, attempt: int, extra: tuple = (), duration_s: float = 3.0):
+    """One `flap launch config/graphs/hil.yaml` run (3 s by default); returns (log, bag folder, bag, the sim's
     commands (stamp ns, values) from the RC link while armed)."""
     out = tmp_path / f'hil{attempt}'
     link = tmp_path / f'tty{attempt}' / 'ttyRC'
     cmd = [sys.executable, '-m', 'flap_tools.cli', 'launch', str(repo_root / 'config' / 'graphs' / 'hil.yaml'),
-           'duration_s:=3.0', f'link:={link}', '--record', str(out)]
+           f'duration_s:={duration_s}', f'link:={link}', *extra, '--record', str(out)]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         log, _ = proc.communicate(timeout=240)
@@ -148,6 +148,46 @@ def test_hil_graph_closes_the_loop_through_the_serial_link(tmp_path, repo_root):
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     metrics = json.loads(js.read_text())
     print('HIL hover:', {k: metrics[k] for k in ('window_s', 'pos_err_rms', 'pos_err_max', 'psi_rms', 'psi_max')})
+    assert metrics['pos_err_rms'] < 0.12, metrics
+    assert metrics['pos_err_max'] < 0.25, metrics
+    assert metrics['psi_rms'] < 0.08, metrics
+
+
+def _hover_metrics(tmp_path, out, name: str) -> dict:
+    js = tmp_path / f'{name}.json'
+    res = subprocess.run([sys.executable, '-m', 'flap_tools.cli', 'analyze', str(out), '--no-plots', '--json', str(js),
+                          '--out', str(tmp_path / f'{name}_analysis')], capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    return json.loads(js.read_text())
+
+
+def test_hil_in_realtime_pacing_holds_the_hover_without_rc_signal_loss(tmp_path, repo_root):
+    """Unpaced: the simulated world runs on the wall clock (pacing:=realtime) and the receiver publishes
+    each frame as it comes (pace_period_s:=0.0), as the real robot's world would. The link never loses
+    the signal, the bridge never fails safe while the simulator flies, and the robot holds the hover
+    within the paced bounds. Measured on the 2-core machine (load average ~2.4, 5 s run): |e_p| RMS
+    0.064 m, max 0.146 m, Psi RMS 0.020 (paced: 0.033 m). One retry when the simulator reported that
+    it lagged the wall clock (the machine did not give the graph real time), with the reason printed."""
+    _warm_jit_caches()
+    for attempt in range(2):
+        log, out, bag, armed = _run_hil(tmp_path, repo_root, attempt, ('pacing:=realtime', 'pace_period_s:=0.0'), 5.0)
+        lagged = [ln for ln in log.splitlines() if 'behind the wall clock' in ln]
+        lost = [ln for ln in log.splitlines() if 'RC signal lost' in ln or 'bridge failsafe' in ln]
+        metrics = _hover_metrics(tmp_path, out, f'rt{attempt}')
+        ok = not lost and metrics['pos_err_rms'] < 0.12 and metrics['pos_err_max'] < 0.25
+        if ok or not lagged or attempt == 1:
+            break
+        print(f'realtime HIL attempt {attempt}: the simulator lagged ({lagged[0]}); once more')
+    print('realtime HIL hover:', {k: metrics[k] for k in ('window_s', 'pos_err_rms', 'pos_err_max', 'psi_rms')},
+          f'{len(armed)} armed commands, lag warnings: {len(lagged)}')
+    assert 'first armed frame' in log, log[-4000:]
+    assert 'RC signal lost' not in log, [ln for ln in log.splitlines() if 'RC signal lost' in ln]
+    # (the bridge fails safe only after sim_node ended: its last pose goes stale on the wall clock)
+    last_pose_ns = max(t for _, t, _ in bag.messages(['/mocap/flapper/pose']))
+    states = [{kv.key: kv.value for st in m.status for kv in st.values}
+              for _, t, m in bag.messages(['/flap/bridge/status']) if t <= last_pose_ns]
+    assert not [s.get('reason') for s in states if s['state'] == 'failsafe'], lost
+    assert len(armed) >= 10, len(armed)
     assert metrics['pos_err_rms'] < 0.12, metrics
     assert metrics['pos_err_max'] < 0.25, metrics
     assert metrics['psi_rms'] < 0.08, metrics
