@@ -40,7 +40,11 @@ def launch_command(scenario: str, out_dir: str | os.PathLike, task: str, attitud
 
 
 def clock_timing(bag_folder: str | os.PathLike) -> tuple[float, float]:
-    """(simulated s, wall s) between the first and the last /clock message of a bag."""
+    """(simulated s, wall s) between the first and the last /clock message of a bag: the sim times the
+    messages carry, and their publication times (the publisher's wall clock). Not the log times: a
+    sim-time recorder stamps a whole batch with the one sim time it knows when it takes the batch."""
+    import struct
+
     from mcap.reader import make_reader
     folder = Path(bag_folder)
     files = sorted(folder.glob('*.mcap')) if folder.is_dir() else [folder]
@@ -54,7 +58,11 @@ def clock_timing(bag_folder: str | os.PathLike) -> tuple[float, float]:
             last = msg
     if first is None or last is first:
         return 0.0, 0.0
-    return (last.log_time - first.log_time) * 1e-9, (last.publish_time - first.publish_time) * 1e-9
+
+    def sim_s(m) -> float:           # rosgraph_msgs/Clock CDR: 4-byte encapsulation, int32 sec, uint32 nanosec
+        sec, nsec = struct.unpack_from('<iI' if m.data[1] == 1 else '>iI', m.data, 4)
+        return sec + nsec * 1e-9
+    return sim_s(last) - sim_s(first), (last.publish_time - first.publish_time) * 1e-9
 
 
 def write_scenario(scenario: dict, path: str | os.PathLike) -> Path:
