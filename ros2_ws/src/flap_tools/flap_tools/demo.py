@@ -1,9 +1,10 @@
 """`make demo` / `flap demo`: the closed loop flies the ventral circle over real DDS.
 
 config/graphs/closed_loop.yaml through `flap launch`: sim_node (lockstep: the simulator waits for
-each control tick's commands, so the run is deterministic), filter, ESO, reference, trajectory and
-attitude nodes, each its own process, and the recorder. Default: task v_circle (docs/model.md 5: p_d =
-(2 - 2 cos 0.2 pi t, 2 sin 0.2 pi t, 0) from the start point, d_T = [1 0 0]) with the paper's
+each control tick's commands, so the run is deterministic), the filter, ESO, reference, trajectory and
+attitude units composed in one process (--layout per_node: each its own process), and the recorder.
+Default: task v_circle (docs/model.md 5: p_d = (2 - 2 cos 0.2 pi t, 2 sin 0.2 pi t, 0) from the start
+point, d_T = [1 0 0]) with the paper's
 proposed u_t1 + tau3 for 30 s simulated, with control.yaml's default gain set ('xwing_sim', README
 flap_control); other controllers are a flag away. The exit code is 0 when the
 run and its analysis completed, whether or not the robot stayed up; a lost robot is printed as the
@@ -12,7 +13,7 @@ run's result (end reason and time), not hidden. Afterwards the bag is analysed w
 metrics and the paths of the log and plots are printed.
 
     flap demo [--task v_circle] [--duration 30] [--attitude-controller tau3] [--trajectory-controller u_t1]
-              [--pacing lockstep] [--out runs/demo_<UTC time>]
+              [--pacing lockstep] [--layout composed] [--out runs/demo_<UTC time>]
 """
 from __future__ import annotations
 
@@ -29,6 +30,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--attitude-controller', default='tau3', help='tau1 | tau2 | tau3')
     ap.add_argument('--trajectory-controller', default='u_t1', help='u_t1 | u_t2 | u_t3')
     ap.add_argument('--pacing', default='lockstep', choices=('lockstep', 'realtime', 'free'))
+    ap.add_argument('--layout', default='composed', choices=('composed', 'per_node'),
+                    help='the control units in one process (composed) or one process each (per_node)')
     ap.add_argument('--out', default=None, help='bag folder (default runs/demo_<UTC time>)')
     ap.add_argument('--timeout', type=float, default=1800.0, help='s of wall time before the run is stopped')
     args = ap.parse_args(argv)
@@ -53,11 +56,12 @@ def main(argv: list[str] | None = None) -> int:
     scenario['publish'] = {}                    # the simulator's full topic set, for the log and Foxglove
     print(f'flap demo: {args.task} ({tasks[args.task]["description"]}), {args.attitude_controller}'
           f'{" + " + args.trajectory_controller if kind == "position" else ""}, {args.duration:g} s simulated, '
-          f'pacing {args.pacing}: sim + filter + ESO + reference + trajectory + attitude + recorder over DDS ...',
+          f'pacing {args.pacing}, layout {args.layout}: sim + filter + ESO + reference + trajectory + attitude '
+          f'+ recorder over DDS ...',
           flush=True)
     res = run_graph(scenario, out, task=args.task, attitude_controller=args.attitude_controller,
                     trajectory_controller=args.trajectory_controller, pacing=args.pacing, timeout_s=args.timeout,
-                    quiet=False)
+                    quiet=False, layout=args.layout)
     if not (out / 'metadata.yaml').exists():
         print(f'flap demo: no bag was written (flap launch exit code {res["exit_code"]})', file=sys.stderr)
         return res['exit_code'] or 1

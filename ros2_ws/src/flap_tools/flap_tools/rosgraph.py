@@ -76,7 +76,7 @@ def write_scenario(scenario: dict, path: str | os.PathLike) -> Path:
 
 def run_graph(scenario, out_dir: str | os.PathLike, task: str = 'hover', attitude_controller: str = 'tau3',
               trajectory_controller: str = 'u_t1', pacing: str = 'lockstep', use_rate_filter: bool = True,
-              timeout_s: float = 300.0, quiet: bool = True, layout: str = 'per_node') -> dict:
+              timeout_s: float = 300.0, quiet: bool = True, layout: str = 'composed') -> dict:
     """Launch the graph until the sim node ends the run (or timeout_s, then SIGINT); returns
     {scenario, exit_code, bag, sim_time_s, wall_s, rtf, startup_s, total_wall_s, cpu_s (CPU time of
     the launcher and every node, start-up included), output}.

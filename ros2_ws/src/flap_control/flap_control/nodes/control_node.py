@@ -61,7 +61,9 @@ def main(argv=None) -> int:
         publish_msg = make_publisher(node, topics)
 
         def publish(items):
-            for topic, msg in items:
+            # the actuator command first (stable sort): the simulator or the bridge waits for it, the
+            # other topics are for the log and the viewers
+            for topic, msg in sorted(items, key=lambda item: item[0] != C.ACTUATOR_COMMAND.name):
                 publish_msg(topic, msg)
 
         def on_imu(msg):
