@@ -15,6 +15,11 @@ input_limits:
   angular_acceleration_rad_s2: 100000.0   # rad/s^2, setpoint Omega_d_dot
   force_n: 100.0                    # N, ESO disturbance
   quaternion_norm_tolerance: 0.01   # 1, | |q| - 1 | of an orientation (an IMU's all-zero one: none given)
+# Scheduling of every control node process (and of the composed control_node): SCHED_FIFO at this
+# priority where the system permits it (flap_msgs_py.realtime; 0 = normal scheduling). Below
+# bridge_node's (bridge.yaml serial.realtime_priority 10), equal to sim_node's (sim.yaml).
+scheduling:
+  realtime_priority: 5
 filter_node:
   ros__parameters:
     w_n: 50.26548245743669          # rad/s, 2 pi 8 (docs/model.md 4.1)

@@ -51,3 +51,8 @@ sim:
     # realtime pacing: a warning (at most once a second) while the simulation is more than this far
     # behind the wall clock, i.e. the machine does not give the graph the CPU it needs; 0 = never.
     lag_warning: 0.1 s
+    # SCHED_FIFO priority of sim_node in realtime pacing (0 = normal scheduling). Lockstep and free
+    # pacing run at normal priority: in the paced HIL graph a real-time simulator outran the RC
+    # receiver that paces it (Psi RMS 0.09-0.12 against 0.02-0.04). Below bridge_node's (bridge.yaml
+    # serial.realtime_priority 10); the control nodes take control.yaml scheduling.realtime_priority.
+    realtime_priority: 5

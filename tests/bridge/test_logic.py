@@ -251,7 +251,7 @@ def test_realtime_priority_covers_threads_started_later():
     import subprocess
     import sys
     code = ('import os, threading\n'
-            'from flap_bridge.serial_tx import apply_realtime_priority as rt\n'
+            'from flap_msgs_py.realtime import apply_realtime_priority as rt\n'
             'print(rt(0))\n'
             'print(rt(1))\n'
             'out = []\n'

@@ -92,7 +92,7 @@ def main(args: list[str] | None = None) -> int:
     from .config import load_bridge_config
     from .core import BridgeCore
     from .qualisys import QualisysClient
-    from .serial_tx import apply_realtime_priority
+    from flap_msgs_py.realtime import apply_realtime_priority
 
     # The TX thread must get the GIL within a few ms even while a callback runs (default 5 ms slices).
     sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)

@@ -62,34 +62,6 @@ def open_port(port: str, protocol: Protocol, write_timeout_s: float | None = 0.0
         return _open()
 
 
-def apply_realtime_priority(priority: int) -> str:
-    """Put every thread of this process (and, by inheritance, the threads it creates later) under
-    SCHED_FIFO at `priority` (1..99; 0 = leave the scheduling alone). Returns what was done, for the
-    status: 'SCHED_FIFO <p> (<n> threads)', 'off', or 'not permitted: ...' (no CAP_SYS_NICE and no
-    rtprio limit: nothing is changed). No SCHED_RESET_ON_FORK: with it, the threads started later
-    (TX, executor) would not inherit the policy.
-
-    Why the whole process: CPython threads share one interpreter lock, so a real-time TX thread alone
-    waits for the lock whenever a normal-priority thread holding it is waiting for a CPU (measured:
-    TX gaps of 340 ms with only the TX thread real-time, 22 ms with the whole process)."""
-    if priority <= 0:
-        return 'off'
-    policy = os.SCHED_FIFO
-    tids = sorted(int(t) for t in os.listdir('/proc/self/task'))
-    own = threading.get_native_id()
-    done = 0
-    for tid in [own] + [t for t in tids if t != own]:
-        try:
-            os.sched_setscheduler(tid, policy, os.sched_param(priority))
-            done += 1
-        except PermissionError as exc:
-            if done == 0:
-                return f'not permitted: {exc.strerror} (needs CAP_SYS_NICE or an rtprio limit >= {priority})'
-        except (ProcessLookupError, OSError):
-            pass                                  # a thread that ended meanwhile
-    return f'SCHED_FIFO {priority} ({done} threads)'
-
-
 class LogQueue:
     """Log lines handed over without blocking (`put`, from the TX thread) and written by a daemon
     thread of their own (`sink(msg)`), so the TX loop never waits on a log sink."""

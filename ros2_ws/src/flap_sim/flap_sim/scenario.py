@@ -42,6 +42,8 @@ SIM_SCHEMA = {
     'node': {
         'status_wait': Field(float, unit='s', range=(0.0, None), default=1.0,
                              doc="sim_node: the longest wait for a /flap/sim/status subscriber while no recorder is in the graph"),
+        'realtime_priority': Field(int, range=(0, 99), default=5,
+                                   doc='sim_node: SCHED_FIFO priority in realtime pacing (0 = normal scheduling)'),
         'lag_warning': Field(float, unit='s', range=(0.0, None), default=0.1,
                              doc='sim_node, realtime pacing: warn (at most once a second) when the simulation is this far '
                                  'behind the wall clock; 0 = never'),

@@ -247,6 +247,13 @@ def _run(argv: list[str] | None) -> int:
         except user_error_types() as exc:
             node.get_logger().fatal(one_line(exc))
             return USER_ERROR_EXIT
+        if mode == 'realtime':
+            from flap_msgs_py.realtime import apply_realtime_priority
+            prio = shell.sim.settings['node']['realtime_priority']
+            done = apply_realtime_priority(prio)
+            (node.get_logger().warning if done.startswith('not permitted') else node.get_logger().info)(
+                f'scheduling: {done}' + (' (normal priority: latency and lag grow when the CPU is short)'
+                                         if done.startswith('not permitted') else ''))
         shell.wait_for_start()
         node.get_logger().info(f'scenario {sc.name}: robot {shell.sim.robot.name}, {sc.duration_s:g} s, '
                                f'seed {shell.sim.seed}, pacing {mode}')

@@ -103,6 +103,7 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
             node.create_timer(period_of(unit), lambda: publish(on_wall(unit, _time.monotonic())),
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info(f'{node_name} up: in {sorted(handlers)} out {unit.outputs()}')
+        apply_scheduling(log)
         spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -111,6 +112,20 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
         if rclpy.ok():
             rclpy.try_shutdown()
     return code
+
+
+def apply_scheduling(log) -> None:
+    """SCHED_FIFO for this control process at config/control.yaml scheduling.realtime_priority
+    (flap_msgs_py.realtime), logged; where it is not permitted the node runs on at normal priority."""
+    from flap_msgs_py.config import Field, config_path, load_config
+    from flap_msgs_py.realtime import apply_realtime_priority
+    cfg = load_config(config_path('control.yaml'), {'scheduling': {'realtime_priority': Field(int, range=(0, 99))}},
+                      allow_extra=True)['scheduling']
+    done = apply_realtime_priority(cfg['realtime_priority'])
+    if done.startswith('not permitted'):
+        log.warning(f'scheduling: {done} (normal priority: latency grows when the CPU is short)')
+    else:
+        log.info(f'scheduling: {done}')
 
 
 def declare_node_params(node, node_name: str, prefix: str = '') -> dict:

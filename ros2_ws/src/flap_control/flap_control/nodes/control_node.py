@@ -20,7 +20,7 @@ import time
 
 from flap_msgs_py.executor import spin
 
-from ._base import EXTRA, declare_node_params, make_publisher, quiet_on_stop
+from ._base import EXTRA, apply_scheduling, declare_node_params, make_publisher, quiet_on_stop
 
 MEMBERS = ('filter_node', 'eso_node', 'reference_node', 'trajectory_node', 'attitude_node')
 
@@ -93,6 +93,7 @@ def main(argv=None) -> int:
 
         node.create_timer(trigger.wall_period_s(), on_wall, clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info(f'control_node up: {stack.describe()}; out {topics}')
+        apply_scheduling(log)
         spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
