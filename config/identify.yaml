@@ -1,4 +1,4 @@
-# Sim-to-real: `flap predict` and `flap identify flight` (flap_tools/identify, docs/sim_to_real.md).
+# Identification: `flap predict`, `flap identify flight` (sim-to-real, docs/sim_to_real.md) and `flap identify attitude`
 # Read by flap_tools.identify.settings (schema there). Units as written.
 identify:
   data:
@@ -19,3 +19,17 @@ identify:
     block: 1.0 s                   # bootstrap block length
     min_gain: 0.02                 # smallest channel gain (real / simulated authority) written to bridge.yaml
     fit_fraction: 1.0              # fraction of each fit flight's airborne time used (1: all of it)
+  attitude:
+    # `flap identify attitude` (flap_tools.identify.attitude, docs/control_tuning.md): free flight, the
+    # hover task held by the configured controllers (config/control.yaml). A sum of sines (Schroeder
+    # phases) is added to each actuator channel after the allocation: common wing bias (pitch),
+    # half-differential wing bias and rudder. The frequencies lie on the DFT grid of the measured span
+    # (an integer number of periods each) and are dealt round-robin to the channels, so one flight
+    # measures all three (a channel's frequencies carry no other channel's input).
+    duration_s: 20.0               # s, whole flight
+    settle_s: 2.0                  # s, before the injection starts (the hover settles)
+    f_min_hz: 0.5                  # Hz, lowest injected frequency
+    f_max_hz: 16.0                 # Hz, highest injected frequency
+    n_frequencies: 21              # 1, on a log grid from f_min to f_max (rounded to the DFT grid)
+    amplitude_rad: 0.04            # rad, each sine's amplitude on each channel
+    seed: 1                        # 1, simulator seed (sensor noise)

@@ -27,7 +27,7 @@ SUBCOMMANDS = {
     'render': ('flap_tools.render:main', 'offscreen rendering of a logged flight'),
     'import': ('flap_tools.flight_import:main', "authors' .mat flight log -> bag folder"),
     'predict': ('flap_tools.identify.predict:main', 'open-loop prediction of a real flight by the simulator, with baselines'),
-    'identify': ('flap_tools.identify.cli:main', 'identification from real flight logs (flap identify flight ...)'),
+    'identify': ('flap_tools.identify.cli:main', 'identification: real flight logs (flap identify flight), attitude loop margins (attitude)'),
     'sweep': ('flap_tools.sweep.cli:main', 'parameter sweeps and Monte Carlo (local pool, Dask)'),
     'bench': ('flap_tools.cli:bench', 'benchmarks: aero, sim, control, ros, sweep, bag'),
     'demo': ('flap_tools.demo:main', 'the main job of `make demo`'),

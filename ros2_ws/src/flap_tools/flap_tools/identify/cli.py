@@ -9,6 +9,8 @@ from flap_msgs_py.errors import did_you_mean
 SUBCOMMANDS = {
     'flight': ('flap_tools.identify.flight:main',
                "real flight logs -> fitted robot.yaml + bridge.yaml, fit report (PWM maps, delays, authority)"),
+    'attitude': ('flap_tools.identify.attitude:main',
+                 'free-flight frequency response of the attitude loop (simulator): crossover, phase margin, Bode'),
 }
 
 
