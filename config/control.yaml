@@ -113,6 +113,11 @@ attitude_node:
     J_max: 1.0e-3                   # kg m^2, largest eigenvalue of Jbar
     k_v: 0.15
     rho_v: 0.5
+    # Not in the paper (flap_control/attitude.py module docstring; zero / 'paper' = the paper's laws):
+    phi_v: 0.0                      # rad/s, tau3 boundary layer of sgn(e_A)|e_A|^rho_v
+    error_form: paper               # paper | half_angle (2 e_R / sqrt(1 + tr(R_d^T R)): no critical point at pi)
+    k_ff: [0.0, 0.0, 0.0]           # N m per rad/s, desired body-rate feed-forward
+    k_ffa: [0.0, 0.0, 0.0]          # N m per rad/s^2, desired body-acceleration feed-forward
     allocation:                     # docs/model.md 4.7 (authors' gains and limits; pitch sign checked, below)
       # Sign check in simulation (fixed body, cycle-averaged aero moment at f_hover): both biases
       # +0.2 rad (dorsal) give +5.0 mN m about body Y, -0.2 give -5.7; so a positive pitch torque
@@ -154,7 +159,17 @@ attitude_node:
     # lost), and in `flap bench control` k_yaw 0.1 also loses b1 with tau3 (Psi RMS 0.14 -> 0.53, MAX
     # 2) and the point-to-point task with u_t1 (ground contact at 9.7 s). So 0.05.
     # Select the paper's with gain_set: paper.
+    # Additions of 'xwing_sim' on top of the paper's law, chosen from `flap identify attitude` (measured
+    # plant: docs/control_tuning.md): desired-rate and -acceleration feed-forward k_ff/k_ffa (pitch
+    # Y, yaw Z: 1 / (plant gain x allocation gain), times the plant's lag for k_ffa), tau3's
+    # boundary layer phi_v with a wider eps (less small-signal gain in the loop that the 5-7 Hz bias
+    # cycle lives in) and the half-angle error (no critical point at the 180 deg reversal of task e).
     gain_set: xwing_sim
     gain_sets:
       xwing_sim:
         allocation: {k_pitch: 0.25, k_yaw: 0.05}
+        eps: 0.4
+        phi_v: 1.0
+        error_form: half_angle
+        k_ff: [0.0, 0.36, 2.5]
+        k_ffa: [0.0, 0.005, 0.03]

@@ -11,7 +11,19 @@ desired R_d, Omega_d (rad/s, body of R_d) and Omega_d_dot (rad/s^2). Output: tor
                                Jbar projected onto J_min I <= Jbar <= J_max I after every step
     tau3 (robust sliding mode): tau1 + v2, v2 = -k_v sgn(e_A)|e_A|^rho_v - delta_b^2 e_A / (delta_b |e_A| + eps)
 
-e_R, e_Omega, alpha_d, e_A come from flap_msgs_py.so3 (docs/model.md 4.2). tau2's Jbar is integrated
+e_R, e_Omega, alpha_d, e_A come from flap_msgs_py.so3 (docs/model.md 4.2).
+
+Additions (AttitudeGains; each off by default, so the paper's laws stay available as they are; the
+choices for the simulated X-wing: docs/control_tuning.md):
+- feed-forward k_ff * Omega_d,body + k_ffa * alpha_d (Omega_d,body = R^T R_d Omega_d) added to every
+  law's PD part: this plant's rate answers the actuators through aerodynamic damping (a first-order
+  lag, measured by `flap identify attitude`), so a desired rate needs a standing command the error
+  feedback alone would only give with a standing error;
+- tau3 boundary layer phi_v: sgn(e_A)|e_A|^rho_v -> e_A (e_A^2 + phi_v^2)^((rho_v - 1)/2) (smooth_power):
+  the paper's term has infinite gain at e_A = 0, which turns any loop delay into a small limit cycle;
+- error_form 'half_angle': e_R -> 2 e_R / sqrt(1 + tr(R_d^T R)) = 2 sin(theta/2) n for G = I, which
+  does not vanish at the half turn (the paper's |e_R| = sin theta is zero there: a 180 deg step
+  starts at a critical point and leaves it only on noise). tau2's Jbar is integrated
 with the real controller step dt_s (explicit Euler, kept symmetric).
 
 tau2's projection (not in docs/model.md; config/control.yaml attitude_node J_min, J_max, kg m^2): after each
@@ -56,24 +68,49 @@ class AttitudeGains:
     J_max: float = 1e-3     # kg m^2, largest eigenvalue of tau2's Jbar (projection; 10 J0)
     k_v: float = 0.15
     rho_v: float = 0.5
+    # Additions to the paper's laws (all off by default: the paper's law; see the module docstring).
+    phi_v: float = 0.0              # rad/s, boundary layer of tau3's sgn(e_A)|e_A|^rho_v (0: the paper's)
+    error_form: str = 'paper'       # 'paper': e_R of docs/model.md 4.2; 'half_angle': 2 e_R / sqrt(1 + tr(R_d^T R))
+    k_ff: tuple = (0.0, 0.0, 0.0)   # N m per rad/s, feed-forward of the desired body rate (R^T R_d Omega_d)
+    k_ffa: tuple = (0.0, 0.0, 0.0)  # N m per rad/s^2, feed-forward of the desired body acceleration alpha_d
 
     def __post_init__(self):
         if not 0.0 < self.J_min <= self.J_max:
             raise ValueError(f'AttitudeGains: need 0 < J_min <= J_max (kg m^2), got J_min={self.J_min}, J_max={self.J_max}')
+        if self.error_form not in ERROR_FORMS:
+            raise ValueError(f'AttitudeGains: error_form {self.error_form!r}: choose one of {ERROR_FORMS}')
+
+
+ERROR_FORMS = ('paper', 'half_angle')
+HALF_ANGLE_FLOOR = 1e-6     # 1, floor of 1 + tr(R_d^T R) in the half-angle error (theta = pi exactly: e_R = 0 anyway)
+
+
+def smooth_power(x: np.ndarray, rho: float, phi: float) -> np.ndarray:
+    """sgn(x)|x|^rho with a boundary layer of width phi: x (x^2 + phi^2)^((rho - 1)/2). phi = 0 is
+    sgn(x)|x|^rho itself (infinite slope at 0 for rho < 1); phi > 0 is smooth, odd and monotonic,
+    slope phi^(rho - 1) at 0, and within a factor (1 + phi^2/x^2)^((rho - 1)/2) of sgn(x)|x|^rho."""
+    if phi <= 0.0:
+        return np.sign(x) * np.abs(x) ** rho
+    return x * (x * x + phi * phi) ** (0.5 * (rho - 1.0))
 
 
 class AttitudeErrors:
     """The errors of docs/model.md 4.2 at one instant (body frame)."""
 
-    __slots__ = ('e_R', 'e_Omega', 'alpha_d', 'e_A', 'psi')
+    __slots__ = ('e_R', 'e_Omega', 'alpha_d', 'e_A', 'psi', 'Omega_d_body')
 
-    def __init__(self, R, Omega, R_d, Omega_d, Omega_d_dot, G, c):
+    def __init__(self, R, Omega, R_d, Omega_d, Omega_d_dot, G, c, error_form: str = 'paper'):
         M = R_d.T @ R                   # R_d^T R
         Q = M.T                         # R^T R_d
         wq = Q @ Omega_d
         GM = G[:, None] * M
         S = GM - GM.T
         self.e_R = 0.5 * np.array([S[2, 1], S[0, 2], S[1, 0]])          # so3.e_R
+        if error_form == 'half_angle':
+            # |e_R| = sin(theta) (G = I) vanishes again at theta = pi; 2 e_R / sqrt(1 + tr M) =
+            # 2 sin(theta/2) n keeps the small-angle gain and grows monotonically to 2 at pi
+            self.e_R = self.e_R * (2.0 / math.sqrt(max(1.0 + float(np.trace(M)), HALF_ANGLE_FLOOR)))
+        self.Omega_d_body = wq
         self.e_Omega = Omega - wq                                         # so3.e_Omega
         o0, o1, o2 = Omega[0], Omega[1], Omega[2]
         cr = np.array([o1 * wq[2] - o2 * wq[1], o2 * wq[0] - o0 * wq[2], o0 * wq[1] - o1 * wq[0]])
@@ -90,18 +127,26 @@ class Tau1:
     def __init__(self, gains: AttitudeGains):
         self.gains = gains
         self._G = np.asarray(gains.G, dtype=float)
+        self._k_ff = np.asarray(gains.k_ff, dtype=float)
+        self._k_ffa = np.asarray(gains.k_ffa, dtype=float)
+        self._ff = bool(np.any(self._k_ff) or np.any(self._k_ffa))
         self.last_errors: AttitudeErrors | None = None
 
     def reset(self) -> None:
         self.last_errors = None
 
     def errors(self, R, Omega, R_d, Omega_d, Omega_d_dot) -> AttitudeErrors:
-        err = AttitudeErrors(R, Omega, R_d, Omega_d, Omega_d_dot, self._G, self.gains.c)
+        err = AttitudeErrors(R, Omega, R_d, Omega_d, Omega_d_dot, self._G, self.gains.c, self.gains.error_form)
         self.last_errors = err
         return err
 
     def pd(self, err: AttitudeErrors) -> np.ndarray:
-        return -self.gains.k_R * err.e_R - self.gains.k_Omega * err.e_Omega
+        """-k_R e_R - k_Omega e_Omega, plus the desired-rate and -acceleration feed-forward
+        k_ff * Omega_d,body + k_ffa * alpha_d (zero gains: the paper's law)."""
+        tau = -self.gains.k_R * err.e_R - self.gains.k_Omega * err.e_Omega
+        if self._ff:
+            tau = tau + self._k_ff * err.Omega_d_body + self._k_ffa * err.alpha_d
+        return tau
 
     def torque(self, R, Omega, R_d, Omega_d, Omega_d_dot, dt_s: float) -> np.ndarray:
         """Torque (N m, body) for this control step; dt_s (s) is the time since the last step."""
@@ -163,7 +208,7 @@ class Tau3(Tau1):
     def torque(self, R, Omega, R_d, Omega_d, Omega_d_dot, dt_s: float) -> np.ndarray:
         err = self.errors(R, Omega, R_d, Omega_d, Omega_d_dot)
         eA = err.e_A
-        smc = -self.gains.k_v * np.sign(eA) * np.abs(eA) ** self.gains.rho_v
+        smc = -self.gains.k_v * smooth_power(eA, self.gains.rho_v, self.gains.phi_v)
         return self.pd(err) + smc + self.robust_term(eA)
 
 

@@ -23,6 +23,9 @@ FILTER = {
     'max_gap_s': Field(float, unit='s', range=POS, default=0.1),
     'publish_period_s': Field(float, unit='s', range=POS, default=0.0),
     'input_timeout_s': Field(float, unit='s', range=POS, default=0.1),
+    'notch_hz': Field(float, unit='Hz', range=POS, default=0.0,
+                      doc='frequency of a notch after the low-pass (0: none, the paper)'),
+    'notch_q': Field(float, range=(1e-2, 100.0), default=2.0, doc='quality factor of each notch'),
 }
 ESO = {
     'G_p': VEC3, 'G_v': VEC3, 'G_z': VEC3,
@@ -69,6 +72,7 @@ TRAJECTORY = {
 GAIN_SET_KEYS = {'gain_set': Field(str, default='paper', doc="'paper' (the base values) or a key of gain_sets"),
                  'gain_sets': Field(dict, default={}, doc='named changes on top of the base values')}
 TRAJECTORY.update(GAIN_SET_KEYS)
+FILTER.update(GAIN_SET_KEYS)
 ALLOCATION = {k: Field(float) for k in ('k_pitch', 'k_yaw', 'k_roll', 'rudder_sign')}
 ALLOCATION.update({k: Field(float, unit='rad', range=POS) for k in
                    ('pitch_limit', 'yaw_limit', 'roll_limit', 'rudder_limit', 'bias_limit')})
@@ -90,6 +94,14 @@ ATTITUDE = {
                    doc="tau2: smallest eigenvalue of Jbar (projection keeps it positive definite)"),
     'J_max': Field(float, unit='kg m^2', range=(1e-12, None), doc="tau2: largest eigenvalue of Jbar (projection)"),
     'k_v': Field(float, range=POS), 'rho_v': Field(float, range=(0.0, 1.0)),
+    'phi_v': Field(float, unit='rad/s', range=POS, default=0.0,
+                   doc="tau3: boundary layer of sgn(e_A)|e_A|^rho_v (0: the paper's term)"),
+    'error_form': Field(str, choices=('paper', 'half_angle'), default='paper',
+                        doc="attitude error: 'paper' e_R, or 'half_angle' 2 e_R / sqrt(1 + tr(R_d^T R))"),
+    'k_ff': Field(list, length=3, item=Field(float), default=[0.0, 0.0, 0.0],
+                  doc='N m per rad/s, desired body-rate feed-forward (0: the paper)'),
+    'k_ffa': Field(list, length=3, item=Field(float), default=[0.0, 0.0, 0.0],
+                   doc='N m per rad/s^2, desired body-acceleration feed-forward (0: the paper)'),
     'allocation': ALLOCATION,
     'plugin': Field(str, default='', doc="dotted name 'package.module:factory' of a user attitude controller "
                     "(flap_control.plugin.Controller) replacing `controller`; '' = the built-in law"),
@@ -212,7 +224,8 @@ def attitude_gains(p: dict) -> AttitudeGains:
                           "Fix: choose J_min <= J0 <= J_max (tau2's Jbar starts at J0 I inside its projection bounds)")
     return AttitudeGains(G=tuple(p['G']), c=p['c'], k_R=p['k_R'], k_Omega=p['k_Omega'], delta_b=p['delta_b'],
                          eps=p['eps'], k_J=p['k_J'], sigma=p['sigma'], J0=p['J0'], J_min=p['J_min'], J_max=p['J_max'],
-                         k_v=p['k_v'], rho_v=p['rho_v'])
+                         k_v=p['k_v'], rho_v=p['rho_v'], phi_v=p['phi_v'], error_form=p['error_form'],
+                         k_ff=tuple(p['k_ff']), k_ffa=tuple(p['k_ffa']))
 
 
 def allocation_gains(p: dict) -> AllocationGains:
@@ -229,6 +242,8 @@ class FilterParams:
     max_gap_s: float
     publish_period_s: float    # 0: every sample
     input_timeout_s: float
+    notch_hz: float = 0.0      # Hz, 0: no notch
+    notch_q: float = 2.0
 
 
 @dataclass(frozen=True)

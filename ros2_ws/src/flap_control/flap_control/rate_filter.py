@@ -7,6 +7,11 @@ dt_s comes from the message stamps, so irregular sampling is handled; e^{A dt} i
 form (under-, critically or over-damped) and cached for the last dt. Input and output are body-frame
 angular rates in rad/s. Scalar math: three axes of a 2-state filter are cheaper in plain floats than
 in tiny numpy arrays.
+
+Optional notches (notch_hz, notch_q; none by default, the paper's filter): each
+N(s) = (s^2 + w_0^2) / (s^2 + (w_0/Q) s + w_0^2) = 1 - (2 zeta_0 / w_0) s L(s), with L the second-order
+low-pass above at w_0 and zeta_0 = 1/(2Q): so a notch is the same exactly discretised 2-state stage,
+its output u - (2 zeta_0 / w_0) y'. They run after the low-pass, in the order given.
 """
 from __future__ import annotations
 
@@ -43,12 +48,15 @@ class RateFilter:
     max_gap_s restarts the filter at the input (stale history is not worth filtering).
     """
 
-    __slots__ = ('w_n', 'zeta', 'max_gap_s', '_t_ns', '_y', '_yd', '_dt_ns', '_phi')
+    __slots__ = ('w_n', 'zeta', 'max_gap_s', '_t_ns', '_y', '_yd', '_dt_ns', '_phi', 'notches', '_out')
 
-    def __init__(self, w_n: float, zeta: float, max_gap_s: float = 0.1):
+    def __init__(self, w_n: float, zeta: float, max_gap_s: float = 0.1, notch_hz=(), notch_q: float = 2.0):
         if not (w_n > 0.0 and zeta > 0.0):
             raise ValueError(f'rate filter needs w_n > 0 and zeta > 0, got w_n={w_n}, zeta={zeta}')
+        if any(not f > 0.0 for f in notch_hz) or not notch_q > 0.0:
+            raise ValueError(f'rate filter notches need frequencies > 0 and Q > 0, got {list(notch_hz)}, Q={notch_q}')
         self.w_n, self.zeta, self.max_gap_s = float(w_n), float(zeta), float(max_gap_s)
+        self.notches = [_Notch(2.0 * math.pi * float(f), 0.5 / float(notch_q)) for f in notch_hz]
         self.reset()
 
     def reset(self) -> None:
@@ -57,10 +65,9 @@ class RateFilter:
         self._yd = [0.0, 0.0, 0.0]
         self._dt_ns = -1
         self._phi = (1.0, 0.0, 0.0, 1.0)
-
-    @property
-    def output(self) -> tuple[float, float, float]:
-        return tuple(self._y)
+        self._out = None
+        for n in self.notches:
+            n.reset()
 
     def update(self, t_ns: int, wx: float, wy: float, wz: float) -> tuple[float, float, float]:
         u = (wx, wy, wz)
@@ -68,6 +75,8 @@ class RateFilter:
             self._t_ns = t_ns
             self._y = [float(wx), float(wy), float(wz)]
             self._yd = [0.0, 0.0, 0.0]
+            for n in self.notches:
+                n.start(self._y)
             return wx, wy, wz
         dt_ns = t_ns - self._t_ns
         if dt_ns <= 0:
@@ -83,4 +92,48 @@ class RateFilter:
             d = yd[i]
             y[i] = u[i] + p11 * e + p12 * d
             yd[i] = p21 * e + p22 * d
-        return y[0], y[1], y[2]
+        if not self.notches:
+            return y[0], y[1], y[2]
+        v = list(y)
+        for n in self.notches:
+            v = n.update(dt_ns, v)
+        self._out = v
+        return v[0], v[1], v[2]
+
+    @property
+    def output(self) -> tuple[float, float, float]:
+        return tuple(self._out) if self.notches and self._out is not None else tuple(self._y)
+
+
+class _Notch:
+    """One notch stage (three axes): output u - (2 zeta / w_0) y' of a low-pass at w_0, zeta."""
+
+    __slots__ = ('w0', 'zeta', 'gain', '_y', '_yd', '_dt_ns', '_phi')
+
+    def __init__(self, w0: float, zeta: float):
+        self.w0, self.zeta, self.gain = w0, zeta, 2.0 * zeta / w0
+        self.reset()
+
+    def reset(self) -> None:
+        self._y = [0.0, 0.0, 0.0]
+        self._yd = [0.0, 0.0, 0.0]
+        self._dt_ns = -1
+        self._phi = (1.0, 0.0, 0.0, 1.0)
+
+    def start(self, u) -> None:
+        self._y = [float(x) for x in u]
+        self._yd = [0.0, 0.0, 0.0]
+
+    def update(self, dt_ns: int, u) -> list:
+        if dt_ns != self._dt_ns:
+            self._dt_ns = dt_ns
+            self._phi = transition(self.w0, self.zeta, dt_ns * 1e-9)
+        p11, p12, p21, p22 = self._phi
+        y, yd, out = self._y, self._yd, [0.0, 0.0, 0.0]
+        for i in range(3):
+            e = y[i] - u[i]
+            d = yd[i]
+            y[i] = u[i] + p11 * e + p12 * d
+            yd[i] = p21 * e + p22 * d
+            out[i] = u[i] - self.gain * yd[i]
+        return out

@@ -19,7 +19,7 @@ class FilterUnit(Unit):
 
     def __init__(self, p: FilterParams):
         super().__init__()
-        self.filter = RateFilter(p.w_n, p.zeta, p.max_gap_s)
+        self.filter = RateFilter(p.w_n, p.zeta, p.max_gap_s, (p.notch_hz,) if p.notch_hz > 0.0 else (), p.notch_q)
         self.gate = PeriodGate(p.publish_period_s)
         self.resets = 0             # times the filter's state went non-finite and was reset
 

@@ -52,12 +52,15 @@ class BenchRun:
     duration_s: float = 12.0
     seed: int = 1
     group: str = 'table'            # 'table' | 'filter'
+    overrides: dict = field(default_factory=dict)   # {node: {param: value}} on top of config/control.yaml
+
+    seed_in_label: bool = False     # several seeds in one bench: labels end in _s<seed>
 
     @property
     def label(self) -> str:
         ctl = self.trajectory_controller if self.kind == 'position' else self.attitude_controller
         extra = '' if self.use_rate_filter else '_nofilter'
-        return f'{self.task}_{ctl}{extra}'
+        return f'{self.task}_{ctl}{extra}' + (f'_s{self.seed}' if self.seed_in_label else '')
 
     def scenario(self) -> dict:
         """The scenario mapping (flap_sim.scenario schema) of this run."""
@@ -83,6 +86,7 @@ class RunOutcome:
     window_rule: str = ''
     upsilon_torque: float | None = None
     upsilon_bias: float | None = None
+    step_rms: list = field(default_factory=list)    # euler_steps tasks: Psi RMS over each step period
     error: str = ''
     series: dict = field(default_factory=dict, repr=False)
 
@@ -153,7 +157,8 @@ def run_one(spec: BenchRun) -> RunOutcome:
         sim = Simulator(scenario=spec.scenario())
         stack = ControlStack.from_config(task=spec.task, attitude_controller=spec.attitude_controller,
                                          trajectory_controller=spec.trajectory_controller or None,
-                                         robot=sim.robot.source, use_rate_filter=spec.use_rate_filter)
+                                         robot=sim.robot.source, use_rate_filter=spec.use_rate_filter,
+                                         overrides=spec.overrides or None)
         rec = TickRecorder(stack, sim)
         res = run_scenario(sim.scenario, simulator=sim, controller=rec, out_dir=None, log=lambda s: None)
         out.end_reason, out.end_detail, out.finished = res.end_reason, res.end_detail, bool(res.success)
@@ -168,6 +173,8 @@ def run_one(spec: BenchRun) -> RunOutcome:
             win = steady_state_window(t, err, span=(0.0, min(spec.duration_s, float(t[-1]))))
             out.window_s, out.window_rule = (win.start_s, win.end_s), win.rule
             out.max, out.rms = max_rms(err, t, win.as_list())
+            if spec.kind == 'attitude':
+                out.step_rms = step_rms(spec.task, t, err)
             inside = (t >= win.start_s) & (t <= win.end_s)
             if inside.sum() > 2:
                 tau, cmd = a['tau'][inside], a['cmd'][inside]
@@ -180,6 +187,23 @@ def run_one(spec: BenchRun) -> RunOutcome:
         out.end_reason = 'error'
         out.end_detail = traceback.format_exc(limit=3)
     out.wall_s = time.perf_counter() - t0
+    return out
+
+
+def step_rms(task: str, t: np.ndarray, err: np.ndarray) -> list:
+    """Psi RMS over each step period [k T, (k + 1) T) of an euler_steps task (config/tasks.yaml), one per
+    step flown in full; [] for other tasks."""
+    from flap_control.tasks import load_tasks
+    cfg = load_tasks().get(task, {})
+    if cfg.get('profile') != 'euler_steps':
+        return []
+    T = float(cfg['step_period_s'])
+    out = []
+    for k in range(len(cfg['euler_zyx_rad'])):
+        inside = (t >= k * T) & (t < (k + 1) * T)
+        if inside.sum() < 2 or t[-1] < (k + 1) * T - 2.0 * float(np.median(np.diff(t))):
+            break
+        out.append(float(np.sqrt(np.mean(err[inside] ** 2))))
     return out
 
 
@@ -228,8 +252,19 @@ def plot_run(o: RunOutcome, path: Path) -> None:
     plt.close(fig)
 
 
-def bench_specs(duration_scale: float = 1.0) -> list[BenchRun]:
-    """Every run of `flap bench control` (durations from config/tasks.yaml, times duration_scale)."""
+def bench_specs(duration_scale: float = 1.0, seeds=(1,)) -> list[BenchRun]:
+    """Every run of `flap bench control` (durations from config/tasks.yaml, times duration_scale), once
+    per seed (several seeds: labels end in _s<seed>)."""
+    many = len(seeds) > 1
+    out = []
+    for seed in seeds:
+        for s in _specs_one_seed(duration_scale):
+            s.seed, s.seed_in_label = int(seed), many
+            out.append(s)
+    return out
+
+
+def _specs_one_seed(duration_scale: float) -> list[BenchRun]:
     from flap_control.tasks import ATTITUDE_TASKS, POSITION_TASKS, load_tasks
     tasks = load_tasks()
     specs = []
@@ -251,6 +286,8 @@ def _table_rows(outcomes, kind):
         if o.spec.group != 'table' or o.spec.kind != kind:
             continue
         ctl = o.spec.trajectory_controller if kind == 'position' else o.spec.attitude_controller
+        if o.spec.seed_in_label:
+            ctl = f'{ctl}/s{o.spec.seed}'
         rows.append((o.spec.task, ctl, o))
     return rows
 
@@ -282,15 +319,25 @@ def control_main(argv: list[str] | None = None) -> int:
     ap.add_argument('--jobs', type=int, default=os.cpu_count() or 1, help='worker processes (default: all cores)')
     ap.add_argument('--no-plots', action='store_true')
     ap.add_argument('--duration-scale', type=float, default=1.0, help='scale every task duration (quick checks)')
-    ap.add_argument('--only', default='', help='comma-separated run labels (e.g. a_tau3,v_circle_u_t1)')
+    ap.add_argument('--only', default='', help='comma-separated run labels (e.g. a_tau3,v_circle_u_t1; with '
+                    'several seeds without the _s<seed> suffix: every seed of that run)')
+    ap.add_argument('--seeds', default='1', help='comma-separated simulator seeds (default 1); each run once per seed')
     args = ap.parse_args(argv)
+    try:
+        seeds = tuple(int(x) for x in args.seeds.split(',') if x.strip())
+    except ValueError:
+        seeds = ()
+    if not seeds:
+        print(f'flap bench control: --seeds {args.seeds!r}: not a comma-separated list of integers. Fix: e.g. --seeds 1,2,3',
+              file=sys.stderr)
+        return 2
     t_start = time.perf_counter()
     out_dir = Path(args.out)
     (out_dir / 'plots').mkdir(parents=True, exist_ok=True)
-    specs = bench_specs(args.duration_scale)
+    specs = bench_specs(args.duration_scale, seeds)
     if args.only:
         keep = set(args.only.split(','))
-        specs = [s for s in specs if s.label in keep]
+        specs = [s for s in specs if s.label in keep or s.label.rsplit('_s', 1)[0] in keep]
     from tqdm import tqdm
     outcomes: list[RunOutcome] = []
     sim_total = sum(s.duration_s for s in specs)
@@ -315,17 +362,23 @@ def control_main(argv: list[str] | None = None) -> int:
         w = csv.writer(fh)
         w.writerow(['label', 'task', 'attitude_controller', 'trajectory_controller', 'rate_filter', 'max', 'rms',
                     'finished', 'end_reason', 'end_detail', 'window_start_s', 'window_end_s', 'sim_time_s', 'wall_s',
-                    'rtf', 'upsilon_torque', 'upsilon_bias', 'error'])
+                    'rtf', 'upsilon_torque', 'upsilon_bias', 'step_rms', 'error'])
         for o in outcomes:
             s = o.spec
             w.writerow([s.label, s.task, s.attitude_controller, s.trajectory_controller, s.use_rate_filter, o.max, o.rms,
                         o.finished, o.end_reason, (o.end_detail or '').splitlines()[0] if o.end_detail else '',
                         o.window_s[0], o.window_s[1], o.sim_time_s, round(o.wall_s, 3),
-                        round(o.sim_time_s / o.wall_s, 3) if o.wall_s else '', o.upsilon_torque, o.upsilon_bias, o.error])
+                        round(o.sim_time_s / o.wall_s, 3) if o.wall_s else '', o.upsilon_torque, o.upsilon_bias,
+                        ' '.join(f'{v:.6g}' for v in o.step_rms), o.error])
     rule = next((o.window_rule for o in outcomes if o.window_rule), '')
     _print_table('Attitude tasks: Psi', 'dimensionless', att)
     _print_table('Position tasks (tau3 inside): |e_p|', 'm', trj)
     print(f'\nsteady-state window: {rule}')
+    steps = [o for o in outcomes if o.step_rms]
+    if steps:
+        print('\nEuler-step tasks: Psi RMS over each step period (its own 2 s, from the step on)')
+        for o in steps:
+            print(f'  {o.spec.label:<16}' + ' '.join(f'{v:7.3f}' for v in o.step_rms))
     on = next((o for o in outcomes if o.spec.group == 'table' and o.spec.label == 'a_tau3'), None)
     off = next((o for o in outcomes if o.spec.group == 'filter'), None)
     if on is not None and off is not None:

@@ -1,0 +1,87 @@
+"""Properties of the additions to the paper's attitude laws (flap_control.attitude, rate_filter):
+tau3's boundary layer, the half-angle attitude error at the half turn, the feed-forward and the
+rate filter's notch. Fast: no simulator."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from flap_control.attitude import AttitudeErrors, AttitudeGains, Tau1, smooth_power
+from flap_control.rate_filter import RateFilter
+from flap_msgs_py.so3 import expm_so3
+
+RHO = 0.5
+
+
+@pytest.mark.parametrize('phi', [0.3, 1.0, 3.0])
+def test_boundary_layer_is_smooth_odd_monotonic_and_meets_the_power_law_outside(phi):
+    x = np.linspace(-20.0 * phi, 20.0 * phi, 4001)
+    y = smooth_power(x, RHO, phi)
+    assert np.allclose(y, -smooth_power(-x, RHO, phi))                 # odd
+    slope = np.gradient(y, x)
+    assert np.all(slope > 0.0)                                         # monotonic
+    assert float(slope.max()) <= phi ** (RHO - 1.0) * (1.0 + 1e-3)     # bounded slope, largest at 0
+    # the slope changes continuously (no kink at 0): neighbouring slopes differ by little
+    assert float(np.max(np.abs(np.diff(slope)))) < 0.01 * float(slope.max())
+    far = np.abs(x) > 10.0 * phi
+    paper = np.sign(x) * np.abs(x) ** RHO
+    assert np.allclose(y[far], paper[far], rtol=0.01)                  # the paper's term outside the layer
+
+
+def test_zero_boundary_layer_is_the_papers_term():
+    x = np.linspace(-3.0, 3.0, 61)
+    assert np.array_equal(smooth_power(x, RHO, 0.0), np.sign(x) * np.abs(x) ** RHO)
+
+
+def _errors(theta: float, form: str, axis=(0.0, 0.0, 1.0)):
+    R_d = np.eye(3)
+    R = expm_so3(theta * np.asarray(axis, dtype=float))
+    z = np.zeros(3)
+    return AttitudeErrors(R, z, R_d, z, z, np.ones(3), 11.0, form)
+
+
+def test_half_angle_error_leaves_the_half_turn_where_the_papers_vanishes():
+    thetas = np.linspace(0.05, math.pi - 1e-3, 200)
+    paper = np.array([np.linalg.norm(_errors(t, 'paper').e_R) for t in thetas])
+    half = np.array([np.linalg.norm(_errors(t, 'half_angle').e_R) for t in thetas])
+    # the paper's |e_R| = sin(theta) falls back to ~0 near the half turn (critical point at pi)
+    assert paper[-1] < 0.01 * paper.max()
+    # the half-angle error grows monotonically all the way and is largest near pi
+    assert np.all(np.diff(half) > 0.0)
+    assert half[-1] > 1.5 * half[len(half) // 3]
+    # same small-angle gain as the paper's
+    assert abs(half[0] - paper[0]) < 0.01 * paper[0]
+    # and it points along the rotation axis (the torque turns the short way)
+    e = _errors(math.pi - 0.05, 'half_angle').e_R
+    assert abs(e[2]) > 0.99 * np.linalg.norm(e)
+
+
+def test_feed_forward_adds_the_desired_rate_torque_only_when_its_gain_is_set():
+    R = expm_so3(np.array([0.1, -0.2, 0.3]))
+    Om_d = np.array([0.0, 0.0, 1.5])
+    args = (R, np.zeros(3), R, Om_d, np.zeros(3), 0.01)
+    base = Tau1(AttitudeGains()).torque(*args)
+    ff = Tau1(AttitudeGains(k_ff=(0.0, 0.0, 2.0))).torque(*args)
+    assert np.allclose(ff - base, [0.0, 0.0, 3.0])
+
+
+def _amplitude(rf: RateFilter, f_hz: float, dt_s: float = 1e-3, T_s: float = 4.0) -> float:
+    y = []
+    for k in range(int(T_s / dt_s)):
+        t = k * dt_s
+        y.append(rf.update(int(round(t * 1e9)), math.sin(2.0 * math.pi * f_hz * t), 0.0, 0.0)[0])
+    tail = np.array(y[len(y) // 2:])
+    return float(np.sqrt(2.0) * tail.std())
+
+
+def test_notch_removes_its_frequency_and_passes_the_rest():
+    f0 = 7.0
+    wide = 2.0 * math.pi * 200.0          # low-pass far above, so the notch alone is seen
+    notch = lambda: RateFilter(wide, 0.8, 1.0, (f0,), 2.0)  # noqa: E731
+    assert _amplitude(notch(), f0) < 0.05
+    assert _amplitude(notch(), f0 / 5.0) > 0.95
+    assert _amplitude(notch(), f0 * 5.0) > 0.95
+    plain = RateFilter(wide, 0.8, 1.0)
+    assert _amplitude(plain, f0) > 0.95
