@@ -115,7 +115,7 @@ attitude_node:
     rho_v: 0.5
     # Not in the paper (flap_control/attitude.py module docstring; zero / 'paper' = the paper's laws):
     phi_v: 0.0                      # rad/s, tau3 boundary layer of sgn(e_A)|e_A|^rho_v
-    error_form: paper               # paper | half_angle (2 e_R / sqrt(1 + tr(R_d^T R)): no critical point at pi)
+    error_form: paper               # paper | half_angle (2 e_R / sqrt(1 + tr(R_d^T R))) | monotonic (e_R up to pi/2, then 2 - sin(theta)): no critical point at pi
     k_ff: [0.0, 0.0, 0.0]           # N m per rad/s, desired body-rate feed-forward
     k_ffa: [0.0, 0.0, 0.0]          # N m per rad/s^2, desired body-acceleration feed-forward
     allocation:                     # docs/model.md 4.7 (authors' gains and limits; pitch sign checked, below)
@@ -162,14 +162,14 @@ attitude_node:
     # Additions of 'xwing_sim' on top of the paper's law, chosen from `flap identify attitude` (measured
     # plant: docs/control_tuning.md): desired-rate and -acceleration feed-forward k_ff/k_ffa (pitch
     # Y, yaw Z: 1 / (plant gain x allocation gain), times the plant's lag for k_ffa), tau3's
-    # boundary layer phi_v with a wider eps (less small-signal gain in the loop that the 5-7 Hz bias
-    # cycle lives in) and the half-angle error (no critical point at the 180 deg reversal of task e).
+    # boundary layer phi_v with a wider eps (less small-signal gain in the pitch loop, where the 5-7 Hz
+    # bias cycle lives) and the 'monotonic' error (no critical point at the 180 deg reversal of task e).
     gain_set: xwing_sim
     gain_sets:
       xwing_sim:
         allocation: {k_pitch: 0.25, k_yaw: 0.05}
         eps: 0.4
         phi_v: 1.0
-        error_form: half_angle
+        error_form: monotonic
         k_ff: [0.0, 0.36, 2.5]
         k_ffa: [0.0, 0.005, 0.03]

@@ -42,20 +42,29 @@ def _errors(theta: float, form: str, axis=(0.0, 0.0, 1.0)):
     return AttitudeErrors(R, z, R_d, z, z, np.ones(3), 11.0, form)
 
 
-def test_half_angle_error_leaves_the_half_turn_where_the_papers_vanishes():
+@pytest.mark.parametrize('form', ['half_angle', 'monotonic'])
+def test_remedy_error_leaves_the_half_turn_where_the_papers_vanishes(form):
     thetas = np.linspace(0.05, math.pi - 1e-3, 200)
     paper = np.array([np.linalg.norm(_errors(t, 'paper').e_R) for t in thetas])
-    half = np.array([np.linalg.norm(_errors(t, 'half_angle').e_R) for t in thetas])
+    fixed = np.array([np.linalg.norm(_errors(t, form).e_R) for t in thetas])
     # the paper's |e_R| = sin(theta) falls back to ~0 near the half turn (critical point at pi)
     assert paper[-1] < 0.01 * paper.max()
-    # the half-angle error grows monotonically all the way and is largest near pi
-    assert np.all(np.diff(half) > 0.0)
-    assert half[-1] > 1.5 * half[len(half) // 3]
+    # the remedy grows monotonically all the way and is largest near pi
+    assert np.all(np.diff(fixed) > -1e-12)
+    assert fixed[-1] > 1.5 * fixed[len(fixed) // 3]
     # same small-angle gain as the paper's
-    assert abs(half[0] - paper[0]) < 0.01 * paper[0]
+    assert abs(fixed[0] - paper[0]) < 0.01 * paper[0]
+    # continuous in theta (no jump where a branch starts)
+    assert float(np.max(np.abs(np.diff(fixed)))) < 0.05
     # and it points along the rotation axis (the torque turns the short way)
-    e = _errors(math.pi - 0.05, 'half_angle').e_R
+    e = _errors(math.pi - 0.05, form).e_R
     assert abs(e[2]) > 0.99 * np.linalg.norm(e)
+
+
+def test_monotonic_error_is_the_papers_up_to_a_quarter_turn():
+    for t in np.linspace(0.0, math.pi / 2 - 1e-3, 30):
+        for axis in ((1.0, 0.0, 0.0), (0.0, 0.6, 0.8)):
+            assert np.allclose(_errors(t, 'monotonic', axis).e_R, _errors(t, 'paper', axis).e_R)
 
 
 def test_feed_forward_adds_the_desired_rate_torque_only_when_its_gain_is_set():

@@ -21,9 +21,11 @@ choices for the simulated X-wing: docs/control_tuning.md):
   feedback alone would only give with a standing error;
 - tau3 boundary layer phi_v: sgn(e_A)|e_A|^rho_v -> e_A (e_A^2 + phi_v^2)^((rho_v - 1)/2) (smooth_power):
   the paper's term has infinite gain at e_A = 0, which turns any loop delay into a small limit cycle;
-- error_form 'half_angle': e_R -> 2 e_R / sqrt(1 + tr(R_d^T R)) = 2 sin(theta/2) n for G = I, which
-  does not vanish at the half turn (the paper's |e_R| = sin theta is zero there: a 180 deg step
-  starts at a critical point and leaves it only on noise). tau2's Jbar is integrated
+- error_form: the paper's |e_R| = sin(theta) (G = I) is zero again at the half turn, so a 180 deg
+  step starts at a critical point and leaves it only on noise. 'half_angle': e_R -> 2 e_R /
+  sqrt(1 + tr(R_d^T R)) = 2 sin(theta/2) n (larger than the paper's beyond small angles);
+  'monotonic': the paper's e_R up to a quarter turn, beyond it the same direction with magnitude
+  2 - sin(theta) (continuous, monotonic in theta, 2 at the half turn). tau2's Jbar is integrated
 with the real controller step dt_s (explicit Euler, kept symmetric).
 
 tau2's projection (not in docs/model.md; config/control.yaml attitude_node J_min, J_max, kg m^2): after each
@@ -81,7 +83,8 @@ class AttitudeGains:
             raise ValueError(f'AttitudeGains: error_form {self.error_form!r}: choose one of {ERROR_FORMS}')
 
 
-ERROR_FORMS = ('paper', 'half_angle')
+ERROR_FORMS = ('paper', 'half_angle', 'monotonic')
+MONOTONIC_FLOOR = 1e-9      # 1, |e_R| below which 'monotonic' keeps e_R (at exactly pi its direction is undefined)
 HALF_ANGLE_FLOOR = 1e-6     # 1, floor of 1 + tr(R_d^T R) in the half-angle error (theta = pi exactly: e_R = 0 anyway)
 
 
@@ -110,6 +113,14 @@ class AttitudeErrors:
             # |e_R| = sin(theta) (G = I) vanishes again at theta = pi; 2 e_R / sqrt(1 + tr M) =
             # 2 sin(theta/2) n keeps the small-angle gain and grows monotonically to 2 at pi
             self.e_R = self.e_R * (2.0 / math.sqrt(max(1.0 + float(np.trace(M)), HALF_ANGLE_FLOOR)))
+        elif error_form == 'monotonic' and float(np.trace(M)) < 1.0:
+            # beyond a quarter turn (cos theta < 0, G = I) the paper's |e_R| = sin(theta) falls back to
+            # 0 at pi; keep its direction with the magnitude 2 - sin(theta) (g = mean G for G != I):
+            # the paper's error up to pi/2, then growing to 2 at the half turn
+            n = math.sqrt(float(self.e_R @ self.e_R))
+            g = float(np.mean(G))
+            if n > MONOTONIC_FLOOR:
+                self.e_R = self.e_R * ((2.0 * g - n) / n)
         self.Omega_d_body = wq
         self.e_Omega = Omega - wq                                         # so3.e_Omega
         o0, o1, o2 = Omega[0], Omega[1], Omega[2]

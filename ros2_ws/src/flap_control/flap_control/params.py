@@ -96,7 +96,7 @@ ATTITUDE = {
     'k_v': Field(float, range=POS), 'rho_v': Field(float, range=(0.0, 1.0)),
     'phi_v': Field(float, unit='rad/s', range=POS, default=0.0,
                    doc="tau3: boundary layer of sgn(e_A)|e_A|^rho_v (0: the paper's term)"),
-    'error_form': Field(str, choices=('paper', 'half_angle'), default='paper',
+    'error_form': Field(str, choices=('paper', 'half_angle', 'monotonic'), default='paper',
                         doc="attitude error: 'paper' e_R, or 'half_angle' 2 e_R / sqrt(1 + tr(R_d^T R))"),
     'k_ff': Field(list, length=3, item=Field(float), default=[0.0, 0.0, 0.0],
                   doc='N m per rad/s, desired body-rate feed-forward (0: the paper)'),

@@ -316,6 +316,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--no-plot', action='store_true')
     args = ap.parse_args(argv)
     s = IdentifySettings.from_config(duration_s=args.duration, amplitude_rad=args.amplitude, seed=args.seed)
+    if not s.duration_s > s.settle_s + 1.0:
+        from flap_msgs_py.errors import UserError
+        raise UserError(f'flap identify attitude: --duration {s.duration_s} s leaves no measured span after the '
+                        f'{s.settle_s} s settling (config/identify.yaml identify.attitude.settle_s). Fix: give '
+                        f'--duration above {s.settle_s + 1.0} s')
     overrides = None
     if args.gain_set:
         from flap_control.params import gain_set_overrides
