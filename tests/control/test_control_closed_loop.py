@@ -133,3 +133,48 @@ def test_paper_allocation_runs_a_bias_limit_cycle_the_default_does_not():
         a = rec.arrays()
         std[name] = float(a['cmd'][a['t_s'] > 1.0, :2].std(axis=0).max())
     assert std['paper'] > 0.3 > 0.15 > std['xwing_sim'], std
+
+
+def _hover_bias(attitude: str, trajectory: str = 'u_t1', duration_s: float = 3.0, overrides=None):
+    """(bias-command std over t > 1 s (rad, largest of the two), fraction of the common bias's power
+    within +-1 Hz of half the flapping frequency, that half frequency (Hz)): a hover with the default
+    gains (or `overrides`)."""
+    from scipy.signal import welch
+
+    from flap_control.stack import ControlStack
+    from flap_sim.simulator import Simulator
+    from flap_tools.bench.control import BenchRun, TickRecorder
+    from flap_tools.runner import run_scenario
+    spec = BenchRun('hover', 'position', attitude, trajectory, duration_s=duration_s)
+    sim = Simulator(scenario=spec.scenario())
+    stack = ControlStack.from_config(task='hover', attitude_controller=attitude, trajectory_controller=trajectory,
+                                     robot=sim.robot.source, overrides=overrides)
+    rec = TickRecorder(stack, sim)
+    res = run_scenario(sim.scenario, simulator=sim, controller=rec, out_dir=None, log=lambda s: None)
+    assert res.success, res.end_reason
+    a = rec.arrays()
+    keep = a['t_s'] > 1.0
+    bias = a['cmd'][keep, :2]
+    common = bias.mean(axis=1)
+    fs = 1.0 / float(np.median(np.diff(a['t_s'])))
+    f, P = welch(common - common.mean(), fs=fs, nperseg=min(128, len(common)))
+    half = 0.5 * stack.robot.f_hover_hz
+    near = np.abs(f - half) <= 1.0
+    return float(bias.std(axis=0).max()), float(P[near].sum() / P.sum()), half
+
+
+# Measured (seed 1, 3 s): the default set leaves tau2 and tau3 in the pitch-loop bias cycle at half the
+# flapping frequency (std 0.19 and 0.25 rad at 6.5-7 Hz; docs/control_tuning.md): the pitch loop's
+# small-signal gain that removes it (k_Omega 0.05, eps 1, phi_v 10: std 0.04) costs task b1 (Psi RMS
+# 0.06 -> 0.3). Strict: the marks fail once the default set hovers them clean.
+_CYCLE = pytest.mark.xfail(strict=True, reason='default set: tau2/tau3 keep the half-flap-frequency bias cycle '
+                                                '(docs/control_tuning.md)')
+
+
+@pytest.mark.parametrize('attitude', ['tau1', pytest.param('tau2', marks=_CYCLE), pytest.param('tau3', marks=_CYCLE)])
+def test_default_gains_hover_without_a_bias_cycle_at_half_the_flap_frequency(attitude):
+    """Guard of the 5-7 Hz bias limit cycle (config/control.yaml attitude_node): with the default set
+    and u_t1, the wing-bias command's std stays below 0.1 rad and at most a third of its power lies
+    within 1 Hz of half the flapping frequency (where the cycle locks)."""
+    std, frac, half = _hover_bias(attitude)
+    assert std < 0.1 and frac < 1.0 / 3.0, (attitude, std, frac, half)

@@ -15,8 +15,10 @@ e_R, e_Omega, alpha_d, e_A come from flap_msgs_py.so3 (docs/model.md 4.2).
 
 Additions (AttitudeGains; each off by default, so the paper's laws stay available as they are; the
 choices for the simulated X-wing: docs/control_tuning.md):
-- feed-forward k_ff * Omega_d,body + k_ffa * alpha_d (Omega_d,body = R^T R_d Omega_d) added to every
-  law's PD part: this plant's rate answers the actuators through aerodynamic damping (a first-order
+- feed-forward k_ff * Omega_d,body + k_ffa * alpha_d (Omega_d,body = R^T R_d Omega_d), low-passed at
+  ff_cutoff_hz, added to every law's PD part (in position tasks Omega_d comes from the tracker, whose
+  output carries the attitude loop's own 5-7 Hz motion: unfiltered, the feed-forward closes a second
+  pitch loop there): this plant's rate answers the actuators through aerodynamic damping (a first-order
   lag, measured by `flap identify attitude`), so a desired rate needs a standing command the error
   feedback alone would only give with a standing error;
 - tau3 boundary layer phi_v: sgn(e_A)|e_A|^rho_v -> e_A (e_A^2 + phi_v^2)^((rho_v - 1)/2) (smooth_power):
@@ -75,6 +77,7 @@ class AttitudeGains:
     error_form: str = 'paper'       # 'paper': e_R of docs/model.md 4.2; 'half_angle': 2 e_R / sqrt(1 + tr(R_d^T R))
     k_ff: tuple = (0.0, 0.0, 0.0)   # N m per rad/s, feed-forward of the desired body rate (R^T R_d Omega_d)
     k_ffa: tuple = (0.0, 0.0, 0.0)  # N m per rad/s^2, feed-forward of the desired body acceleration alpha_d
+    ff_cutoff_hz: float = 0.0       # Hz, first-order low-pass of the feed-forward torque (0: none)
 
     def __post_init__(self):
         if not 0.0 < self.J_min <= self.J_max:
@@ -141,27 +144,39 @@ class Tau1:
         self._k_ff = np.asarray(gains.k_ff, dtype=float)
         self._k_ffa = np.asarray(gains.k_ffa, dtype=float)
         self._ff = bool(np.any(self._k_ff) or np.any(self._k_ffa))
+        self._ff_state = None
         self.last_errors: AttitudeErrors | None = None
 
     def reset(self) -> None:
         self.last_errors = None
+        self._ff_state = None
 
     def errors(self, R, Omega, R_d, Omega_d, Omega_d_dot) -> AttitudeErrors:
         err = AttitudeErrors(R, Omega, R_d, Omega_d, Omega_d_dot, self._G, self.gains.c, self.gains.error_form)
         self.last_errors = err
         return err
 
-    def pd(self, err: AttitudeErrors) -> np.ndarray:
+    def pd(self, err: AttitudeErrors, dt_s: float = 0.0) -> np.ndarray:
         """-k_R e_R - k_Omega e_Omega, plus the desired-rate and -acceleration feed-forward
-        k_ff * Omega_d,body + k_ffa * alpha_d (zero gains: the paper's law)."""
+        k_ff * Omega_d,body + k_ffa * alpha_d (zero gains: the paper's law), low-passed at
+        ff_cutoff_hz (exact first-order step over dt_s) when that is set."""
         tau = -self.gains.k_R * err.e_R - self.gains.k_Omega * err.e_Omega
         if self._ff:
-            tau = tau + self._k_ff * err.Omega_d_body + self._k_ffa * err.alpha_d
+            ff = self._k_ff * err.Omega_d_body + self._k_ffa * err.alpha_d
+            fc = self.gains.ff_cutoff_hz
+            if fc > 0.0:
+                if self._ff_state is None:
+                    self._ff_state = ff
+                else:
+                    a = 1.0 - math.exp(-2.0 * math.pi * fc * max(dt_s, 0.0))
+                    self._ff_state = self._ff_state + a * (ff - self._ff_state)
+                ff = self._ff_state
+            tau = tau + ff
         return tau
 
     def torque(self, R, Omega, R_d, Omega_d, Omega_d_dot, dt_s: float) -> np.ndarray:
         """Torque (N m, body) for this control step; dt_s (s) is the time since the last step."""
-        return self.pd(self.errors(R, Omega, R_d, Omega_d, Omega_d_dot))
+        return self.pd(self.errors(R, Omega, R_d, Omega_d, Omega_d_dot), dt_s)
 
     def robust_term(self, e_A: np.ndarray) -> np.ndarray:
         """-delta_b^2 e_A / (delta_b |e_A| + eps), shared by tau2 (v1) and tau3 (v2)."""
@@ -189,7 +204,7 @@ class Tau2(Tau1):
         JO = J @ Omega
         gyro = np.array([Omega[1] * JO[2] - Omega[2] * JO[1], Omega[2] * JO[0] - Omega[0] * JO[2],
                          Omega[0] * JO[1] - Omega[1] * JO[0]])
-        tau = self.pd(err) + self.robust_term(err.e_A) + gyro + J @ err.alpha_d
+        tau = self.pd(err, dt_s) + self.robust_term(err.e_A) + gyro + J @ err.alpha_d
         g = self.gains
         if dt_s > 0.0 and g.k_J != 0.0:
             eA, ad = err.e_A, err.alpha_d
@@ -220,7 +235,7 @@ class Tau3(Tau1):
         err = self.errors(R, Omega, R_d, Omega_d, Omega_d_dot)
         eA = err.e_A
         smc = -self.gains.k_v * smooth_power(eA, self.gains.rho_v, self.gains.phi_v)
-        return self.pd(err) + smc + self.robust_term(eA)
+        return self.pd(err, dt_s) + smc + self.robust_term(eA)
 
 
 ATTITUDE_CONTROLLERS = {'tau1': Tau1, 'tau2': Tau2, 'tau3': Tau3}
