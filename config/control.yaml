@@ -118,7 +118,7 @@ attitude_node:
     error_form: paper               # paper | half_angle (2 e_R / sqrt(1 + tr(R_d^T R))) | monotonic (e_R up to pi/2, then 2 - sin(theta)): no critical point at pi
     k_ff: [0.0, 0.0, 0.0]           # N m per rad/s, desired body-rate feed-forward
     k_ffa: [0.0, 0.0, 0.0]          # N m per rad/s^2, desired body-acceleration feed-forward
-    ff_cutoff_hz: 0.0               # Hz, first-order low-pass of the feed-forward torque (0: none)
+    ff_cutoff_hz: [0.0, 0.0, 0.0]   # Hz, per-axis first-order low-pass of the feed-forward torque (0: none)
     allocation:                     # docs/model.md 4.7 (authors' gains and limits; pitch sign checked, below)
       # Sign check in simulation (fixed body, cycle-averaged aero moment at f_hover): both biases
       # +0.2 rad (dorsal) give +5.0 mN m about body Y, -0.2 give -5.7; so a positive pitch torque
@@ -174,4 +174,4 @@ attitude_node:
         error_form: monotonic
         k_ff: [0.0, 0.36, 2.5]
         k_ffa: [0.0, 0.005, 0.03]
-        ff_cutoff_hz: 2.0
+        ff_cutoff_hz: [0.0, 2.0, 0.0]

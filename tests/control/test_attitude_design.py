@@ -94,3 +94,37 @@ def test_notch_removes_its_frequency_and_passes_the_rest():
     assert _amplitude(notch(), f0 * 5.0) > 0.95
     plain = RateFilter(wide, 0.8, 1.0)
     assert _amplitude(plain, f0) > 0.95
+
+
+def test_feed_forward_low_pass_passes_a_steady_rate_and_damps_the_loop_band():
+    g = AttitudeGains(k_ff=(0.0, 1.0, 0.0), ff_cutoff_hz=(0.0, 2.0, 0.0))
+    R, z, dt = np.eye(3), np.zeros(3), 0.01
+
+    def ff_amplitude(f_hz, T_s=4.0):
+        law, out = Tau1(g), []
+        for k in range(int(T_s / dt)):
+            w = np.array([0.0, 1.0 if f_hz == 0.0 else math.sin(2.0 * math.pi * f_hz * k * dt), 0.0])
+            out.append(law.torque(R, w, R, w, z, dt)[1])     # Omega = Omega_d: the PD part is zero
+        tail = np.array(out[len(out) // 2:])
+        return float(tail.mean()) if f_hz == 0.0 else float(np.sqrt(2.0) * tail.std())
+
+    assert abs(ff_amplitude(0.0) - 1.0) < 1e-6          # a steady desired rate passes in full
+    assert ff_amplitude(0.5) > 0.9
+    assert ff_amplitude(7.0) < 0.35                      # the 5-7 Hz loop band is damped
+
+
+def test_lag_compensator_keeps_the_steady_torque_and_cuts_the_loop_band():
+    from flap_control.attitude import LagCompensator
+
+    def amplitude(f_hz, dt=0.01, T_s=20.0):
+        lag, ys = LagCompensator((0.0, 2.0, 0.0), (0.0, 1.0, 0.0)), []
+        for k in range(int(T_s / dt)):
+            u = 1.0 if f_hz == 0.0 else math.sin(2.0 * math.pi * f_hz * k * dt)
+            ys.append(lag.step(np.array([u, u, u]), dt))
+        tail = np.array(ys[len(ys) // 2:])
+        return tail.mean(axis=0) if f_hz == 0.0 else np.sqrt(2.0) * tail.std(axis=0)
+
+    assert np.allclose(amplitude(0.0), 1.0)                        # unity at DC on every axis
+    hf = amplitude(7.0)
+    assert hf[0] == pytest.approx(1.0, abs=1e-3) and hf[2] == pytest.approx(1.0, abs=1e-3)   # axes without a lag
+    assert 0.45 < hf[1] < 0.6                                      # pole/zero = 0.5 far above the corners

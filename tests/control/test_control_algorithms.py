@@ -192,8 +192,9 @@ def test_tau2_jbar_stays_positive_definite_and_bounded_under_rocking_rate():
     """The closed-loop failure: the filtered body rate rocks +-3..10 rad/s at the flapping frequency and
     e_A with it; the unprojected law then makes Jbar indefinite and large (in the simulator its largest
     eigenvalue reached 4.6 kg m^2 and Omega x Jbar Omega |tau| ~ 400). The projected Jbar must stay
-    symmetric with eigenvalues in [J_min, J_max] and keep the feed-forward terms small."""
-    g = attitude_gains(load_all()['attitude_node'])
+    symmetric with eigenvalues in [J_min, J_max] and keep the feed-forward terms small. The paper's set:
+    the default one adds a (filtered) desired-rate feed-forward that would sit in the difference below."""
+    g = attitude_gains(load_all(overrides={'attitude_node': {'gain_set': 'paper'}})['attitude_node'])
     assert 0.0 < g.J_min <= g.J0 <= g.J_max
     dt, f = 0.01, 16.0                        # control period; flapping frequency (Hz)
     ctl = Tau2(g)
@@ -344,15 +345,19 @@ def test_allocation_gains_signs_and_limits_from_config():
 
 
 def test_gain_sets_paper_base_and_xwing_sim_default():
-    """control.yaml keeps the paper's values as the base (gain set 'paper'); the default 'xwing_sim'
-    keeps every controller gain, the paper's axes, limits and roll gain, and only scales the pitch
-    and yaw allocation gains down (the measured limit cycle, config/control.yaml)."""
+    """control.yaml keeps the paper's values as the base (gain set 'paper', every addition to the laws
+    off); the default 'xwing_sim' keeps the PD and sliding-mode gains, the paper's axes, limits and
+    roll gain, scales the pitch and yaw allocation gains down (the measured limit cycle,
+    config/control.yaml) and switches additions on (docs/control_tuning.md)."""
     default = load_all()
     paper = load_all(overrides={'attitude_node': {'gain_set': 'paper'}, 'trajectory_node': {'gain_set': 'paper'}})
     assert default['attitude_node']['gain_set'] == 'xwing_sim'
     assert default['trajectory_node']['gain_set'] == 'paper'
-    for k in ('k_R', 'k_Omega', 'delta_b', 'k_v', 'c', 'rho_v', 'eps'):          # controller gains untouched
+    for k in ('k_R', 'k_Omega', 'delta_b', 'k_v', 'c', 'rho_v'):          # controller gains untouched
         assert default['attitude_node'][k] == paper['attitude_node'][k]
+    pa = paper['attitude_node']
+    assert (pa['phi_v'], pa['error_form']) == (0.0, 'paper')
+    assert not any(pa['k_ff'] + pa['k_ffa'] + pa['ff_cutoff_hz'] + pa['lag_zero_hz'] + pa['lag_pole_hz'])
     assert (paper['attitude_node']['k_R'], paper['attitude_node']['k_Omega']) == (2.0, 0.2)
     assert default['trajectory_node'] == paper['trajectory_node']
     gp, gs = allocation_gains(paper['attitude_node']), allocation_gains(default['attitude_node'])

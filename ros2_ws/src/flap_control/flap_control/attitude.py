@@ -77,7 +77,9 @@ class AttitudeGains:
     error_form: str = 'paper'       # 'paper': e_R of docs/model.md 4.2; 'half_angle': 2 e_R / sqrt(1 + tr(R_d^T R))
     k_ff: tuple = (0.0, 0.0, 0.0)   # N m per rad/s, feed-forward of the desired body rate (R^T R_d Omega_d)
     k_ffa: tuple = (0.0, 0.0, 0.0)  # N m per rad/s^2, feed-forward of the desired body acceleration alpha_d
-    ff_cutoff_hz: float = 0.0       # Hz, first-order low-pass of the feed-forward torque (0: none)
+    ff_cutoff_hz: tuple = (0.0, 0.0, 0.0)  # Hz, per-axis first-order low-pass of the feed-forward (0: none)
+    lag_zero_hz: tuple = (0.0, 0.0, 0.0)   # Hz, per-axis lag compensator zero (0: none)
+    lag_pole_hz: tuple = (0.0, 0.0, 0.0)   # Hz, its pole (below the zero: high-frequency gain pole/zero)
 
     def __post_init__(self):
         if not 0.0 < self.J_min <= self.J_max:
@@ -89,6 +91,32 @@ class AttitudeGains:
 ERROR_FORMS = ('paper', 'half_angle', 'monotonic')
 MONOTONIC_FLOOR = 1e-9      # 1, |e_R| below which 'monotonic' keeps e_R (at exactly pi its direction is undefined)
 HALF_ANGLE_FLOOR = 1e-6     # 1, floor of 1 + tr(R_d^T R) in the half-angle error (theta = pi exactly: e_R = 0 anyway)
+
+
+class LagCompensator:
+    """Per-axis (s/w_z + 1)/(s/w_p + 1) on a torque (unity gain at DC, w_p/w_z above both corners): y = a u + x,
+    x' = -w_p x + a (w_z - w_p) u, a = w_p/w_z, stepped exactly for a held input over dt_s. An axis with a zero
+    or pole of 0 passes unchanged. The first step starts at the steady state of its input (no transient)."""
+
+    def __init__(self, zero_hz, pole_hz):
+        z = np.array([2.0 * math.pi * float(v) for v in zero_hz])
+        p = np.array([2.0 * math.pi * float(v) for v in pole_hz])
+        self.on = (z > 0.0) & (p > 0.0)
+        self.wz, self.wp = np.where(self.on, z, 1.0), np.where(self.on, p, 1.0)
+        self.a = np.where(self.on, self.wp / self.wz, 1.0)
+        self.b = np.where(self.on, self.a * (self.wz - self.wp), 0.0)
+        self.reset()
+
+    def reset(self) -> None:
+        self.x = None
+
+    def step(self, u: np.ndarray, dt_s: float) -> np.ndarray:
+        if self.x is None:
+            self.x = self.b * u / self.wp
+        y = self.a * u + self.x
+        e = np.exp(-self.wp * max(dt_s, 0.0))
+        self.x = e * self.x + (1.0 - e) * (self.b / self.wp) * u
+        return np.where(self.on, y, u)
 
 
 def smooth_power(x: np.ndarray, rho: float, phi: float) -> np.ndarray:
@@ -145,38 +173,52 @@ class Tau1:
         self._k_ffa = np.asarray(gains.k_ffa, dtype=float)
         self._ff = bool(np.any(self._k_ff) or np.any(self._k_ffa))
         self._ff_state = None
+        w = 2.0 * math.pi * np.asarray(gains.ff_cutoff_hz, dtype=float)
+        self._ff_w = w if np.any(w > 0.0) else None
+        self._lag = LagCompensator(gains.lag_zero_hz, gains.lag_pole_hz) if any(
+            z > 0.0 and p > 0.0 for z, p in zip(gains.lag_zero_hz, gains.lag_pole_hz)) else None
         self.last_errors: AttitudeErrors | None = None
 
     def reset(self) -> None:
         self.last_errors = None
         self._ff_state = None
+        if self._lag is not None:
+            self._lag.reset()
 
     def errors(self, R, Omega, R_d, Omega_d, Omega_d_dot) -> AttitudeErrors:
         err = AttitudeErrors(R, Omega, R_d, Omega_d, Omega_d_dot, self._G, self.gains.c, self.gains.error_form)
         self.last_errors = err
         return err
 
-    def pd(self, err: AttitudeErrors, dt_s: float = 0.0) -> np.ndarray:
-        """-k_R e_R - k_Omega e_Omega, plus the desired-rate and -acceleration feed-forward
-        k_ff * Omega_d,body + k_ffa * alpha_d (zero gains: the paper's law), low-passed at
-        ff_cutoff_hz (exact first-order step over dt_s) when that is set."""
-        tau = -self.gains.k_R * err.e_R - self.gains.k_Omega * err.e_Omega
-        if self._ff:
-            ff = self._k_ff * err.Omega_d_body + self._k_ffa * err.alpha_d
-            fc = self.gains.ff_cutoff_hz
-            if fc > 0.0:
-                if self._ff_state is None:
-                    self._ff_state = ff
-                else:
-                    a = 1.0 - math.exp(-2.0 * math.pi * fc * max(dt_s, 0.0))
-                    self._ff_state = self._ff_state + a * (ff - self._ff_state)
-                ff = self._ff_state
-            tau = tau + ff
-        return tau
+    def pd(self, err: AttitudeErrors) -> np.ndarray:
+        """-k_R e_R - k_Omega e_Omega."""
+        return -self.gains.k_R * err.e_R - self.gains.k_Omega * err.e_Omega
+
+    def feedforward(self, err: AttitudeErrors, dt_s: float):
+        """k_ff * Omega_d,body + k_ffa * alpha_d, each axis low-passed at its ff_cutoff_hz (exact first-order
+        step over dt_s) where that is set; None with zero gains (the paper's laws)."""
+        if not self._ff:
+            return None
+        ff = self._k_ff * err.Omega_d_body + self._k_ffa * err.alpha_d
+        if self._ff_w is not None:
+            if self._ff_state is None:
+                self._ff_state = ff
+            else:
+                a = np.where(self._ff_w > 0.0, 1.0 - np.exp(-self._ff_w * max(dt_s, 0.0)), 1.0)
+                self._ff_state = self._ff_state + a * (ff - self._ff_state)
+            ff = self._ff_state
+        return ff
+
+    def output(self, feedback: np.ndarray, err: AttitudeErrors, dt_s: float) -> np.ndarray:
+        """The law's feedback torque through the per-axis lag compensator (when set), plus the feed-forward."""
+        tau = self._lag.step(feedback, dt_s) if self._lag is not None else feedback
+        ff = self.feedforward(err, dt_s)
+        return tau if ff is None else tau + ff
 
     def torque(self, R, Omega, R_d, Omega_d, Omega_d_dot, dt_s: float) -> np.ndarray:
         """Torque (N m, body) for this control step; dt_s (s) is the time since the last step."""
-        return self.pd(self.errors(R, Omega, R_d, Omega_d, Omega_d_dot), dt_s)
+        err = self.errors(R, Omega, R_d, Omega_d, Omega_d_dot)
+        return self.output(self.pd(err), err, dt_s)
 
     def robust_term(self, e_A: np.ndarray) -> np.ndarray:
         """-delta_b^2 e_A / (delta_b |e_A| + eps), shared by tau2 (v1) and tau3 (v2)."""
@@ -204,7 +246,7 @@ class Tau2(Tau1):
         JO = J @ Omega
         gyro = np.array([Omega[1] * JO[2] - Omega[2] * JO[1], Omega[2] * JO[0] - Omega[0] * JO[2],
                          Omega[0] * JO[1] - Omega[1] * JO[0]])
-        tau = self.pd(err, dt_s) + self.robust_term(err.e_A) + gyro + J @ err.alpha_d
+        tau = self.output(self.pd(err) + self.robust_term(err.e_A) + gyro + J @ err.alpha_d, err, dt_s)
         g = self.gains
         if dt_s > 0.0 and g.k_J != 0.0:
             eA, ad = err.e_A, err.alpha_d
@@ -235,7 +277,7 @@ class Tau3(Tau1):
         err = self.errors(R, Omega, R_d, Omega_d, Omega_d_dot)
         eA = err.e_A
         smc = -self.gains.k_v * smooth_power(eA, self.gains.rho_v, self.gains.phi_v)
-        return self.pd(err, dt_s) + smc + self.robust_term(eA)
+        return self.output(self.pd(err) + smc + self.robust_term(eA), err, dt_s)
 
 
 ATTITUDE_CONTROLLERS = {'tau1': Tau1, 'tau2': Tau2, 'tau3': Tau3}

@@ -102,8 +102,12 @@ ATTITUDE = {
                   doc='N m per rad/s, desired body-rate feed-forward (0: the paper)'),
     'k_ffa': Field(list, length=3, item=Field(float), default=[0.0, 0.0, 0.0],
                    doc='N m per rad/s^2, desired body-acceleration feed-forward (0: the paper)'),
-    'ff_cutoff_hz': Field(float, unit='Hz', range=POS, default=0.0,
-                          doc='first-order low-pass of the feed-forward torque (0: none)'),
+    'ff_cutoff_hz': Field(list, length=3, item=Field(float, unit='Hz', range=POS), default=[0.0, 0.0, 0.0],
+                          doc='per-axis first-order low-pass of the feed-forward torque (0: none)'),
+    'lag_zero_hz': Field(list, length=3, item=Field(float, unit='Hz', range=POS), default=[0.0, 0.0, 0.0],
+                         doc='per-axis lag compensator zero on the feedback torque (0: none)'),
+    'lag_pole_hz': Field(list, length=3, item=Field(float, unit='Hz', range=POS), default=[0.0, 0.0, 0.0],
+                         doc='per-axis lag compensator pole (below the zero)'),
     'allocation': ALLOCATION,
     'plugin': Field(str, default='', doc="dotted name 'package.module:factory' of a user attitude controller "
                     "(flap_control.plugin.Controller) replacing `controller`; '' = the built-in law"),
@@ -227,7 +231,8 @@ def attitude_gains(p: dict) -> AttitudeGains:
     return AttitudeGains(G=tuple(p['G']), c=p['c'], k_R=p['k_R'], k_Omega=p['k_Omega'], delta_b=p['delta_b'],
                          eps=p['eps'], k_J=p['k_J'], sigma=p['sigma'], J0=p['J0'], J_min=p['J_min'], J_max=p['J_max'],
                          k_v=p['k_v'], rho_v=p['rho_v'], phi_v=p['phi_v'], error_form=p['error_form'],
-                         k_ff=tuple(p['k_ff']), k_ffa=tuple(p['k_ffa']), ff_cutoff_hz=p['ff_cutoff_hz'])
+                         k_ff=tuple(p['k_ff']), k_ffa=tuple(p['k_ffa']), ff_cutoff_hz=tuple(p['ff_cutoff_hz']),
+                         lag_zero_hz=tuple(p['lag_zero_hz']), lag_pole_hz=tuple(p['lag_pole_hz']))
 
 
 def allocation_gains(p: dict) -> AllocationGains:

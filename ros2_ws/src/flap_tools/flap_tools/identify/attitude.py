@@ -1,6 +1,7 @@
 """`flap identify attitude`: the free-flight frequency response of the attitude loop, from the simulator.
 
-    flap identify attitude [--robot R] [--out DIR] [--duration S] [--gain-set NAME] [--controller tau3]
+    flap identify attitude [--robot R] [--out DIR] [--duration S] [--f-min HZ] [--f-max HZ] [--gain-set NAME]
+                           [--controller tau3]
 
 The robot hovers (task 'hover', the configured attitude and trajectory controllers holding it; embedded
 runner, no ROS). After settle_s a sum of sines is added to each actuator channel AFTER the allocation
@@ -214,7 +215,7 @@ def identify_attitude(settings: IdentifySettings | None = None, robot: str = 'de
     stack = ControlStack.from_config(task='hover', attitude_controller=attitude_controller,
                                      trajectory_controller=trajectory_controller, robot=sim.robot.source,
                                      overrides=overrides)
-    period = stack.attitude.period_s if hasattr(stack.attitude, 'period_s') else 0.01
+    period = stack.attitude.period_ns * 1e-9
     plan = injection_plan(s, period)
     inj = Injector(stack, sim, plan, s.amplitude_rad, s.settle_s)
     res = run_scenario(sim.scenario, simulator=sim, controller=inj, out_dir=None, log=lambda m: None)
@@ -223,7 +224,6 @@ def identify_attitude(settings: IdentifySettings | None = None, robot: str = 'de
     axes = {'pitch': 1, 'diff': int(alloc.differential_axis), 'rudder': int(alloc.rudder_axis)}
     t = rows[:, 0]
     inside = t >= s.settle_s
-    # one command per control tick: the last of each tick's stamps (duplicates from several triggers)
     tt = t[inside] - s.settle_s
     win = np.hanning(len(tt))
     out = []
@@ -236,9 +236,8 @@ def identify_attitude(settings: IdentifySettings | None = None, robot: str = 'de
         W = _dft(w, tt, f, win)
         L, P, S = -Uc / U, W / U, U / D
         fc, pm = crossover(f, L)
-        K, tau = _first_order(f, P)
+        _, tau = _first_order(f, P)
         out.append(ChannelResult(ch, axes[ch], f, L, P, S, fc, pm, float(abs(P[0])), tau))
-        _ = K
     ctl = stack.params['attitude_node']['controller']
     trj = stack.params['trajectory_node']['controller']
     return AttitudeIdentification(out, s, ctl, trj, str(res.end_reason), bool(res.success), rows)
@@ -272,7 +271,8 @@ def write_outputs(ident: AttitudeIdentification, out_dir: Path, plot: bool = Tru
         for k, c in enumerate(ident.channels):
             col = f'C{k}'
             ax[0].loglog(c.f_hz, np.abs(c.L), col + 'o-', label=f'{c.channel} L')
-            ax[1].semilogx(c.f_hz, np.degrees(np.unwrap(np.angle(c.L))), col + 'o-')
+            ph = np.degrees(np.unwrap(np.angle(c.L)))
+            ax[1].semilogx(c.f_hz, ph - 360.0 * math.ceil(ph[0] / 360.0), col + 'o-')   # first point in (-360, 0]
             ax[2].loglog(c.f_hz, np.abs(c.P), col + 's--', label=f'{c.channel} -> w{AXIS_NAMES[c.axis]}')
             if math.isfinite(c.crossover_hz):
                 ax[0].axvline(c.crossover_hz, color=col, lw=0.6)
@@ -310,12 +310,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--duration', type=float, default=None, help='flight duration (s; config/identify.yaml)')
     ap.add_argument('--amplitude', type=float, default=None, help='each sine amplitude (rad)')
     ap.add_argument('--seed', type=int, default=None)
+    ap.add_argument('--f-min', type=float, default=None, help='lowest injected frequency (Hz)')
+    ap.add_argument('--f-max', type=float, default=None, help='highest injected frequency (Hz)')
     ap.add_argument('--controller', default=None, help='attitude law (tau1|tau2|tau3; default control.yaml)')
     ap.add_argument('--trajectory-controller', default=None, help='u_t1|u_t2|u_t3 (default control.yaml)')
     ap.add_argument('--gain-set', default=None, help='gain set of config/control.yaml (default its gain_set)')
     ap.add_argument('--no-plot', action='store_true')
     args = ap.parse_args(argv)
-    s = IdentifySettings.from_config(duration_s=args.duration, amplitude_rad=args.amplitude, seed=args.seed)
+    s = IdentifySettings.from_config(duration_s=args.duration, amplitude_rad=args.amplitude, seed=args.seed,
+                                     f_min_hz=args.f_min, f_max_hz=args.f_max)
+    if not 0.0 < s.f_min_hz < s.f_max_hz:
+        from flap_msgs_py.errors import UserError
+        raise UserError(f'flap identify attitude: frequencies f_min {s.f_min_hz} Hz, f_max {s.f_max_hz} Hz: need '
+                        f'0 < f_min < f_max. Fix: --f-min/--f-max (or config/identify.yaml identify.attitude)')
     if not s.duration_s > s.settle_s + 1.0:
         from flap_msgs_py.errors import UserError
         raise UserError(f'flap identify attitude: --duration {s.duration_s} s leaves no measured span after the '
