@@ -23,7 +23,7 @@ Crossover: the lowest frequency where |L| falls through 1 (log-log interpolation
 frequencies); phase margin: 180 deg + arg L there (phase unwrapped from the lowest frequency). The
 frequencies are dealt round-robin to the three channels and lie on the DFT grid of the measured span
 (a Hann window against the flapping lines), so one flight measures all three channels. Numbers with
-units: config/identify.yaml.
+units: config/identify.yaml (identify.attitude; schema in identify/settings.py).
 """
 from __future__ import annotations
 
@@ -36,17 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from flap_msgs_py import contract as C
-from flap_msgs_py.config import Field, config_path, load_config
 
-IDENTIFY_SCHEMA = {'attitude': {
-    'duration_s': Field(float, unit='s', range=(1.0, 600.0)),
-    'settle_s': Field(float, unit='s', range=(0.0, 60.0)),
-    'f_min_hz': Field(float, unit='Hz', range=(1e-3, None)),
-    'f_max_hz': Field(float, unit='Hz', range=(1e-3, None)),
-    'n_frequencies': Field(int, range=(3, 300)),
-    'amplitude_rad': Field(float, unit='rad', range=(0.0, 0.5)),
-    'seed': Field(int, range=(0, None)),
-}}
 CHANNELS = ('pitch', 'diff', 'rudder')
 AXIS_NAMES = ('x', 'y', 'z')
 
@@ -63,8 +53,8 @@ class IdentifySettings:
 
     @classmethod
     def from_config(cls, path=None, **overrides) -> 'IdentifySettings':
-        p = config_path(path or 'identify.yaml')
-        data = dict(load_config(p, IDENTIFY_SCHEMA, section='identify')['attitude'])
+        from .settings import identify_config
+        data = dict(identify_config(path)['attitude'])
         data.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**data)
 

@@ -1,4 +1,4 @@
-"""The sim-to-real settings of config/identify.yaml, checked against their schema."""
+"""The settings of config/identify.yaml (sim-to-real and `flap identify attitude`), checked against their schema."""
 from __future__ import annotations
 
 from flap_msgs_py.config import Field, config_path, load_config
@@ -24,6 +24,15 @@ SCHEMA = {
         'block': Field(float, unit='s', range=(0.01, None)),
         'min_gain': Field(float, range=(1e-4, 10.0)),
         'fit_fraction': Field(float, range=(0.01, 1.0)),
+    },
+    'attitude': {                       # `flap identify attitude` (identify/attitude.py)
+        'duration_s': Field(float, unit='s', range=(1.0, 600.0)),
+        'settle_s': Field(float, unit='s', range=(0.0, 60.0)),
+        'f_min_hz': Field(float, unit='Hz', range=(1e-3, None)),
+        'f_max_hz': Field(float, unit='Hz', range=(1e-3, None)),
+        'n_frequencies': Field(int, range=(3, 300)),
+        'amplitude_rad': Field(float, unit='rad', range=(0.0, 0.5)),
+        'seed': Field(int, range=(0, None)),
     },
 }
 
