@@ -164,14 +164,14 @@ attitude_node:
     # plant: docs/control_tuning.md): desired-rate and -acceleration feed-forward k_ff/k_ffa (pitch
     # Y, yaw Z: 1 / (plant gain x allocation gain), times the plant's lag for k_ffa), tau3's
     # boundary layer phi_v with a wider eps (less small-signal gain in the pitch loop, where the 5-7 Hz
-    # bias cycle lives) and the 'monotonic' error (no critical point at the 180 deg reversal of task e).
+    # bias cycle lives) and the 'half_angle' error (no critical point at the 180 deg reversal of task e).
     gain_set: xwing_sim
     gain_sets:
       xwing_sim:
         allocation: {k_pitch: 0.25, k_yaw: 0.05}
         eps: 0.4
         phi_v: 1.0
-        error_form: monotonic
+        error_form: half_angle
         k_ff: [0.0, 0.36, 2.5]
         k_ffa: [0.0, 0.005, 0.03]
         ff_cutoff_hz: [0.0, 2.0, 0.0]
