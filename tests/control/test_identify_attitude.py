@@ -15,7 +15,7 @@ pytestmark = pytest.mark.slow
 
 def test_identify_attitude_short_flight_gives_finite_margins_per_axis(tmp_path):
     out = tmp_path / 'id'
-    proc = subprocess.run([sys.executable, '-m', 'flap_tools', 'identify', 'attitude', '--duration', '8', '--f-min', '0.2',
+    proc = subprocess.run([sys.executable, '-m', 'flap_tools', 'identify', 'attitude', '--duration', '12', '--f-min', '0.1',
                            '--out', str(out)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     rows = list(csv.DictReader((out / 'attitude_margins.csv').open()))

@@ -288,7 +288,10 @@ def summary_lines(ident: AttitudeIdentification) -> list:
     lines.append(f'{"channel":<8}{"axis":<6}{"crossover (Hz)":>15}{"phase margin (deg)":>20}'
                  f'{"plant gain (rad/s/rad)":>24}{"plant tau (s)":>15}')
     for c in ident.channels:
-        lines.append(f'{c.channel:<8}{AXIS_NAMES[c.axis]:<6}{c.crossover_hz:>15.3g}{c.phase_margin_deg:>20.3g}'
+        fc = f'{c.crossover_hz:.3g}'
+        if not math.isfinite(c.crossover_hz):       # |L| never falls through 1 in the measured band
+            fc = f'< {c.f_hz[0]:.3g}' if np.all(np.abs(c.L) < 1.0) else f'> {c.f_hz[-1]:.3g}'
+        lines.append(f'{c.channel:<8}{AXIS_NAMES[c.axis]:<6}{fc:>15}{c.phase_margin_deg:>20.3g}'
                      f'{c.plant_dc_rad_s_per_rad:>24.3g}{c.plant_tau_s:>15.3g}')
     return lines
 
