@@ -2,6 +2,8 @@
 indices, drives, aerodynamic surfaces and their kinematics buffers, the wake, the initial state."""
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from dataclasses import dataclass
 
@@ -37,6 +39,7 @@ def initial_commands(robot: RobotDescription, sc: Scenario) -> dict:
     values (names checked by check_commands)."""
     given = sc.raw['commands']
     cmds = {c.command: float(given.get(c.command, robot.f_hover_hz)) for c in robot.cranks}
+    cmds.update({n: float(given.get(n, 0.0)) for n in robot.offset_commands})
     cmds.update({s.command: float(given.get(s.command, s.initial)) for s in robot.servos})
     return cmds
 
@@ -119,9 +122,13 @@ def build_aero(robot: RobotDescription, sc: Scenario, params):
     geoms = []
     for s in robot.surfaces:
         tbl = list(s.table)
-        geoms.append(load_strip_table(tbl[0], tbl[1] if len(tbl) > 1 else None,
-                                      n_strips=(s.n_strips or None) if len(tbl) > 1 else None, name=s.name,
-                                      span_axis=tuple(s.span_axis), chord_axis=tuple(s.chord_axis)))
+        g = load_strip_table(tbl[0], tbl[1] if len(tbl) > 1 else None,
+                             n_strips=(s.n_strips or None) if len(tbl) > 1 else None, name=s.name,
+                             span_axis=tuple(s.span_axis), chord_axis=tuple(s.chord_axis))
+        if s.scale != 1.0:          # a resized surface (design sweeps): every length about the origin
+            g = dataclasses.replace(g, leading_edge_m=g.leading_edge_m * s.scale, chord_m=g.chord_m * s.scale,
+                                    width_m=g.width_m * s.scale)
+        geoms.append(g)
     return params, geoms, AeroSystem(geoms, params, reuse_buffers=True)   # results overwritten each call
 
 

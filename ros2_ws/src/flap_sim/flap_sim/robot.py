@@ -28,7 +28,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from flap_msgs_py.config import ConfigError, Field, check_flight_block, config_dir, config_path, load_config, robot_file
+from flap_msgs_py.config import (ConfigError, Field, check_flight_block, config_dir, config_path, load_config, robot_file,
+                                 validate)
 
 MESH_DIR = Path(__file__).resolve().parent / 'meshes'
 INDUCED_ROLES = ('produce', 'receive', 'both', 'none')
@@ -80,6 +81,15 @@ _CRANK = {
     'kp': Field(float, unit='N m/rad', range=(0.0, None)),
     'kv': Field(float, unit=None, range=(0.0, None), doc='N m s/rad'),
     'joints': Field(list, item=_CRANK_JOINT),
+    'mean_offset': Field(dict, default=None, item=None, doc='_CRANK_OFFSET: rad added to the stroke mean'),
+    'amplitude_offset': Field(dict, default=None, item=None, doc='_CRANK_OFFSET: rad added to the amplitude'),
+}
+# A direct drive's input besides its frequency: sign * clip(command, range) rad added to the stroke mean or
+# amplitude. (Cranks sharing a frequency command flap on one phase; per-wing frequencies would drift apart.)
+_CRANK_OFFSET = {
+    'command': Field(str, doc='actuator-command name'),
+    'sign': Field(float, choices=(-1.0, 1.0), default=1.0),
+    'range': Field(list, length=2, item=Field(float, unit='rad'), doc='[low, high] of the command (rad)'),
 }
 _SERVO = {
     'name': Field(str),
@@ -97,6 +107,7 @@ _SURFACE = {
     'body': Field(str),
     'table': Field(list, item=Field(str), doc='[X.npy, Y.npy] or [strips.csv], relative to config/'),
     'n_strips': Field(int, range=(1, 10000), default=0, doc='0: as many strips as table points'),
+    'scale': Field(float, range=(1e-3, 100.0), default=1.0, doc='strip table size factor about the origin'),
     'origin': Field(list, length=3, item=Field(float, unit='m'), default=[0.0, 0.0, 0.0]),
     'span_axis': _VEC3,
     'chord_axis': _VEC3,
@@ -133,6 +144,7 @@ ROBOT_SCHEMA = {
         'f_hover': Field(float, unit='Hz', range=(0.0, 1000.0)),
         'frequency_band': Field(list, length=2, item=Field(float, unit='Hz', range=(0.0, 1000.0))),
     },
+    'allocation': Field(dict, default=None, item=None, doc='torque -> commands: flap_control.allocation checks it'),
 }
 
 
@@ -156,6 +168,26 @@ class Crank:
     kp: float
     kv: float
     joints: tuple
+    mean_offset: 'CrankOffset | None' = None
+    amplitude_offset: 'CrankOffset | None' = None
+
+    @property
+    def offsets(self) -> tuple:
+        """(role, CrankOffset) of the offset inputs this crank has."""
+        return tuple((k, o) for k, o in (('mean_offset', self.mean_offset), ('amplitude_offset', self.amplitude_offset)) if o)
+
+
+@dataclass(frozen=True)
+class CrankOffset:
+    """A crank input added to its stroke mean or amplitude (rad): sign * clip(command, range)."""
+    command: str
+    sign: float
+    range: tuple
+
+    def value(self, commands: dict) -> float:
+        lo, hi = self.range
+        v = float(commands[self.command])
+        return self.sign * (lo if v < lo else (hi if v > hi else v))
 
 
 @dataclass(frozen=True)
@@ -195,6 +227,7 @@ class Surface:
     chord_axis: tuple
     induced: str
     distance_m: float
+    scale: float = 1.0          # strip table size factor about the origin (span, chords, widths)
 
     @property
     def produces(self) -> bool:
@@ -225,8 +258,16 @@ class RobotDescription:
 
     @property
     def command_names(self) -> tuple:
-        """The actuator-command joint names this robot listens to (cranks first, then servos)."""
-        return tuple([c.command for c in self.cranks] + [s.command for s in self.servos])
+        """The actuator-command names this robot listens to, each once (cranks, their offsets, servos)."""
+        names = [c.command for c in self.cranks]
+        names += [o.command for c in self.cranks for _k, o in c.offsets]
+        names += [s.command for s in self.servos]
+        return tuple(dict.fromkeys(names))
+
+    @property
+    def offset_commands(self) -> tuple:
+        """The crank offset commands (stroke mean or amplitude; 0 at rest)."""
+        return tuple(dict.fromkeys(o.command for c in self.cranks for _k, o in c.offsets))
 
     @property
     def total_mass_kg(self) -> float:
@@ -237,6 +278,15 @@ class RobotDescription:
             if s.name == name:
                 return s
         raise KeyError(f'robot {self.name!r} has no surface {name!r}; surfaces: {[s.name for s in self.surfaces]}')
+
+
+def _crank_offset(raw, src: str, key: str) -> CrankOffset | None:
+    if raw is None:
+        return None
+    o = validate(raw, _CRANK_OFFSET, src, key)
+    if o['range'][0] > o['range'][1]:
+        raise ConfigError(f"{src}: key '{key}.range': {o['range']} is inverted. Fix: write [low, high]")
+    return CrankOffset(o['command'], o['sign'], tuple(o['range']))
 
 
 def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescription:
@@ -253,7 +303,6 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
         bodies = []
         for i, b in enumerate(mb['bodies']):
             if b['joint'] is not None:
-                from flap_msgs_py.config import validate
                 b = dict(b, joint=validate(b['joint'], _JOINT, src, f'robot.multibody.bodies[{i}].joint'))
             bodies.append(b)
         mb['bodies'] = bodies
@@ -284,16 +333,24 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
                               f'Fix: one of {sorted(servo_names)} or empty for a fixed equilibrium')
     cranks = tuple(Crank(c['name'], c['command'], c['amplitude'], c['mean'], tuple(c['frequency_range']),
                          c['frequency_slew'], c['kp'], c['kv'],
-                         tuple(CrankJoint(j['joint'], j['sign'], j['offset']) for j in c['joints']))
-                   for c in raw['drives']['cranks'])
+                         tuple(CrankJoint(j['joint'], j['sign'], j['offset']) for j in c['joints']),
+                         _crank_offset(c['mean_offset'], src, f'robot.drives.cranks[{i}].mean_offset'),
+                         _crank_offset(c['amplitude_offset'], src, f'robot.drives.cranks[{i}].amplitude_offset'))
+                   for i, c in enumerate(raw['drives']['cranks']))
     for i, c in enumerate(cranks):
         lo, hi = c.frequency_range_hz
         if lo > hi or hi <= 0.0:
             why = 'is inverted (low > high)' if lo > hi else 'holds no positive frequency'
             raise ConfigError(f"{src}: key 'robot.drives.cranks[{i}].frequency_range': [{lo:g}, {hi:g}] Hz {why}. "
                               f"Fix: write [low, high] with high > 0 Hz, e.g. [{min(lo, hi):g}, {max(lo, hi, 1.0):g}]")
-    commands = [c.command for c in cranks] + [s.command for s in servos]
-    dup = {c for c in commands if commands.count(c) > 1}
+    # One role per command name (cranks may share a frequency or an offset command, each with its sign).
+    roles: dict = {}
+    for c in cranks:
+        for role, name in (('frequency', c.command), *((k, o.command) for k, o in c.offsets)):
+            roles.setdefault(name, set()).add(role)
+    servo_cmds = [s.command for s in servos]
+    dup = {n for n in servo_cmds if servo_cmds.count(n) > 1 or n in roles}
+    dup |= {n for n, r in roles.items() if len(r) > 1}
     if dup:
         raise ConfigError(f'{src}: key robot.drives: command names {sorted(dup)} used twice. Fix: one drive per command')
     surfaces = []
@@ -308,7 +365,7 @@ def load_robot(name_or_path: str | os.PathLike | None = None) -> RobotDescriptio
         if len(s['table']) not in (1, 2):
             raise ConfigError(f'{src}: key robot.surfaces[{i}].table: give [X.npy, Y.npy] or [strips.csv]')
         surfaces.append(Surface(s['name'], s['body'], tuple(s['table']), s['n_strips'], tuple(s['origin']),
-                                tuple(span), tuple(chord), s['induced'], s['distance']))
+                                tuple(span), tuple(chord), s['induced'], s['distance'], s['scale']))
     band = tuple(raw['flight']['frequency_band'])
     check_flight_block(src, raw['flight']['f_hover'], band)
     for i, c in enumerate(cranks):

@@ -307,6 +307,10 @@ class Simulator:
         cmds, dr = self.commands, self.drives
         for i, c in enumerate(self.robot.cranks):
             dr.cranks.command[i] = cmds[c.command]
+            if c.mean_offset is not None:
+                dr.cranks.mean[i] = c.mean_rad + c.mean_offset.value(cmds)
+            if c.amplitude_offset is not None:
+                dr.cranks.amplitude[i] = c.amplitude_rad + c.amplitude_offset.value(cmds)
         for i, s in enumerate(self.robot.servos):
             dr.servos.command[i] = cmds[s.command]
 

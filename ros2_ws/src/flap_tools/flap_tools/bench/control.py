@@ -53,8 +53,8 @@ class BenchRun:
     seed: int = 1
     group: str = 'table'            # 'table' | 'filter'
     overrides: dict = field(default_factory=dict)   # {node: {param: value}} on top of config/control.yaml
-
     seed_in_label: bool = False     # several seeds in one bench: labels end in _s<seed>
+    robot: str = 'default'          # robot config name or path
 
     @property
     def label(self) -> str:
@@ -64,7 +64,7 @@ class BenchRun:
 
     def scenario(self) -> dict:
         """The scenario mapping (flap_sim.scenario schema) of this run."""
-        return {'name': self.label, 'description': 'flap bench control run', 'robot': 'default',
+        return {'name': self.label, 'description': 'flap bench control run', 'robot': self.robot,
                 'duration': self.duration_s, 'seed': self.seed, 'pacing': 'free',
                 'ground': {'enabled': self.kind == 'position', 'end_on_contact': True},
                 'sensor_noise': True, 'start': {'position': [0.0, 0.0, 1.5], 'rpy': [0.0, 0.0, 0.0]},

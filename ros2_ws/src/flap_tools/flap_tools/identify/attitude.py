@@ -8,9 +8,10 @@ runner, no ROS). After settle_s a sum of sines is added to each actuator channel
 (the loop broken at the plant input):
 
     pitch channel:  both wing biases + d_p(t)                (common bias, answers body Y)
-    diff channel:   left - d_d(t), right + d_d(t)            (half-differential bias, answers
-                                                              allocation.differential_axis)
-    rudder channel: rudder + d_r(t)                          (answers allocation.rudder_axis)
+    diff channel:   left - d_d(t), right + d_d(t)            (half-differential bias)
+    rudder channel: rudder + d_r(t)
+
+each scored on the body axis the robot's allocation has that actuator answer (channel_axes).
 
 With u = u_c + d (u_c the controller's command in the channel's coordinate: (L + R)/2, (R - L)/2,
 rudder) the DFT at each injected frequency gives, per channel,
@@ -155,6 +156,24 @@ class AttitudeIdentification:
     rows: np.ndarray = field(repr=False, default=None)
 
 
+def channel_axes(alloc) -> dict:
+    """{injection channel: body axis it answers} from the robot's allocation (flap_control.allocation):
+    the channel feeding both wing biases with one sign (pitch), with opposite signs (diff), the rudder
+    (rudder). A channel the allocation does not feed keeps the X-wing's axis (Y, Z, X)."""
+    axes = {'pitch': 1, 'diff': 2, 'rudder': 0}
+    weights = {}
+    for o in alloc.outputs:
+        for i, w in o.mix:
+            weights.setdefault(i, {})[o.name] = w
+    for i, ws in weights.items():
+        left, right = ws.get(C.JOINT_WING_BIAS_LEFT, 0.0), ws.get(C.JOINT_WING_BIAS_RIGHT, 0.0)
+        if left and right:
+            axes['pitch' if left * right > 0.0 else 'diff'] = alloc.channels[i].axis
+        elif ws.get(C.JOINT_RUDDER, 0.0):
+            axes['rudder'] = alloc.channels[i].axis
+    return axes
+
+
 def _dft(x: np.ndarray, t: np.ndarray, f_hz: np.ndarray, w: np.ndarray) -> np.ndarray:
     return np.array([np.sum(w * x * np.exp(-2j * math.pi * f * t)) for f in f_hz])
 
@@ -210,8 +229,7 @@ def identify_attitude(settings: IdentifySettings | None = None, robot: str = 'de
     inj = Injector(stack, sim, plan, s.amplitude_rad, s.settle_s)
     res = run_scenario(sim.scenario, simulator=sim, controller=inj, out_dir=None, log=lambda m: None)
     rows = np.array(inj.rows, dtype=float)
-    alloc = stack.attitude.allocation.gains
-    axes = {'pitch': 1, 'diff': int(alloc.differential_axis), 'rudder': int(alloc.rudder_axis)}
+    axes = channel_axes(stack.attitude.allocation)
     t = rows[:, 0]
     inside = t >= s.settle_s
     tt = t[inside] - s.settle_s
