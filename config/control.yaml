@@ -118,6 +118,12 @@ attitude_node:
     J_max: 1.0e-3                   # kg m^2, largest eigenvalue of Jbar
     k_v: 0.15
     rho_v: 0.5
+    # Not in the paper (flap_control/attitude.py module docstring; zero / 'paper' = the paper's laws):
+    phi_v: 0.0                      # rad/s, tau3 boundary layer of sgn(e_A)|e_A|^rho_v
+    error_form: paper               # paper | half_angle (2 e_R / sqrt(1 + tr(R_d^T R))) | monotonic (e_R up to pi/2, then 2 - sin(theta)): no critical point at pi
+    k_ff: [0.0, 0.0, 0.0]           # N m per rad/s, desired body-rate feed-forward
+    k_ffa: [0.0, 0.0, 0.0]          # N m per rad/s^2, desired body-acceleration feed-forward
+    ff_cutoff_hz: [0.0, 0.0, 0.0]   # Hz, per-axis first-order low-pass of the feed-forward torque (0: none)
     # The allocation (torque -> actuator commands) is the robot's: the `allocation:` block of its
     # config (config/robot.yaml, config/robots/<name>.yaml; flap_control.allocation). Here: changes of
     # its channels per robot name, {ROBOT: {CHANNEL: {gain, limit}}} (the base: none, the robot's own).
@@ -145,7 +151,18 @@ attitude_node:
     # lost), and in `flap bench control` k_yaw 0.1 also loses b1 with tau3 (Psi RMS 0.14 -> 0.53, MAX
     # 2) and the point-to-point task with u_t1 (ground contact at 9.7 s). So 0.05.
     # Select the paper's with gain_set: paper.
+    # Additions of 'xwing_sim' on top of the paper's law, chosen from `flap identify attitude` (measured
+    # plant: docs/control_tuning.md): desired-rate and -acceleration feed-forward k_ff/k_ffa (pitch
+    # Y, yaw Z: 1 / (plant gain x allocation gain), times the plant's lag for k_ffa), tau3's
+    # boundary layer phi_v with a wider eps (less small-signal gain in the pitch loop, where the 5-7 Hz
+    # bias cycle lives) and the 'half_angle' error (no critical point at the 180 deg reversal of task e).
     gain_set: xwing_sim
     gain_sets:
       xwing_sim:
         allocation: {xwing: {pitch: {gain: 0.25}, yaw: {gain: 0.05}}}
+        eps: 0.4
+        phi_v: 1.0
+        error_form: half_angle
+        k_ff: [0.0, 0.36, 2.5]
+        k_ffa: [0.0, 0.005, 0.03]
+        ff_cutoff_hz: [0.0, 2.0, 0.0]
