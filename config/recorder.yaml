@@ -14,9 +14,6 @@ recorder:
     # one wait-set round per batch instead of one per message (at ~2000 messages/s of the closed
     # loop, that round was most of its CPU); queue_depth must hold a batch of the fastest topic
     batch_period_s: 0.01
-    # added to the recorder's niceness at start: when the 2 cores are short, the simulator and the
-    # controllers (latency-bound) get the CPU before the recorder (it batches and writes behind)
-    niceness: 5
     drain_s: 0.3                # s (wall) spent receiving in-flight messages after SIGINT/SIGTERM
     presubscribe_contract: true # subscribe to the contract's topics at start (their first messages are kept)
     # Also write /flap/actuators/command_merged: the per-node actuator commands merged by joint name,

@@ -20,4 +20,4 @@ nodes:
     end_of_run: true
     parameters:
       - {topic: /flap/pose, type: pose, qos: sensor, count: $(arg count), rate_hz: $(arg rate_hz),
-         step_m: 0.01, step_rad: 0.01, wait_for_subscribers: $(arg subscribers)}
+         step_m: 0.01, step_rad: 0.01, wait_for_subscribers: $(arg subscribers), match_settle_s: 0.3}

@@ -73,9 +73,10 @@ def test_dds_bag_has_no_missing_messages_and_says_what_flew(dds_bag):
     from flap_tools.analysis.metrics import analyze_bag
     m = analyze_bag(dds_bag)
     _assert_truthful_rates(m)
-    # two nodes publish actuator commands each tick: both at one stamp, not duplicates
+    # the default (composed) layout publishes one merged actuator command per tick (per_node: the
+    # attitude and the trajectory node one each, at one stamp, which are not duplicates either)
     cmd = m['rates'][C.ACTUATOR_COMMAND.name]
-    assert cmd['count'] == 2 * cmd['stamps']
+    assert cmd['count'] == cmd['stamps'] and cmd['duplicates'] == 0
     run = m['run']
     assert (run['runner'], run['graph'], run['task'], run['pacing']) == ('flap launch', 'closed_loop', 'v_circle',
                                                                          'lockstep')

@@ -269,10 +269,14 @@ def graph_run_metadata(graph: Graph) -> dict:
         inline = {k: v for p in n.parameters if isinstance(p, dict) for k, v in p.items()}
         if inline:
             overrides[n.name] = inline
-        block = control.get(n.name) if isinstance(control, dict) else None
-        default = (block.get('ros__parameters') or {}).get('gain_set') if isinstance(block, dict) else None
-        if inline.get('gain_set', default) is not None:
-            gain_sets[n.name] = inline.get('gain_set', default)
+        # a control node, or a composed one whose inline parameters are keyed by its member nodes
+        members = [(n.name, inline)] if not isinstance(control, dict) or n.name in control else \
+            [(m, inline[m]) for m in control if isinstance(inline.get(m), dict)]
+        for name, params in members:
+            block = control.get(name) if isinstance(control, dict) else None
+            default = (block.get('ros__parameters') or {}).get('gain_set') if isinstance(block, dict) else None
+            if params.get('gain_set', default) is not None:
+                gain_sets[name] = params.get('gain_set', default)
     return run_metadata('flap launch', scenario=_scenario_of(graph.args.get('scenario')), graph=graph.name,
                         graph_args=dict(graph.args), parameter_overrides=overrides, gain_sets=gain_sets or None,
                         **{k: graph.args[k] for k in RUN_ARGS if k in graph.args})

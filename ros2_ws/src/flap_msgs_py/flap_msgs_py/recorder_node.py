@@ -24,7 +24,6 @@ the bag (summary, statistics, metadata.yaml) and exits 0. SIGKILL loses at most 
 """
 from __future__ import annotations
 
-import os
 import re
 import signal
 import sys
@@ -59,9 +58,6 @@ SCHEMA = {
     'run_metadata': Field(str, default='', doc="what flew (YAML mapping, flap_msgs_py.run_metadata); '' = none"),
     'merge_commands': Field(bool, default=True, doc='also write /flap/actuators/command_merged'),
     'merge_max_open_ticks': Field(int, range=(1, 100000), default=50),
-    'niceness': Field(int, range=(0, 19), default=5,
-                      doc='added to the process niceness at start: when the CPU is short, the simulator and the '
-                          'controllers get it first (0 = unchanged)'),
 }
 
 
@@ -143,8 +139,6 @@ def run(args: list[str] | None = None) -> int:
             self.drain_s = p['drain_s']
             self.merger = CommandMerger(max_open=p['merge_max_open_ticks']) if p['merge_commands'] else None
             self.batch_period_s = p['batch_period_s']
-            if p['niceness'] > 0:
-                os.nice(p['niceness'])        # it batches and writes behind: latency is not its concern
             # Wall-clock timers: under use_sim_time a node timer would stand still until /clock runs.
             wall = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(p['discovery_period_s'], self.discover, clock=wall)

@@ -37,6 +37,8 @@ PARAMETERS = {
     'wait_for_subscribers': 0,    # matched subscriptions to wait for before publishing
     'wait_timeout_s': 10.0,       # s
     'start_delay_s': 0.0,         # s, wait before creating the publisher
+    'match_settle_s': 0.0,        # s, wait after the subscribers matched here: discovery is asymmetric, the
+                                  # subscriber may match this publisher later (best effort loses what comes first)
     'clock_start_s': 1.0,         # s, first simulated time (clock)
     'exit_code': 0,               # exit status after the last message (tests use non-zero for a crash)
 }
@@ -108,6 +110,9 @@ def main(args: list[str] | None = None) -> int:
         if pub.get_subscription_count() < p['wait_for_subscribers']:
             node.get_logger().warning(f'{p["topic"]}: only {pub.get_subscription_count()} of '
                                       f'{p["wait_for_subscribers"]} subscribers after {p["wait_timeout_s"]} s')
+        settle = time.monotonic() + p['match_settle_s']
+        while time.monotonic() < settle and not stop['flag']:
+            rclpy.spin_once(node, timeout_sec=0.02)
         period_s = 1.0 / p['rate_hz']
         i = 0
         t_next = time.monotonic()
