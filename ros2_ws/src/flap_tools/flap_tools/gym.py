@@ -58,18 +58,20 @@ class TorqueThrustAction(gymnasium.ActionWrapper):
 
     def __init__(self, env, control_config=None):
         super().__init__(env)
-        from flap_control.allocation import Allocation
+        from flap_control.allocation import load_allocation
         from flap_control.params import build_params, load_all
         from flap_control.robot_params import load_robot_params
         from flap_control.thrust import ThrustToFrequency
         gains = build_params('attitude_node', load_all(control_config)['attitude_node']).allocation
-        self.allocation = Allocation(gains)
         rp = load_robot_params(env.unwrapped.robot)
+        self.allocation = load_allocation(rp, gains)      # the robot's own mapping (config/robots, allocation:)
         self.thrust = ThrustToFrequency(rp.f_hover_hz, rp.f_min_hz, rp.f_max_hz, rp.g_m_s2)
         self.a_hover = rp.g_m_s2
-        bound = [0.0, abs(gains.pitch_limit / gains.k_pitch), 0.0]
-        bound[int(gains.differential_axis)] = abs(gains.yaw_limit / gains.k_yaw)
-        bound[int(gains.rudder_axis)] = abs(min(gains.roll_limit, gains.rudder_limit) / gains.k_roll)
+        # per axis, the torque that saturates the channels answering it (0: an axis no channel answers)
+        bound = [0.0, 0.0, 0.0]
+        for c in self.allocation.channels:
+            if c.gain != 0.0:
+                bound[c.axis] = max(bound[c.axis], abs(c.limit / c.gain))
         a_lo, a_hi = (rp.g_m_s2 * f / rp.f_hover_hz for f in (rp.f_min_hz, rp.f_max_hz))
         self.action_space = spaces.Box(np.array([-bound[0], -bound[1], -bound[2], a_lo], dtype=np.float32),
                                        np.array([bound[0], bound[1], bound[2], a_hi], dtype=np.float32),
