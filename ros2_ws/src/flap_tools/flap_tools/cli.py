@@ -64,25 +64,32 @@ def _usage() -> str:
     return '\n'.join(lines)
 
 
-def _bench_usage() -> str:
-    width = max(len(k) for k in BENCHES)
-    lines = [f'usage: flap bench {{{",".join(BENCHES)}}} [options]', '', 'benchmarks:']
-    lines += [f'  {name:<{width}}  {doc}' for name, (_, doc) in BENCHES.items()]
-    lines += ['', "run 'flap bench <benchmark> --help' for its options"]
+def table_usage(prog: str, table: dict, heading: str) -> str:
+    """The usage text of a command table {name: ('module:function', one-line doc)}."""
+    width = max(len(k) for k in table)
+    lines = [f'usage: {prog} {{{",".join(table)}}} [options]', '', f'{heading}:']
+    lines += [f'  {name:<{width}}  {doc}' for name, (_, doc) in table.items()]
+    lines += ['', f"run '{prog} <name> --help' for its options"]
     return '\n'.join(lines)
+
+
+def dispatch(prog: str, table: dict, argv: list[str], heading: str, what: str) -> int:
+    """Run the entry of table that argv[0] names with the rest of argv; no name: the usage (exit 2, or 0
+    for --help); an unknown name: one line with the closest names (exit 2)."""
+    if not argv or argv[0] in ('-h', '--help'):
+        print(table_usage(prog, table, heading))
+        return 0 if argv else 2
+    name, rest = argv[0], argv[1:]
+    if name not in table:
+        print(f'{prog}: unknown {what} {name!r}{did_you_mean(name, table)}; choose one of {", ".join(table)}',
+              file=sys.stderr)
+        return 2
+    return int(_load(table[name][0])(rest) or 0)
 
 
 def bench(argv: list[str]) -> int:
     """`flap bench NAME [options]`."""
-    if not argv or argv[0] in ('-h', '--help'):
-        print(_bench_usage())
-        return 0 if argv else 2
-    name, rest = argv[0], argv[1:]
-    if name not in BENCHES:
-        print(f'flap bench: unknown benchmark {name!r}{did_you_mean(name, BENCHES)}; choose one of '
-              f'{", ".join(BENCHES)}', file=sys.stderr)
-        return 2
-    return int(_load(BENCHES[name][0])(rest) or 0)
+    return dispatch('flap bench', BENCHES, argv, 'benchmarks', 'benchmark')
 
 
 def version_text() -> str:
