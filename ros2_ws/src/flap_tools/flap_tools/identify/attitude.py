@@ -44,13 +44,14 @@ AXIS_NAMES = ('x', 'y', 'z')
 
 @dataclass
 class IdentifySettings:
-    duration_s: float = 10.0
-    settle_s: float = 2.0
-    f_min_hz: float = 0.5
-    f_max_hz: float = 20.0
-    n_frequencies: int = 24
-    amplitude_rad: float = 0.02
-    seed: int = 1
+    """config/identify.yaml identify.attitude (units and meaning there); from_config reads them."""
+    duration_s: float
+    settle_s: float
+    f_min_hz: float
+    f_max_hz: float
+    n_frequencies: int
+    amplitude_rad: float
+    seed: int
 
     @classmethod
     def from_config(cls, path=None, **overrides) -> 'IdentifySettings':
