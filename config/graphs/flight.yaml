@@ -21,6 +21,9 @@ graph:
     trajectory_controller: u_t1 # u_t1 | u_t2 | u_t3
     use_rate_filter: true
     robot: default
+    # composed (default): the five control units in one process (flap_control control_node), as in
+    # closed_loop.yaml; per_node: each control node its own process.
+    layout: composed            # composed | per_node
 nodes:
   - name: bridge_node
     package: flap_bridge
@@ -29,23 +32,36 @@ nodes:
     parameters:
       - {port: $(arg port), protocol: $(arg protocol), mocap_source: $(arg mocap_source),
          mocap_topic: $(arg mocap_topic), qualisys_host: $(arg qualisys_host), qualisys_body: $(arg qualisys_body)}
+  - name: control_node
+    package: flap_control
+    executable: control_node
+    when: {layout: composed}
+    parameters:
+      - {robot: $(arg robot), reference_node: {task: $(arg task)},
+         trajectory_node: {controller: $(arg trajectory_controller)},
+         attitude_node: {controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}}
   - name: filter_node
     package: flap_control
     executable: filter_node
+    when: {layout: per_node}
     parameters: []
   - name: eso_node
     package: flap_control
     executable: eso_node
+    when: {layout: per_node}
     parameters: [{robot: $(arg robot)}]
   - name: reference_node
     package: flap_control
     executable: reference_node
+    when: {layout: per_node}
     parameters: [{task: $(arg task), robot: $(arg robot)}]
   - name: trajectory_node
     package: flap_control
     executable: trajectory_node
+    when: {layout: per_node}
     parameters: [{task: $(arg task), controller: $(arg trajectory_controller), robot: $(arg robot)}]
   - name: attitude_node
     package: flap_control
     executable: attitude_node
-    parameters: [{controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}]
+    when: {layout: per_node}
+    parameters: [{controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter), robot: $(arg robot)}]

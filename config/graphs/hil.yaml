@@ -114,4 +114,4 @@ nodes:
     package: flap_control
     executable: attitude_node
     when: {layout: per_node}
-    parameters: [{controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter)}]
+    parameters: [{controller: $(arg attitude_controller), use_rate_filter: $(arg use_rate_filter), robot: $(arg robot)}]

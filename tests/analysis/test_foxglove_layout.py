@@ -97,7 +97,7 @@ def embedded_bag(tmp_path_factory):
 def dds_bag(tmp_path_factory):
     out = tmp_path_factory.mktemp('layout') / 'dds'
     proc = subprocess.run([sys.executable, '-m', 'flap_tools.cli', 'launch', 'closed_loop', 'scenario:=hover',
-                           'task:=hover', 'pacing:=lockstep', 'duration_s:=2', '--record', str(out)],
+                           'task:=hover', 'pacing:=lockstep', 'duration_s:=2', 'layout:=per_node', '--record', str(out)],
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return out
@@ -135,7 +135,7 @@ def test_layout_paths_resolve_in_an_embedded_bag(repo_root, embedded_bag):
 
 
 @pytest.mark.ros
-@pytest.mark.slow  # the closed-loop graph, every node a process (about 1.5 min on two cores)
+@pytest.mark.slow  # the closed-loop graph with every control node a process (layout:=per_node)
 def test_layout_paths_resolve_in_a_dds_bag(repo_root, dds_bag):
     from flap_msgs_py.bag import open_bag
     topics = _check_bag(repo_root, dds_bag)
