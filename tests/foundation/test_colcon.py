@@ -60,7 +60,7 @@ def test_installed_talker_runs_from_the_install_prefix(install, monkeypatch):
     assert exe == install / 'flap_msgs_py' / 'lib' / 'flap_msgs_py' / 'talker'
     site = [str(p) for p in install.glob('*/lib/python3*/site-packages')]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(site), AMENT_PREFIX_PATH=os.pathsep.join(prefixes))
-    probe = subprocess.run([sys.executable, '-c', 'import flap_msgs_py.talker as t; print(t.__file__)'],
+    probe = subprocess.run([sys.executable, '-c', 'import flap_msgs_py.talker_node as t; print(t.__file__)'],
                            env=env, capture_output=True, text=True, timeout=60)
     assert probe.returncode == 0 and probe.stdout.startswith(str(install)), probe.stdout + probe.stderr
     result = subprocess.run([str(exe), '--ros-args', '-p', 'count:=3', '-p', 'rate_hz:=100.0'],

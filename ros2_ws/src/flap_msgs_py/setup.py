@@ -33,7 +33,7 @@ setup(
     entry_points={
         'console_scripts': [
             'recorder_node = flap_msgs_py.recorder_node:main',
-            'talker = flap_msgs_py.talker:main',
+            'talker = flap_msgs_py.talker_node:main',
         ],
     },
 )

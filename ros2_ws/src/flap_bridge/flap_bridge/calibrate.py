@@ -172,7 +172,7 @@ def bridge_status(timeout_s: float) -> dict[str, str] | None:
     """The next /flap/bridge/status within timeout_s; {'state': 'unknown'} when a node publishes
     that topic but sent nothing in time (a bridge still starting, or a slow discovery); None when
     no bridge is there."""
-    from .operator_cli import read_status
+    from .operator_node import read_status
     status, publishers = read_status(timeout_s, node_name='flap_calibrate')
     if status is not None:
         return status

@@ -2,7 +2,7 @@
 
     flap preflight [--config bridge.yaml] [--mocap-topic /mocap/flapper/pose]
 
-Listens (preflight_collect, rclpy) for `preflight.window_s` to the mocap pose topic (`mocap.topic`;
+Listens (preflight_node, rclpy) for `preflight.window_s` to the mocap pose topic (`mocap.topic`;
 the bridge's /flap/pose when mocap.source is qualisys), from its first pose or after
 `preflight.discovery_s` of DDS discovery without one, and to /flap/bridge/status and
 /flap/control/status, and asks the graph which nodes publish the control status. `evaluate` (no ROS) turns what was seen into one row per check:
@@ -231,7 +231,7 @@ def main(argv=None) -> int:
         print(str(exc), file=sys.stderr)
         return 2
     ensure_local_dds()
-    from .preflight_collect import collect, mocap_topic_of
+    from .preflight_node import collect, mocap_topic_of
     obs = collect(cfg, a.mocap_topic or mocap_topic_of(cfg))
     rows = evaluate(obs, cfg)
     print(table(rows))

@@ -13,7 +13,7 @@ Message classes are imported once at module level (message packages, no rclpy no
 
 This module is the edge between the units (flap_control.records) and ROS 2: X_from_msg / X_to_msg per
 record, and from_msg(topic, msg, limits) / to_msg(record) through the DECODERS / ENCODERS tables that
-the nodes (nodes/_base.py) and the embedded ControlStack use. from_msg is where inputs are checked:
+the nodes (nodes/unit_node.py) and the embedded ControlStack use. from_msg is where inputs are checked:
 a message with a non-finite value or one beyond config/control.yaml's input_limits
 (flap_control.limits) is rejected, so no unit ever computes with it.
 """

@@ -18,9 +18,7 @@ from __future__ import annotations
 import sys
 import time
 
-from flap_msgs_py.executor import spin
-
-from ._base import EXTRA, apply_scheduling, declare_node_params, make_publisher, quiet_on_stop
+from .unit_node import EXTRA, control_process, declare_node_params, make_publisher, quiet_on_stop, serve
 
 MEMBERS = ('filter_node', 'eso_node', 'reference_node', 'trajectory_node', 'attitude_node')
 
@@ -28,12 +26,7 @@ MEMBERS = ('filter_node', 'eso_node', 'reference_node', 'trajectory_node', 'atti
 @quiet_on_stop
 def main(argv=None) -> int:
     from flap_msgs_py import contract as C
-    from flap_msgs_py.env import ensure_local_dds
-    ensure_local_dds()
-    import rclpy
     from rclpy.clock import Clock, ClockType
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.node import Node
     from rcl_interfaces.msg import ParameterDescriptor
     from rosgraph_msgs.msg import Clock as ClockMsg
 
@@ -44,12 +37,10 @@ def main(argv=None) -> int:
     from ..stack import ControlStack
     from ..tasks import make_task
     from ..units import ReferenceTrigger
-    from ._base import _msg_class
+    from .unit_node import _msg_class
 
-    rclpy.init(args=argv if argv is not None else sys.argv)
-    node = Node('control_node')
-    log = node.get_logger()
-    try:
+    with control_process('control_node', argv) as node:
+        log = node.get_logger()
         try:
             params = {m: declare_node_params(node, m, prefix=f'{m}.') for m in MEMBERS}
             robot = node.declare_parameter('robot', EXTRA['robot'], ParameterDescriptor(dynamic_typing=True)).value
@@ -93,14 +84,7 @@ def main(argv=None) -> int:
 
         node.create_timer(trigger.wall_period_s(), on_wall, clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info(f'control_node up: {stack.describe()}; out {topics}')
-        apply_scheduling(log)
-        spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        if rclpy.ok():
-            rclpy.try_shutdown()
+        serve(node)
     return 0
 
 

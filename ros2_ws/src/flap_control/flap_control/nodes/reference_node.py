@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import sys
 
-from ._base import quiet_on_stop, run_unit_node
+from .unit_node import quiet_on_stop, run_unit_node
 
 
 @quiet_on_stop

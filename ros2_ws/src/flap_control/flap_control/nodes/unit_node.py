@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import math
 import sys
+from contextlib import contextmanager
 from typing import Callable
 
 from flap_msgs_py.stop import quiet_on_stop
 
-__all__ = ['declare_node_params', 'make_publisher', 'quiet_on_stop', 'run_unit_node']
+__all__ = ['control_process', 'declare_node_params', 'make_publisher', 'quiet_on_stop', 'run_unit_node', 'serve']
 
 EXTRA = {'robot': 'xwing', 'task': 'hover'}   # node-level parameters outside control.yaml's schemas
 
@@ -36,24 +37,14 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
     the reference node's bound on how long a tick waits for its pose.
     """
     from flap_msgs_py import contract as C
-    from flap_msgs_py.env import ensure_local_dds
-    from flap_msgs_py.executor import spin
 
     from .. import messages as M
     from ..limits import first_non_finite, load_input_limits
     from ..params import build_params
 
-    ensure_local_dds()
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.node import Node
-
     from flap_msgs_py.config import ConfigError
 
-    rclpy.init(args=argv if argv is not None else sys.argv)
-    node = Node(node_name)
-    code = 0
-    try:
+    with control_process(node_name, argv) as node:
         try:
             params = declare_node_params(node, node_name)
         except ConfigError as exc:
@@ -103,15 +94,37 @@ def run_unit_node(node_name: str, build: Callable, extra: tuple = (), argv=None,
             node.create_timer(period_of(unit), lambda: publish(on_wall(unit, _time.monotonic())),
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         log.info(f'{node_name} up: in {sorted(handlers)} out {unit.outputs()}')
-        apply_scheduling(log)
-        spin(node)
+        serve(node)
+    return 0
+
+
+@contextmanager
+def control_process(node_name: str, argv=None):
+    """rclpy and one node named node_name for a control process (local DDS); a stop (SIGINT/SIGTERM)
+    inside the block ends it quietly, and the node and rclpy are shut down however it ends."""
+    from flap_msgs_py.env import ensure_local_dds
+    ensure_local_dds()
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = Node(node_name)
+    try:
+        yield node
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()
-    return code
+
+
+def serve(node) -> None:
+    """A wired control node's life: real-time scheduling where permitted, then its callbacks until
+    shutdown."""
+    from flap_msgs_py.executor import spin
+    apply_scheduling(node.get_logger())
+    spin(node)
 
 
 def apply_scheduling(log) -> None:
